@@ -187,7 +187,7 @@ class RobotModel:
         return np.array([self.joint_q_index(joint_name(side, i)) for i in range(1, 7)])
 
     def stance_configuration(self, base_height: float | None = None) -> np.ndarray:
-        """q = 0 joints, level trunk, soles on z = 0 (straight legs) unless a height is given."""
+        """Q = 0 joints, level trunk, soles on z = 0 (straight legs) unless a height is given."""
         q = pin.neutral(self.model)
         q[2] = self.robot.leg_length if base_height is None else base_height
         return q
@@ -230,7 +230,7 @@ class RobotModel:
         return self.data.com[0].copy()
 
     def bias_with_gravity(self, gravity: np.ndarray) -> np.ndarray:
-        """b of (3.13) with another gravity vector [m/s^2], world (e.g. (0, 0, -g_z)).
+        """B of (3.13) with another gravity vector [m/s^2], world (e.g. (0, 0, -g_z)).
 
         Gravity's generalized force is linear in the gravity vector, -m Jcom^T g, so
         b(g) = b - m Jcom^T (g - g_model): the swing laws' virtual gravity (5.1), (6.10).

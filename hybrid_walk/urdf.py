@@ -36,20 +36,20 @@ def _dh_offset(a: float, alpha: float, d: float) -> pin.SE3:
 
 
 def _origin(placement: pin.SE3) -> str:
-    xyz = " ".join(f"{x:.12g}" for x in _clean(placement.translation))
-    rpy = " ".join(f"{x:.12g}" for x in _clean(pin.rpy.matrixToRpy(placement.rotation)))
+    xyz = " ".join(f"{x:.17g}" for x in _clean(placement.translation))
+    rpy = " ".join(f"{x:.17g}" for x in _clean(pin.rpy.matrixToRpy(placement.rotation)))
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
 def _clean(x: np.ndarray) -> np.ndarray:
-    """Round away floating-point dust so the generated file is stable."""
-    x = np.round(np.asarray(x, dtype=float), 12)
-    x[x == 0.0] = 0.0  # no negative zeros
+    """Drop floating-point dust around zero so the file reads cleanly."""
+    x = np.asarray(x, dtype=float).copy()
+    x[np.abs(x) < 1e-15] = 0.0  # no -0 or 1e-17 from the rotation algebra
     return x
 
 
 def _box(name: str, placement: pin.SE3, size: tuple[float, float, float], rgba: str) -> str:
-    dims = " ".join(f"{s:.12g}" for s in size)
+    dims = " ".join(f"{s:.17g}" for s in size)
     return (
         f'    <visual name="{name}">{_origin(placement)}'
         f'<geometry><box size="{dims}"/></geometry>'
@@ -60,9 +60,9 @@ def _box(name: str, placement: pin.SE3, size: tuple[float, float, float], rgba: 
 
 
 def _inertial(mass: float, placement: pin.SE3, inertia: np.ndarray) -> str:
-    ixx, iyy, izz = (f"{inertia[k, k]:.12g}" for k in range(3))
+    ixx, iyy, izz = (f"{inertia[k, k]:.17g}" for k in range(3))
     return (
-        f'    <inertial>{_origin(placement)}<mass value="{mass:.12g}"/>'
+        f'    <inertial>{_origin(placement)}<mass value="{mass:.17g}"/>'
         f'<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>\n'
     )
 
@@ -87,9 +87,9 @@ def _leg(robot: Mari2, side: str) -> str:
         out.append(
             f'  <joint name="{joint_name(side, i)}" type="revolute">{_origin(placement)}'
             f'<parent link="{parent}"/><child link="{name}"/><axis xyz="0 0 1"/>'
-            f'<limit lower="{lim.lower[i - 1]:.12g}" upper="{lim.upper[i - 1]:.12g}" '
-            f'velocity="{lim.velocity[i - 1]:.12g}" effort="{lim.effort[i - 1]:.12g}"/>'
-            f'<dynamics damping="{robot.joint_friction:.12g}"/></joint>\n'
+            f'<limit lower="{lim.lower[i - 1]:.17g}" upper="{lim.upper[i - 1]:.17g}" '
+            f'velocity="{lim.velocity[i - 1]:.17g}" effort="{lim.effort[i - 1]:.17g}"/>'
+            f'<dynamics damping="{robot.joint_friction:.17g}"/></joint>\n'
         )
         dh_i = _dh_offset(link.a, link.alpha, link.d)  # D-H frame i in this link's frame
         com = dh_i * pin.SE3(np.eye(3), link.com)
@@ -106,7 +106,7 @@ def _leg(robot: Mari2, side: str) -> str:
     dh6 = joint_origin
     sole = dh6 * pin.SE3(R_SOLE_IN_DH6, np.zeros(3))
     out.append(_fixed_frame(sole_frame(side), parent, sole))
-    for frame, corner in zip(corner_frames(side), robot.corners):
+    for frame, corner in zip(corner_frames(side), robot.corners, strict=True):
         out.append(_fixed_frame(frame, parent, dh6 * pin.SE3(R_SOLE_IN_DH6, np.array(corner))))
     return "".join(out)
 

@@ -1,0 +1,155 @@
+"""The walking controller: reactive force control of the trunk (chapter 4) plus a swing law.
+
+Each tick: the model terms at (q, v); the phase (Appendix B); the trunk's reference
+acceleration (4.10) and wrench (4.11); the corner forces (4.19) of the stance foot or feet;
+the stance torques tau = b_3 - K'' f (4.20), Appendices C and D; the swing leg's torques
+from a :class:`~hybrid_walk.swing.SwingLaw`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
+from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
+from hybrid_walk.references import TrunkTarget
+from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
+from hybrid_walk.trunk_control import TrunkGains, desired_base_wrench, reference_acceleration
+
+Reference = Callable[[float], TrunkTarget]
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Parameters of the walking controller, the thesis's by default."""
+
+    gains: TrunkGains = field(default_factory=TrunkGains)
+    qp: ForceQPParams = field(default_factory=ForceQPParams)
+    phase: PhaseParams = field(default_factory=PhaseParams)
+    #: Change: add the swing leg's reaction H[:6, swing] * qdd_swing to (4.11), with
+    #: qdd_swing from the swing leg's own dynamics under its torques. The thesis (False)
+    #: neglects all leg accelerations in (4.11).
+    swing_reaction: bool = False
+
+
+@dataclass
+class ControlOutput:
+    """What one tick computed."""
+
+    tau: np.ndarray  # joint torques [N m], Pinocchio's joint order
+    phase: Phase
+    forces: np.ndarray  # planned corner forces on the robot, world [N], (8, 3), 0 off-support
+    qp_status: int
+    qp_solve_time: float  # [s]
+    wrench: np.ndarray  # u_E,ref of (4.11), base-frame rows
+    wrench_residual: np.ndarray  # K' f - u_E,ref
+    swing_gravity: np.ndarray  # thesis-sign virtual gravity of the swing law (3,)
+    target: TrunkTarget
+
+
+CORNERS = {"r": np.arange(0, 4), "l": np.arange(4, 8)}
+
+
+class WalkingController:
+    """Thesis controller over a :class:`RobotModel` (its own ``pin.Data``).
+
+    Args:
+        reference: trunk reference, t -> :class:`TrunkTarget` (world).
+        swing_law: torques of the swing leg; :class:`HybridSwing` (chapter 6) by default.
+        params: gains, QP and phase parameters.
+        model: the controller's model; a new :class:`RobotModel` by default.
+        walk_direction: +1 forward, -1 backward (sign of d in (6.1)); from the reference
+            if it has a ``speed``.
+
+    """
+
+    def __init__(
+        self,
+        reference: Reference,
+        swing_law: SwingLaw | None = None,
+        params: ControllerParams | None = None,
+        model: RobotModel | None = None,
+        walk_direction: float | None = None,
+    ) -> None:
+        self.reference = reference
+        self.swing_law: SwingLaw = HybridSwing() if swing_law is None else swing_law
+        self.params = ControllerParams() if params is None else params
+        self.model = RobotModel() if model is None else model
+        self.phase_logic = PhaseLogic(self.params.phase)
+        self.distributor = ForceDistributor(self.params.qp)
+        speed = getattr(reference, "speed", 0.0)
+        self.direction = (
+            walk_direction if walk_direction is not None else (-1.0 if speed < 0 else 1.0)
+        )
+        m = self.model
+        self._legs = {s: m.leg_v_indices(s) for s in ("r", "l")}
+        self._joint = {s: self._legs[s] - 6 for s in ("r", "l")}  # indices in tau
+        self._cols = {
+            key: np.concatenate([3 * c + np.arange(3) for c in corners])
+            for key, corners in {
+                Phase.DOUBLE: np.arange(8),
+                Phase.RIGHT: CORNERS["r"],
+                Phase.LEFT: CORNERS["l"],
+            }.items()
+        }
+
+    def compute(
+        self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
+    ) -> ControlOutput:
+        """Joint torques at time t [s] from (q, v) and the sensed corner normal forces [N] (8,)."""
+        m = self.model
+        m.update(q, v)
+        R = m.data.oMi[1].rotation
+        target = self.reference(t)
+        phase = self.phase_logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
+        # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
+        nu = reference_acceleration(self.params.gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6])
+        wrench = desired_base_wrench(m.H, m.b, nu, R, v)
+        swing_tau = np.zeros(6)
+        swing_g = np.zeros(3)
+        if phase != Phase.DOUBLE:
+            swing = SWING_SIDE[phase]
+            state = SwingState(
+                side=swing,
+                t=t,
+                swing_start=self.phase_logic.swing_start,
+                first_step_done=self.phase_logic.first_step_done,
+                target=target,
+                direction=self.direction,
+            )
+            swing_tau, swing_g = self.swing_law(m, state)
+            if self.params.swing_reaction:
+                wrench = wrench + self._swing_reaction(swing, swing_tau)
+        # (4.19): corner forces of the support; (4.20): stance torques b_3 - K'' f.
+        cols = self._cols[phase]
+        J_support = m.J_corners[cols]  # (3M, nv), K = J^T
+        solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
+        b3 = m.b[6:] + m.H[6:, 0:3] @ np.cross(v[0:3], v[3:6])  # b_3 at zero world acceleration
+        tau = b3 - J_support[:, 6:].T @ solution.forces
+        if phase != Phase.DOUBLE:
+            tau[self._joint[SWING_SIDE[phase]]] = swing_tau
+        forces = np.zeros((8, 3))
+        corners = np.arange(8) if phase == Phase.DOUBLE else CORNERS[STANCE_SIDE[phase]]
+        forces[corners] = solution.forces.reshape(-1, 3)
+        return ControlOutput(
+            tau=tau,
+            phase=phase,
+            forces=forces,
+            qp_status=solution.status,
+            qp_solve_time=solution.solve_time,
+            wrench=wrench,
+            wrench_residual=solution.wrench_residual,
+            swing_gravity=swing_g,
+            target=target,
+        )
+
+    def _swing_reaction(self, side: str, swing_tau: np.ndarray) -> np.ndarray:
+        """H[:6, swing] qdd_swing, qdd_swing = H_ss^-1 (tau_swing - b_s): the leg's own motion."""
+        m = self.model
+        legs = self._legs[side]
+        qdd = np.linalg.solve(m.H[np.ix_(legs, legs)], swing_tau - m.b[legs])
+        return m.H[0:6, legs] @ qdd

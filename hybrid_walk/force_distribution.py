@@ -1,0 +1,238 @@
+"""Contact-force distribution (4.19) under the friction pyramid (4.15)-(4.17), as a QP.
+
+Pink-style: :func:`build_force_qp` makes a ``qpsolvers.Problem``, :func:`solve_force_qp`
+solves it with any qpsolvers backend and returns a checked :class:`ForceSolution`, or
+raises :class:`ForceDistributionError` with the problem attached. :class:`ForceDistributor`
+does the same at every control tick with its problems built once and updated in place
+(and, for Clarabel, a persistent solver whose data is updated, not rebuilt).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+
+#: Solver statuses written to the run log.
+SOLVED, FALLBACK, NO_QP = 0, 1, -1
+
+
+@dataclass(frozen=True)
+class ForceQPParams:
+    """Parameters of the force distribution.
+
+    ``regularization`` adds ``eps/2 * tr(P) / n * ||f||^2`` to (4.19): among the forces
+    that best produce the wrench it picks the smallest, spread over the corners, so that
+    the solution is unique (the thesis's least squares has a whole set of minimizers in
+    double support, where, unlike single support (4.21), they do not all give the same
+    torques). At the default 1e-6 the wrench it produces differs from the exact one by
+    about 1e-5 relative; 0 is the thesis's plain least squares.
+    """
+
+    mu: float = 0.7  # Coulomb friction coefficient, Appendix A
+    pyramid_scale: float = float(np.sqrt(2.0) / 2.0)  # (4.17): inner pyramid, |f_t| <= s mu f_z
+    regularization: float = 1e-6
+    solver: str = "clarabel"  # any name in qpsolvers.available_solvers
+    tolerance: float = 1e-7  # constraint violation accepted, relative to max(1 N, max |f|)
+
+    def __post_init__(self) -> None:
+        if not self.mu > 0.0:
+            raise ValueError(f"friction coefficient mu must be positive, got {self.mu}")
+        if self.solver not in qpsolvers.available_solvers:
+            raise ValueError(
+                f"QP solver '{self.solver}' is not installed; available: "
+                f"{', '.join(qpsolvers.available_solvers)}"
+            )
+
+
+class ForceDistributionError(RuntimeError):
+    """The force QP failed or returned an invalid solution; ``problem`` is attached."""
+
+    def __init__(self, message: str, problem: qpsolvers.Problem) -> None:
+        super().__init__(message)
+        self.problem = problem
+
+
+@dataclass
+class ForceSolution:
+    """Corner forces on the robot, world-aligned [N], stacked (x, y, z) per corner."""
+
+    forces: np.ndarray
+    wrench_residual: np.ndarray  # K' f - u_E,ref [N, N m]
+    solve_time: float  # [s], wall
+    status: int = SOLVED
+
+
+def friction_pyramid(n_corners: int, mu: float, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """G f <= h for (4.15) f_z >= 0 and (4.17) |f_x|, |f_y| <= scale mu f_z, per corner."""
+    m = scale * mu
+    block = np.array(
+        [
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, -m],
+            [-1.0, 0.0, -m],
+            [0.0, 1.0, -m],
+            [0.0, -1.0, -m],
+        ]
+    )
+    G = np.kron(np.eye(n_corners), block)
+    return G, np.zeros(G.shape[0])
+
+
+def _cost(K_base: np.ndarray, wrench: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """P, q of 1/2 |K' f - w|^2 + eps/2 tr(P)/n |f|^2, up to a constant."""
+    P = K_base.T @ K_base
+    n = P.shape[0]
+    P[np.diag_indices(n)] += eps * np.trace(P) / n
+    return P, -K_base.T @ wrench
+
+
+def build_force_qp(
+    K_base: np.ndarray, wrench: np.ndarray, params: ForceQPParams = ForceQPParams()
+) -> qpsolvers.Problem:
+    """Force-distribution QP (4.19) with the pyramid (4.15), (4.17).
+
+    Args:
+        K_base: K' of (4.12), 6 x 3M: the base rows of K for the corners in contact.
+        wrench: u_E,ref of (4.11), in the same rows' frame as K_base.
+        params: friction and regularization.
+
+    """
+    K_base = np.asarray(K_base, dtype=float)
+    wrench = np.asarray(wrench, dtype=float)
+    if K_base.ndim != 2 or K_base.shape[0] != 6 or K_base.shape[1] % 3:
+        raise ValueError(f"K' must be 6 x 3M, got shape {K_base.shape}")
+    if wrench.shape != (6,):
+        raise ValueError(f"wrench must have shape (6,), got {wrench.shape}")
+    if not (np.all(np.isfinite(K_base)) and np.all(np.isfinite(wrench))):
+        raise ValueError("K' or the wrench is not finite")
+    P, q = _cost(K_base, wrench, params.regularization)
+    G, h = friction_pyramid(K_base.shape[1] // 3, params.mu, params.pyramid_scale)
+    return qpsolvers.Problem(P, q, G, h)
+
+
+def check_solution(
+    problem: qpsolvers.Problem, x: np.ndarray | None, tolerance: float
+) -> np.ndarray:
+    """Return x if it is finite and meets G x <= h to tolerance; raise otherwise."""
+    if x is None or x.shape != problem.q.shape or not np.all(np.isfinite(x)):
+        raise ForceDistributionError(f"force QP returned no valid solution: {x!r}", problem)
+    scale = max(1.0, float(np.abs(x).max()))
+    violation = float((problem.G @ x - problem.h).max())
+    if violation > tolerance * scale:
+        raise ForceDistributionError(
+            f"force QP solution violates the friction pyramid by {violation:.3g} N", problem
+        )
+    return x
+
+
+def solve_force_qp(
+    problem: qpsolvers.Problem, K_base: np.ndarray, wrench: np.ndarray, params: ForceQPParams
+) -> ForceSolution:
+    """Solve a problem of :func:`build_force_qp` with ``params.solver``; checked."""
+    start = time.perf_counter()
+    solution = qpsolvers.solve_problem(problem, solver=params.solver)
+    elapsed = time.perf_counter() - start
+    if not solution.found:
+        raise ForceDistributionError(f"force QP not solved by {params.solver}", problem)
+    f = check_solution(problem, solution.x, params.tolerance)
+    return ForceSolution(f, K_base @ f - wrench, elapsed)
+
+
+def fallback_forces(K_base: np.ndarray, wrench: np.ndarray, params: ForceQPParams) -> np.ndarray:
+    """Documented fallback when the QP fails: least squares projected into the pyramid.
+
+    The minimum-norm solution of K' f = w, each corner's normal force clipped at 0 and its
+    tangential force scaled into the pyramid. Feasible, but the wrench is not met exactly;
+    the controller flags the tick (status ``FALLBACK``).
+    """
+    f = np.linalg.lstsq(K_base, wrench, rcond=None)[0].reshape(-1, 3)
+    f[:, 2] = np.maximum(f[:, 2], 0.0)
+    limit = params.pyramid_scale * params.mu * f[:, 2]
+    f[:, 0:2] = np.clip(f[:, 0:2], -limit[:, None], limit[:, None])
+    return f.ravel()
+
+
+class _ClarabelQP:
+    """A Clarabel solver built once for a problem size; P and q updated in place."""
+
+    def __init__(self, problem: qpsolvers.Problem) -> None:
+        import clarabel
+
+        n = problem.P.shape[0]
+        self._triu = np.triu_indices(n)
+        # CSC of the upper triangle, column by column: rows 0..j of column j.
+        cols = np.concatenate([np.full(j + 1, j) for j in range(n)])
+        rows = np.concatenate([np.arange(j + 1) for j in range(n)])
+        self._order = (rows, cols)
+        P = sp.csc_matrix((problem.P[rows, cols], (rows, cols)), shape=(n, n))
+        A = sp.csc_matrix(problem.G)
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False  # keeps data updates allowed
+        settings.chordal_decomposition_enable = False
+        # Measured on Mari-2's 24-force problem: refinement doubles the time per iteration
+        # and changes the residual by less than 1e-9 relative.
+        settings.iterative_refinement_enable = False
+        # At a reachable wrench the optimal cost is ~0: tight gaps make K' f = w to ~1e-9.
+        settings.tol_gap_abs = settings.tol_gap_rel = 1e-12
+        settings.tol_feas = 1e-10
+        cones = [clarabel.NonnegativeConeT(problem.G.shape[0])]
+        self.solver = clarabel.DefaultSolver(P, problem.q, A, problem.h, cones, settings)
+        self._solved = clarabel.SolverStatus.Solved
+        self._almost = clarabel.SolverStatus.AlmostSolved
+
+    def solve(self, problem: qpsolvers.Problem) -> np.ndarray | None:
+        # Forces in units of |q| (about the weight): fewer interior-point iterations.
+        scale = max(1.0, float(np.abs(problem.q).max()))
+        self.solver.update(P=problem.P[self._order], q=problem.q / scale)
+        solution = self.solver.solve()
+        if solution.status not in (self._solved, self._almost):
+            return None
+        return np.asarray(solution.x) * scale
+
+
+class ForceDistributor:
+    """Solves (4.19) every tick; problems per contact-set size built once, updated in place."""
+
+    def __init__(self, params: ForceQPParams = ForceQPParams()) -> None:
+        self.params = params
+        self._problems: dict[int, qpsolvers.Problem] = {}
+        self._clarabel: dict[int, _ClarabelQP] = {}
+
+    def problem(self, K_base: np.ndarray, wrench: np.ndarray) -> qpsolvers.Problem:
+        """The QP of this tick, its P and q written in place."""
+        n = K_base.shape[1]
+        problem = self._problems.get(n)
+        if problem is None:
+            problem = self._problems[n] = build_force_qp(K_base, wrench, self.params)
+        else:
+            P, q = _cost(K_base, wrench, self.params.regularization)
+            problem.P[:] = P
+            problem.q[:] = q
+        return problem
+
+    def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
+        """Checked solution; raises :class:`ForceDistributionError` on failure."""
+        problem = self.problem(K_base, wrench)
+        if self.params.solver != "clarabel":
+            return solve_force_qp(problem, K_base, wrench, self.params)
+        n = K_base.shape[1]
+        if n not in self._clarabel:
+            self._clarabel[n] = _ClarabelQP(problem)
+        start = time.perf_counter()
+        x = self._clarabel[n].solve(problem)
+        elapsed = time.perf_counter() - start
+        f = check_solution(problem, x, self.params.tolerance)
+        return ForceSolution(f, K_base @ f - wrench, elapsed)
+
+    def solve_or_fallback(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
+        """As :meth:`solve`, but on failure the documented :func:`fallback_forces`, flagged."""
+        try:
+            return self.solve(K_base, wrench)
+        except ForceDistributionError:
+            f = fallback_forces(K_base, wrench, self.params)
+            return ForceSolution(f, K_base @ f - wrench, 0.0, status=FALLBACK)

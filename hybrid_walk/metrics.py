@@ -1,0 +1,125 @@
+"""Figures of a walk, measured from its log: tracking, steps, landings, impacts."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from hybrid_walk.log import RunLog
+from hybrid_walk.phase import Phase
+
+SIDES = ("r", "l")
+
+
+@dataclass
+class Step:
+    """One swing, from lift-off (entry into single support) to touchdown."""
+
+    side: str  # swinging foot
+    start: float  # [s]
+    touchdown: float | None  # [s], None if the run ended first
+    apex: float  # highest sole z during the swing [m]
+    lift_x: float  # sole x at the start [m]
+    land_x: float  # sole x at touchdown (or at the end) [m]
+    other_x: float  # the stance sole's x at touchdown [m]
+    peak_force: float  # peak normal force of the landing foot within 0.1 s of touchdown [N]
+    peak_rate: float  # peak rate of that force [N/s]
+
+    def lands_ahead(self, direction: float) -> bool:
+        """True if the foot landed beyond the other foot in the walking direction."""
+        return self.touchdown is not None and direction * (self.land_x - self.other_x) > 0
+
+
+@dataclass
+class WalkFigures:
+    """The figures issue 4 asks of a walk."""
+
+    outcome: str
+    duration: float  # simulated [s]
+    height_error_max: float  # max |z - z_ref| after the first second [m]
+    tilt_max: float  # max |roll|, |pitch| [rad]
+    x_rms: float  # RMS of trunk x error [m]
+    y_rms: float  # RMS of trunk y error [m]
+    touchdowns: int
+    alternating: bool
+    clean_steps: int  # swings that lifted >= 1 cm and landed ahead of the other foot
+    fallback_ticks: int  # QP fallbacks logged
+    steps: list[Step] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        """Plain dict (for JSON)."""
+        return asdict(self)
+
+
+def _roll_pitch(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+def foot_normal_force(log: RunLog, side: str) -> np.ndarray:
+    """Total normal force under one foot [N] per sample."""
+    corners = slice(0, 4) if side == "r" else slice(4, 8)
+    return log["corner_force"][:, corners, 2].sum(axis=1)
+
+
+def steps(log: RunLog, window: float = 0.1) -> list[Step]:
+    """Swings, from the phase codes: single support begins a swing, double support ends it."""
+    t, phase, sole = log["t"], log["phase"], log["sole_pos"]
+    found: list[Step] = []
+    k = 0
+    n = len(t)
+    while k < n:
+        if phase[k] == Phase.DOUBLE:
+            k += 1
+            continue
+        swing = "l" if phase[k] == Phase.RIGHT else "r"
+        s, o = SIDES.index(swing), 1 - SIDES.index(swing)
+        end = k
+        while end < n and phase[end] == phase[k]:
+            end += 1
+        touched = end < n and phase[end] == Phase.DOUBLE
+        last = min(end, n - 1)
+        force = foot_normal_force(log, swing)
+        after = (t >= t[last]) & (t <= t[last] + window)
+        rate = np.gradient(force, t) if n > 1 else np.zeros(n)
+        found.append(
+            Step(
+                side=swing,
+                start=float(t[k]),
+                touchdown=float(t[end]) if touched else None,
+                apex=float(sole[k:end, s, 2].max()),
+                lift_x=float(sole[k, s, 0]),
+                land_x=float(sole[last, s, 0]),
+                other_x=float(sole[last, o, 0]),
+                peak_force=float(force[after].max()) if touched else 0.0,
+                peak_rate=float(rate[after].max()) if touched else 0.0,
+            )
+        )
+        k = end
+    return found
+
+
+def walk_figures(log: RunLog, direction: float = 1.0, settle: float = 1.0) -> WalkFigures:
+    """Measure a walk: tracking after ``settle`` seconds, steps, landings."""
+    t, q, ref = log["t"], log["q"], log["trunk_ref"]
+    late = t >= settle
+    roll, pitch = _roll_pitch(q)
+    found = steps(log)
+    landed = [s for s in found if s.touchdown is not None]
+    sides = [s.side for s in landed]
+    return WalkFigures(
+        outcome=str(log.meta.get("outcome", "unknown")),
+        duration=float(t[-1]) if len(t) else 0.0,
+        height_error_max=float(np.abs(q[late, 2] - ref[late, 2]).max()) if late.any() else 0.0,
+        tilt_max=float(np.maximum(np.abs(roll), np.abs(pitch)).max()) if len(t) else 0.0,
+        x_rms=float(np.sqrt(np.mean((q[:, 0] - ref[:, 0]) ** 2))) if len(t) else 0.0,
+        y_rms=float(np.sqrt(np.mean((q[late, 1] - ref[late, 1]) ** 2))) if late.any() else 0.0,
+        touchdowns=len(landed),
+        alternating=all(a != b for a, b in zip(sides, sides[1:], strict=False)),
+        clean_steps=sum(1 for s in landed if s.apex >= 0.01 and s.lands_ahead(direction)),
+        fallback_ticks=int(np.sum(log["qp_status"] == 1)),
+        steps=found,
+    )

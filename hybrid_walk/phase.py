@@ -1,0 +1,116 @@
+"""Support-phase logic of Appendix B (``controller.m``): double, right and left support."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+
+class Phase(IntEnum):
+    """Support phase; the values are the run log's ``phase`` codes."""
+
+    DOUBLE = 0
+    RIGHT = 1  # right foot supports, left foot swings
+    LEFT = 2  # left foot supports, right foot swings
+
+
+SWING_SIDE = {Phase.RIGHT: "l", Phase.LEFT: "r"}
+STANCE_SIDE = {Phase.RIGHT: "r", Phase.LEFT: "l"}
+
+
+@dataclass(frozen=True)
+class PhaseParams:
+    """Thresholds of Appendix B and the switchable changes to it."""
+
+    margin: float = 0.01  # trunk y beyond a foot's inner edge that starts single support [m]
+    touchdown_force: float = 10.0  # norm of the swing foot's normal forces ending it [N]
+    #: Change: a touchdown counts only once the swing foot has been off the ground
+    #: (all its normal forces below ``touchdown_force``) in this swing. The thesis
+    #: (False) accepts a foot that never lifted, which lets the feet shuffle.
+    require_liftoff: bool = False
+
+
+class PhaseLogic:
+    """Appendix B's phase selection with its latches ``trigger_1``, ``trigger_2``.
+
+    Right support starts when the trunk's y passes 1 cm beyond the right foot's inner
+    edge (the largest y of its corners) and holds, latched, until the trunk is back
+    inside that edge and the left foot's corner forces exceed 10 N; left support
+    likewise. ``rs_time``/``ls_time`` are set on entering right/left support: the t_r,
+    t_l of (7.6) and (7.10) (see thesis-notes: read as the start of the current swing).
+    Where the thesis then computes no control at all (trunk back, no touchdown yet),
+    this keeps the single-support control running until the touchdown.
+    """
+
+    def __init__(self, params: PhaseParams = PhaseParams()) -> None:
+        self.params = params
+        self.phase = Phase.DOUBLE
+        self.trigger_1 = False  # latched right support
+        self.trigger_2 = False  # latched left support
+        self.rs_time = 0.0
+        self.ls_time = 0.0
+        self.touchdowns: list[tuple[float, str]] = []
+        self._lifted = False
+
+    @property
+    def swing_start(self) -> float:
+        """max(t_r, t_l) of (7.6), (7.10) [s]."""
+        return max(self.rs_time, self.ls_time)
+
+    @property
+    def first_step_done(self) -> bool:
+        """rho_1 of (7.3)."""
+        return bool(self.touchdowns)
+
+    def update(
+        self, t: float, trunk_y: float, corner_y: np.ndarray, normal_forces: np.ndarray
+    ) -> Phase:
+        """Phase at t from the trunk's y, the corners' y (8, right then left) [m] and forces [N].
+
+        ``normal_forces`` are the 8 corners' sensed normal forces, right 1..4 then left 1..4.
+        """
+        p = self.params
+        right_edge = float(np.max(corner_y[0:4]))
+        left_edge = float(np.min(corner_y[4:8]))
+        right_load = float(np.linalg.norm(normal_forces[0:4]))
+        left_load = float(np.linalg.norm(normal_forces[4:8]))
+        in_right = self.trigger_1 or trunk_y < right_edge - p.margin
+        in_left = self.trigger_2 or trunk_y > left_edge + p.margin
+        if not in_right and not in_left:
+            self._enter(Phase.DOUBLE, t)
+        elif in_right:
+            self._single(t, Phase.RIGHT, trunk_y > right_edge, left_load)
+        else:
+            self._single(t, Phase.LEFT, trunk_y < left_edge, right_load)
+        return self.phase
+
+    def _single(self, t: float, phase: Phase, trunk_back: bool, swing_load: float) -> None:
+        if self.phase != phase:
+            self._enter(phase, t)
+        if swing_load < self.params.touchdown_force:
+            self._lifted = True
+        touched = swing_load > self.params.touchdown_force
+        if trunk_back and touched and (self._lifted or not self.params.require_liftoff):
+            self.touchdowns.append((t, SWING_SIDE[phase]))
+            if phase == Phase.RIGHT:
+                self.trigger_1 = False
+            else:
+                self.trigger_2 = False
+            self._enter(Phase.DOUBLE, t)
+            return
+        if phase == Phase.RIGHT:
+            self.trigger_1 = True
+        else:
+            self.trigger_2 = True
+
+    def _enter(self, phase: Phase, t: float) -> None:
+        if phase == self.phase:
+            return
+        if phase == Phase.RIGHT:
+            self.rs_time = t
+        elif phase == Phase.LEFT:
+            self.ls_time = t
+        self._lifted = False
+        self.phase = phase

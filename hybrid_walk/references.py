@@ -1,0 +1,115 @@
+"""Trunk references: position, velocity and acceleration of the body frame, world.
+
+The attitude reference is level (identity) with zero angular velocity throughout, as in
+the thesis; step references may add a roll-pitch-yaw offset (section 7.1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_walk.mari2 import MARI2
+
+
+@dataclass(frozen=True)
+class TrunkTarget:
+    """Trunk reference at one instant, world frame."""
+
+    position: np.ndarray  # [m]
+    velocity: np.ndarray  # [m/s]
+    acceleration: np.ndarray  # [m/s^2]
+    rotation: np.ndarray  # 3x3, body to world
+    angular_velocity: np.ndarray  # [rad/s]
+    angular_acceleration: np.ndarray  # [rad/s^2]
+
+
+_ZERO3 = np.zeros(3)
+
+
+@dataclass(frozen=True)
+class WalkReference:
+    """Ramp and sinusoid of Appendix B: x = v t, y = -A sin(2 pi t / T), z = h, level.
+
+    A negative ``speed`` walks backward.
+    """
+
+    speed: float = 0.06  # [m/s]
+    sway: float = 0.075  # lateral amplitude A [m]
+    period: float = 4.0  # sway period T [s] (sin(pi t / 2) in Appendix B)
+    height: float = MARI2.stand_height  # [m]
+    x0: float = 0.0  # [m]
+    y0: float = 0.0  # [m]
+
+    def __post_init__(self) -> None:
+        if self.period <= 0.0:
+            raise ValueError(f"sway period must be positive, got {self.period} s")
+
+    def __call__(self, t: float) -> TrunkTarget:
+        """Reference at time t [s]."""
+        w = 2.0 * np.pi / self.period
+        s, c = np.sin(w * t), np.cos(w * t)
+        return TrunkTarget(
+            position=np.array([self.x0 + self.speed * t, self.y0 - self.sway * s, self.height]),
+            velocity=np.array([self.speed, -self.sway * w * c, 0.0]),
+            acceleration=np.array([0.0, self.sway * w * w * s, 0.0]),
+            rotation=np.eye(3),
+            angular_velocity=_ZERO3,
+            angular_acceleration=_ZERO3,
+        )
+
+
+@dataclass(frozen=True)
+class StepReference:
+    """Sequence of step references in double support (section 7.1).
+
+    Each step holds from its time on: a trunk position offset [m] from ``origin`` and a
+    roll-pitch-yaw offset [rad]. Velocity and acceleration references are zero.
+    """
+
+    origin: tuple[float, float, float] = (0.0, 0.0, MARI2.stand_height)
+    times: tuple[float, ...] = (0.5, 2.0, 3.5, 5.0, 6.5, 8.0)  # [s]
+    offsets: tuple[tuple[float, float, float], ...] = (
+        (0.02, 0.0, 0.0),
+        (0.02, 0.03, 0.0),
+        (0.0, 0.03, -0.02),
+        (0.0, 0.0, -0.02),
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0),
+    )
+    rpy: tuple[tuple[float, float, float], ...] = (
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0),
+        (0.0, 0.05, 0.0),
+        (0.05, 0.0, 0.05),
+        (0.0, 0.0, 0.0),
+    )
+    _rotations: list[np.ndarray] = field(default_factory=list, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not (len(self.times) == len(self.offsets) == len(self.rpy)):
+            raise ValueError("step reference: times, offsets and rpy must have equal lengths")
+        if list(self.times) != sorted(self.times):
+            raise ValueError(f"step reference: times must increase, got {self.times}")
+        self._rotations.extend(pin.rpy.rpyToMatrix(*r) for r in self.rpy)
+
+    def active_step(self, t: float) -> int:
+        """Index of the step in force at t, -1 before the first."""
+        return int(np.searchsorted(self.times, t, side="right")) - 1
+
+    def __call__(self, t: float) -> TrunkTarget:
+        """Reference at time t [s]."""
+        k = self.active_step(t)
+        offset = np.zeros(3) if k < 0 else np.array(self.offsets[k])
+        rotation = np.eye(3) if k < 0 else self._rotations[k]
+        return TrunkTarget(
+            position=np.array(self.origin) + offset,
+            velocity=_ZERO3,
+            acceleration=_ZERO3,
+            rotation=rotation,
+            angular_velocity=_ZERO3,
+            angular_acceleration=_ZERO3,
+        )

@@ -1,0 +1,200 @@
+"""Closed loop: a controller against the simulator, with a run log that survives failures.
+
+The controller sees what a real robot's would: (q, v), the time, and contact only through
+a named sensor model; it runs at its own rate (every ``control_every`` plant steps, torques
+held in between) on its own Pinocchio data.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from hybrid_walk.controller import ControlOutput, WalkingController
+from hybrid_walk.log import RunLog
+
+OK, FELL, DIVERGED, FAILED = "ok", "fell", "diverged", "failed"
+
+
+class Plant(Protocol):
+    """What the runner needs of a simulator (``sim.Simulator`` is one)."""
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+
+    def step(self, tau: np.ndarray) -> Any:
+        """Advance one step with joint torques ``tau`` (Pinocchio's joint order)."""
+        ...
+
+
+class ContactSensor(Protocol):
+    """Maps the plant's corner forces (8, 3) [N] to what the controller is told (8,) [N]."""
+
+    def __call__(self, corner_force: np.ndarray) -> np.ndarray:
+        """Sensed normal forces of the 8 corners."""
+        ...
+
+
+@dataclass(frozen=True)
+class IdealForceSensor:
+    """Each corner's exact normal force, as the thesis's controller reads ``fE``."""
+
+    def __call__(self, corner_force: np.ndarray) -> np.ndarray:
+        """Normal (z) components [N]."""
+        return corner_force[:, 2].copy()
+
+
+@dataclass
+class NoisyForceSensor:
+    """Normal forces with seeded Gaussian noise [N] and a dead band, clipped at 0."""
+
+    sigma: float = 2.0  # [N]
+    dead_band: float = 1.0  # [N]
+    seed: int = 0
+    _rng: np.random.Generator = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._rng = np.random.default_rng(self.seed)
+
+    def __call__(self, corner_force: np.ndarray) -> np.ndarray:
+        """Noisy normal components [N]."""
+        f = corner_force[:, 2] + self._rng.normal(scale=self.sigma, size=len(corner_force))
+        return np.where(f > self.dead_band, f, 0.0)
+
+
+@dataclass(frozen=True)
+class RunParams:
+    """Closed-loop settings."""
+
+    duration: float = 40.0  # [s]
+    control_every: int = 1  # plant steps per control tick
+    log_every: int = 10  # plant steps per log sample
+    min_trunk_height: float = 0.30  # below this the robot has fallen [m]
+    max_tilt: float = 0.6  # trunk roll or pitch beyond which it has fallen [rad]
+
+    def __post_init__(self) -> None:
+        if self.duration <= 0 or self.control_every < 1 or self.log_every < 1:
+            raise ValueError(f"invalid run parameters: {self}")
+
+
+class RobotFell(RuntimeError):
+    """The trunk went below its height bound or tilted too far."""
+
+    def __init__(self, t: float, reason: str) -> None:
+        super().__init__(f"robot fell at t = {t:.3f} s: {reason}")
+        self.t = t
+        self.reason = reason
+
+
+@dataclass
+class RunResult:
+    """The log and how the run ended."""
+
+    log: RunLog
+    outcome: str  # OK, FELL, DIVERGED or FAILED
+    message: str
+    wall_time: float  # [s]
+
+    @property
+    def ok(self) -> bool:
+        """True if the run reached its duration."""
+        return self.outcome == OK
+
+
+def check_fall(t: float, q: np.ndarray, params: RunParams) -> None:
+    """Raise :class:`RobotFell` if the trunk is too low or tilted."""
+    if q[2] < params.min_trunk_height:
+        raise RobotFell(t, f"trunk height {q[2]:.3f} m < {params.min_trunk_height} m")
+    x, y, z, w = q[3:7]
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    if max(abs(roll), abs(pitch)) > params.max_tilt:
+        raise RobotFell(t, f"trunk tilt roll {roll:.2f}, pitch {pitch:.2f} rad")
+
+
+def run(
+    controller: WalkingController,
+    plant: Plant,
+    params: RunParams = RunParams(),
+    sensor: ContactSensor | None = None,
+    progress: Callable[[float, ControlOutput], None] | None = None,
+    meta: dict[str, Any] | None = None,
+) -> RunResult:
+    """Run the closed loop for ``params.duration``; failures end the run, not the log.
+
+    A fall, a diverged simulation or a controller error stops the loop; the result then
+    holds every sample logged so far, the outcome and the message naming time and cause.
+    """
+    sensor = IdealForceSensor() if sensor is None else sensor
+    log = RunLog(list(controller.model.model.names)[2:])
+    log.meta.update(meta or {})
+    log.meta["run"] = asdict(params)
+    steps = int(round(params.duration / plant_step(plant)))
+    corner_force = np.zeros((8, 3))
+    corner_contact = np.zeros(8, dtype=bool)
+    out: ControlOutput | None = None
+    outcome, message = OK, f"ran {params.duration} s"
+    start = time.perf_counter()
+    try:
+        for k in range(steps):
+            t, q, v = plant.t, plant.q, plant.v
+            if k % params.control_every == 0:
+                out = controller.compute(t, q, v, sensor(corner_force))
+            assert out is not None
+            if k % params.log_every == 0:
+                _log_sample(log, t, q, v, out, corner_force, corner_contact, controller)
+            report = plant.step(out.tau)
+            corner_force = np.asarray(report.corner_force)
+            corner_contact = np.asarray(report.corner_contact)
+            check_fall(plant.t, plant.q, params)
+            if progress is not None and k % 200 == 0:
+                progress(plant.t, out)
+    except RobotFell as exc:
+        outcome, message = FELL, str(exc)
+    except Exception as exc:  # noqa: BLE001 - every failure ends the run with its log
+        outcome = DIVERGED if type(exc).__name__ == "SimulationDiverged" else FAILED
+        message = f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
+    wall = time.perf_counter() - start
+    log.meta.update(outcome=outcome, message=message, wall_time=wall, sim_time=plant.t)
+    return RunResult(log, outcome, message, wall)
+
+
+def plant_step(plant: Plant) -> float:
+    """The plant's time step [s]."""
+    h = getattr(plant, "dt", None) or getattr(plant, "h", None)
+    if h is None:
+        raise AttributeError("plant has no time step attribute 'dt' or 'h'")
+    return float(h)
+
+
+def _log_sample(
+    log: RunLog,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    out: ControlOutput,
+    corner_force: np.ndarray,
+    corner_contact: np.ndarray,
+    controller: WalkingController,
+) -> None:
+    log.append(
+        t=t,
+        q=q,
+        v=v,
+        tau=out.tau,
+        trunk_ref=out.target.position,
+        trunk_ref_vel=out.target.velocity,
+        corner_force=corner_force,
+        corner_contact=corner_contact,
+        phase=int(out.phase),
+        qp_status=out.qp_status,
+        qp_solve_time=out.qp_solve_time,
+        swing_gravity=out.swing_gravity,
+        sole_pos=controller.model.sole_in_world,
+    )

@@ -1,0 +1,90 @@
+"""Trunk tracking of chapter 4: pose error (4.5), reference acceleration (4.10), wrench (4.11)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybrid_walk.references import TrunkTarget
+
+
+def _diag6(values: tuple[float, ...], name: str) -> np.ndarray:
+    gains = np.asarray(values, dtype=float)
+    if gains.shape == (6,):
+        gains = np.diag(gains)
+    if gains.shape != (6, 6) or not np.all(np.isfinite(gains)):
+        raise ValueError(f"{name} must be 6 gains or a 6x6 matrix, got shape {gains.shape}")
+    return gains
+
+
+@dataclass(frozen=True)
+class TrunkGains:
+    """K0 on the pose error, K1 on the velocity error of (4.10), Appendix A's values.
+
+    The text at (7.1) swaps the labels; Appendix A (``K0``, ``K1`` in ``parat.m``) is
+    followed: critically damped, natural frequencies 6, 6, 10, 20, 20, 40 rad/s.
+    """
+
+    K0: tuple[float, ...] = (36.0, 36.0, 100.0, 400.0, 400.0, 1600.0)  # [1/s^2]
+    K1: tuple[float, ...] = (12.0, 12.0, 20.0, 40.0, 40.0, 80.0)  # [1/s]
+    _K0: np.ndarray = field(init=False, repr=False, compare=False)
+    _K1: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_K0", _diag6(self.K0, "K0"))
+        object.__setattr__(self, "_K1", _diag6(self.K1, "K1"))
+
+
+def orientation_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
+    """Small-angle orientation error 0.5 (n x n_ref + s x s_ref + a x a_ref) (4.5), world."""
+    return 0.5 * np.cross(R.T, R_ref.T).sum(axis=0)
+
+
+def reference_acceleration(
+    gains: TrunkGains,
+    target: TrunkTarget,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    velocity: np.ndarray,
+    angular_velocity: np.ndarray,
+) -> np.ndarray:
+    """Trunk reference acceleration nu of (4.10), world: (linear [m/s^2], angular [rad/s^2]).
+
+    Arguments are the trunk's actual pose and world-frame twist (3.2).
+    """
+    error = np.concatenate(
+        [target.position - position, orientation_error(rotation, target.rotation)]
+    )
+    error_rate = np.concatenate(
+        [target.velocity - velocity, target.angular_velocity - angular_velocity]
+    )
+    feedforward = np.concatenate([target.acceleration, target.angular_acceleration])
+    return gains._K0 @ error + gains._K1 @ error_rate + feedforward
+
+
+def desired_base_wrench(
+    H: np.ndarray, b: np.ndarray, nu_world: np.ndarray, R: np.ndarray, v: np.ndarray
+) -> np.ndarray:
+    """Desired ground wrench on the trunk (4.11), in Pinocchio's base-frame convention.
+
+    The thesis writes (H11 H12; H21 H22) nu + (b1; b2) with world-frame velocities. With
+    Pinocchio's v = T v_w this is T^-T of H[:6, :6] nu_pin + b[:6], with
+    nu_pin = T nu + Tdot v_w = (R^T nu_lin - w_b x v_b, R^T nu_ang): the same equation,
+    its rows rotated to the base frame, so (4.19)'s least squares is unchanged.
+
+    Args:
+        H: Pinocchio mass matrix at q.
+        b: Pinocchio bias at (q, v).
+        nu_world: reference acceleration of (4.10), world.
+        R: base orientation, base to world.
+        v: Pinocchio velocity.
+
+    Returns:
+        The 6-vector u_E,ref of (4.11), base-frame rows (force [N], moment [N m]).
+
+    """
+    nu = np.empty(6)
+    nu[0:3] = R.T @ nu_world[0:3] - np.cross(v[3:6], v[0:3])
+    nu[3:6] = R.T @ nu_world[3:6]
+    return H[0:6, 0:6] @ nu + b[0:6]

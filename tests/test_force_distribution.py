@@ -1,0 +1,148 @@
+"""Force distribution (4.19) against its constraints, exact wrenches and the uniqueness (4.21)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import qpsolvers
+
+from hybrid_walk.force_distribution import (
+    FALLBACK,
+    ForceDistributionError,
+    ForceDistributor,
+    ForceQPParams,
+    build_force_qp,
+    check_solution,
+    friction_pyramid,
+    solve_force_qp,
+)
+from hybrid_walk.model import RobotModel
+
+MU_EFF = 0.7 * np.sqrt(2.0) / 2.0
+OTHER_SOLVERS = [
+    s for s in ("daqp", "quadprog", "proxqp", "piqp") if s in qpsolvers.available_solvers
+]
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel()
+
+
+def standing_state(robot: RobotModel, rng: np.random.Generator) -> np.ndarray:
+    """Near-stance configuration with random bent joints and base pose."""
+    q = robot.stance_configuration()
+    q[0:3] += rng.uniform(-0.05, 0.05, 3)
+    q[3:7] = pin.Quaternion(pin.exp3(rng.uniform(-0.1, 0.1, 3))).coeffs()
+    q[7:] = rng.uniform(-0.3, 0.3, 12)
+    return q
+
+
+def feasible_forces(rng: np.random.Generator, n: int, margin: float = 0.9) -> np.ndarray:
+    f = np.zeros((n, 3))
+    f[:, 2] = rng.uniform(20.0, 200.0, n)
+    f[:, 0:2] = rng.uniform(-margin, margin, (n, 2)) * MU_EFF * f[:, 2:3]
+    return f.ravel()
+
+
+@pytest.mark.parametrize("corners", [slice(0, 24), slice(0, 12), slice(12, 24)])
+def test_solution_meets_constraints_and_reproduces_feasible_wrench(robot, corners) -> None:
+    rng = np.random.default_rng(10)
+    distributor = ForceDistributor(ForceQPParams(regularization=0.0))  # thesis's (4.19)
+    default = ForceDistributor(ForceQPParams())
+    for _ in range(20):
+        robot.update(standing_state(robot, rng), np.zeros(robot.model.nv))
+        K_base = robot.J_corners[corners, 0:6].T
+        n = K_base.shape[1] // 3
+        wrench = K_base @ feasible_forces(rng, n)
+        solution = distributor.solve(K_base, wrench)
+        f = solution.forces.reshape(-1, 3)
+        scale = np.abs(f).max()
+        assert f[:, 2].min() >= -1e-7 * scale  # (4.15)
+        assert (np.abs(f[:, 0:2]) - MU_EFF * f[:, 2:3]).max() <= 1e-7 * scale  # (4.17)
+        # A wrench the pyramid can produce is reproduced exactly (to the solver's tolerance).
+        np.testing.assert_allclose(
+            K_base @ solution.forces, wrench, atol=1e-7 * np.abs(wrench).max()
+        )
+        # The default min-norm regularization moves it by about 1e-5 relative, no more.
+        regularized = default.solve(K_base, wrench).forces
+        np.testing.assert_allclose(K_base @ regularized, wrench, atol=1e-4 * np.abs(wrench).max())
+
+
+def test_single_support_torques_are_unique(robot) -> None:
+    """(4.21)-(4.22): any two force sets giving the wrench give the same stance torques."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        robot.update(standing_state(robot, rng), np.zeros(robot.model.nv))
+        J = robot.J_corners[0:12]  # right foot
+        K_base, K_joints = J[:, 0:6].T, J[:, 6:].T
+        f1 = feasible_forces(rng, 4)
+        null = np.linalg.svd(K_base)[2][6:]  # 6 directions with K' n = 0
+        f2 = f1 + null.T @ rng.normal(scale=50.0, size=6)
+        np.testing.assert_allclose(K_base @ f2, K_base @ f1, atol=1e-9)
+        np.testing.assert_allclose(K_joints @ f2, K_joints @ f1, atol=1e-9 * np.abs(f2).max())
+
+
+@pytest.mark.skipif(not OTHER_SOLVERS, reason="no second QP solver installed")
+@pytest.mark.parametrize("solver", OTHER_SOLVERS)
+def test_two_solvers_give_the_same_single_support_torques(robot, solver) -> None:
+    rng = np.random.default_rng(12)
+    clarabel = ForceDistributor(ForceQPParams(solver="clarabel"))
+    other = ForceDistributor(ForceQPParams(solver=solver))
+    for _ in range(10):
+        robot.update(standing_state(robot, rng), np.zeros(robot.model.nv))
+        J = robot.J_corners[12:24]  # left foot
+        K_base, K_joints = J[:, 0:6].T, J[:, 6:].T
+        # A wrench the foot can only partly give: the least-squares optimum is still unique
+        # in foot wrench, hence in torques, whatever forces each solver picks.
+        wrench = K_base @ feasible_forces(rng, 4, margin=1.5)
+        tau_a = K_joints @ clarabel.solve(K_base, wrench).forces
+        tau_b = K_joints @ other.solve(K_base, wrench).forces
+        np.testing.assert_allclose(tau_a, tau_b, atol=1e-5 * np.abs(tau_a).max())
+
+
+def test_qp_problem_matches_the_thesis_objective(robot) -> None:
+    """The Problem's cost is 1/2 |K' f - w|^2 up to a constant (and the tiny regularization)."""
+    rng = np.random.default_rng(13)
+    robot.update(standing_state(robot, rng), np.zeros(robot.model.nv))
+    K_base = robot.J_corners[:, 0:6].T
+    wrench = rng.normal(size=6) * 100
+    params = ForceQPParams(regularization=0.0)
+    problem = build_force_qp(K_base, wrench, params)
+    for _ in range(5):
+        f = rng.normal(size=24)
+        cost = 0.5 * f @ problem.P @ f + problem.q @ f + 0.5 * wrench @ wrench
+        assert cost == pytest.approx(0.5 * np.sum((K_base @ f - wrench) ** 2), rel=1e-12)
+    G, h = friction_pyramid(8, 0.7, np.sqrt(2) / 2)
+    np.testing.assert_array_equal(problem.G, G)
+    solution = solve_force_qp(problem, K_base, wrench, ForceQPParams())
+    assert solution.forces.shape == (24,)
+
+
+def test_bad_inputs_and_failures(robot, monkeypatch) -> None:
+    robot.update(robot.stance_configuration(), np.zeros(robot.model.nv))
+    K_base = robot.J_corners[:, 0:6].T
+    with pytest.raises(ValueError, match="not installed"):
+        ForceQPParams(solver="no-such-solver")
+    with pytest.raises(ValueError, match="6 x 3M"):
+        build_force_qp(K_base[:, :5], np.zeros(6))
+    with pytest.raises(ValueError, match="not finite"):
+        build_force_qp(K_base, np.array([0, 0, np.nan, 0, 0, 0]))
+    problem = build_force_qp(K_base, np.zeros(6))
+    with pytest.raises(ForceDistributionError, match="violates") as info:
+        check_solution(problem, np.tile([0.0, 0.0, -1.0], 8), 1e-7)
+    assert info.value.problem is problem
+    # A solver that fails: the documented fallback, flagged, inside the pyramid.
+    distributor = ForceDistributor()
+    weight = np.array([0.0, 0.0, 843.0, 0.0, 0.0, 0.0])
+    monkeypatch.setattr(
+        distributor,
+        "solve",
+        lambda *a: (_ for _ in ()).throw(ForceDistributionError("forced failure", problem)),
+    )
+    solution = distributor.solve_or_fallback(K_base, weight)
+    assert solution.status == FALLBACK
+    f = solution.forces.reshape(-1, 3)
+    assert f[:, 2].min() >= 0.0 and (np.abs(f[:, 0:2]) <= MU_EFF * f[:, 2:3] + 1e-12).all()
+    assert f[:, 2].sum() == pytest.approx(843.0, rel=1e-9)
