@@ -51,17 +51,23 @@ def frame_id(model: pin.Model, name: str) -> int:
 
 
 def check_state(model: pin.Model, q: np.ndarray, v: np.ndarray) -> None:
-    """Raise :class:`ModelError` on a configuration or velocity of wrong shape or not finite."""
-    try:
-        ok = q.shape == (model.nq,) and v.shape == (model.nv,)
-    except AttributeError:
-        ok = False
-    if not ok:
+    """Raise :class:`ModelError` unless q, v are finite arrays of the model's sizes.
+
+    The base quaternion q[3:7] must be of unit norm (to 1e-9): Pinocchio uses it as is.
+    """
+    if not (isinstance(q, np.ndarray) and isinstance(v, np.ndarray)):
         raise ModelError(
-            f"q, v have shapes {np.shape(q)}, {np.shape(v)}; expected ({model.nq},), ({model.nv},)"
+            f"q and v must be numpy arrays, got {type(q).__name__}, {type(v).__name__}"
         )
-    if not math.isfinite(q @ q + v @ v):  # one reduction: NaN or inf anywhere shows here
+    if q.shape != (model.nq,) or v.shape != (model.nv,):
+        raise ModelError(
+            f"q, v have shapes {q.shape}, {v.shape}; expected ({model.nq},), ({model.nv},)"
+        )
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
         raise ModelError(f"state is not finite: q = {q}, v = {v}")
+    norm = float(np.linalg.norm(q[3:7]))
+    if abs(norm - 1.0) > 1e-9:
+        raise ModelError(f"base quaternion q[3:7] has norm {norm:.12g}, expected 1")
 
 
 def skew(x: np.ndarray) -> np.ndarray:
@@ -195,12 +201,18 @@ class RobotModel:
     # -- terms -------------------------------------------------------------------------
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Compute H, b, K, K_fc, Jcom and placements at (q, v)."""
-        try:
-            ok = q.shape == self._q_shape and v.shape == self._v_shape
-        except AttributeError:
+        try:  # fast path of check_state; any doubt goes to the full check, which raises
+            quat = q[3:7] @ q[3:7]
+            ok = (
+                q.shape == self._q_shape
+                and v.shape == self._v_shape
+                and math.isfinite(q @ q + v @ v)
+                and abs(quat - 1.0) < 2e-9
+            )
+        except (AttributeError, TypeError, ValueError):
             ok = False
-        if not ok or not math.isfinite(q @ q + v @ v):
-            check_state(self.model, np.asarray(q), np.asarray(v))  # raises, naming the fault
+        if not ok:
+            check_state(self.model, q, v)
         model, data = self.model, self.data
         self.q, self.v = q, v
         pin.computeAllTerms(model, data, q, v)  # M, nle, joint Jacobians, com, Jcom

@@ -186,6 +186,12 @@ def test_bad_inputs_raise(robot: RobotModel, tmp_path) -> None:
     q_nan[9] = np.nan
     with pytest.raises(ModelError, match="not finite"):
         robot.update(q_nan, v)
+    q_bad = q.copy()
+    q_bad[3:7] = (0.0, 0.0, 0.0, 2.0)
+    with pytest.raises(ModelError, match="quaternion"):
+        robot.update(q_bad, v)
+    with pytest.raises(ModelError, match="numpy arrays"):
+        robot.update(list(q), v)
     with pytest.raises(ModelError, match="gravity"):
         robot.bias_with_gravity(np.array([0.0, np.inf, 1.0]))
     with pytest.raises(ModelError, match="joint 'x_knee'"):
