@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
-from hybrid_walk.model import RobotModel
+from hybrid_walk.model import RobotModel, cross3
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
@@ -128,7 +128,7 @@ class WalkingController:
         cols = self._cols[phase]
         J_support = m.J_corners[cols]  # (3M, nv), K = J^T
         solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
-        b3 = m.b[6:] + m.H[6:, 0:3] @ np.cross(v[0:3], v[3:6])  # b_3 at zero world acceleration
+        b3 = m.b[6:] + m.H[6:, 0:3] @ cross3(v[0:3], v[3:6])  # b_3 at zero world acceleration
         tau = b3 - J_support[:, 6:].T @ solution.forces
         if phase != Phase.DOUBLE:
             tau[self._joint[SWING_SIDE[phase]]] = swing_tau

@@ -70,6 +70,13 @@ def check_state(model: pin.Model, q: np.ndarray, v: np.ndarray) -> None:
         raise ModelError(f"base quaternion q[3:7] has norm {norm:.12g}, expected 1")
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs some 20 us per call; this, 1)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def skew(x: np.ndarray) -> np.ndarray:
     """Cross-product matrix [x]x."""
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
@@ -89,7 +96,7 @@ def to_thesis_convention(
     T[0:3, 0:3] = R.T
     T[3:6, 3:6] = R.T
     tdot_v = np.zeros(n)
-    tdot_v[0:3] = np.cross(v[0:3], v[3:6])
+    tdot_v[0:3] = cross3(v[0:3], v[3:6])
     H_w = T.T @ H @ T
     b_w = T.T @ (b + H @ tdot_v)
     return H_w, b_w, (None if J is None else J @ T)
@@ -168,6 +175,7 @@ class RobotModel:
         self.b = self.data.nle
         self.Jcom = self.data.Jcom
         self._q_shape, self._v_shape = (model.nq,), (nv,)
+        self._leg_v: dict[str, np.ndarray] = {}
         self.q = pin.neutral(model)
         self.v = np.zeros(nv)
 
@@ -185,8 +193,12 @@ class RobotModel:
         return self.model.joints[self.model.getJointId(name)].idx_q
 
     def leg_v_indices(self, side: str) -> np.ndarray:
-        """Indices in v of D-H joints 1..6 of leg ``side``."""
-        return np.array([self.joint_v_index(joint_name(side, i)) for i in range(1, 7)])
+        """Indices in v of D-H joints 1..6 of leg ``side`` (a read-only array)."""
+        if side not in self._leg_v:
+            idx = np.array([self.joint_v_index(joint_name(side, i)) for i in range(1, 7)])
+            idx.flags.writeable = False
+            self._leg_v[side] = idx
+        return self._leg_v[side]
 
     def leg_q_indices(self, side: str) -> np.ndarray:
         """Indices in q of D-H joints 1..6 of leg ``side``."""

@@ -42,6 +42,8 @@ class WalkReference:
     height: float = MARI2.stand_height  # [m]
     x0: float = 0.0  # [m]
     y0: float = 0.0  # [m]
+    #: Change: the ramp starts at this time [s] (0: the thesis's ramp from t = 0).
+    ramp_start: float = 0.0
 
     def __post_init__(self) -> None:
         if self.period <= 0.0:
@@ -51,9 +53,11 @@ class WalkReference:
         """Reference at time t [s]."""
         w = 2.0 * np.pi / self.period
         s, c = np.sin(w * t), np.cos(w * t)
+        ramp = max(0.0, t - self.ramp_start)
+        speed = self.speed if t >= self.ramp_start else 0.0
         return TrunkTarget(
-            position=np.array([self.x0 + self.speed * t, self.y0 - self.sway * s, self.height]),
-            velocity=np.array([self.speed, -self.sway * w * c, 0.0]),
+            position=np.array([self.x0 + self.speed * ramp, self.y0 - self.sway * s, self.height]),
+            velocity=np.array([speed, -self.sway * w * c, 0.0]),
             acceleration=np.array([0.0, self.sway * w * w * s, 0.0]),
             rotation=np.eye(3),
             angular_velocity=_ZERO3,

@@ -22,11 +22,18 @@ OK, FELL, DIVERGED, FAILED = "ok", "fell", "diverged", "failed"
 
 
 class Plant(Protocol):
-    """What the runner needs of a simulator (``sim.Simulator`` is one)."""
+    """What the runner needs of a simulator (``sim.Simulator`` is one).
+
+    After each step, ``corner_force`` (8, 3) [N] (world, on the robot) and
+    ``corner_contact`` (8,) describe the new state; ``dt`` is the step [s].
+    """
 
     t: float
     q: np.ndarray
     v: np.ndarray
+    corner_force: np.ndarray
+    corner_contact: np.ndarray
+    dt: float
 
     def step(self, tau: np.ndarray) -> Any:
         """Advance one step with joint torques ``tau`` (Pinocchio's joint order)."""
@@ -135,9 +142,7 @@ def run(
     log = RunLog(list(controller.model.model.names)[2:])
     log.meta.update(meta or {})
     log.meta["run"] = asdict(params)
-    steps = int(round(params.duration / plant_step(plant)))
-    corner_force = np.zeros((8, 3))
-    corner_contact = np.zeros(8, dtype=bool)
+    steps = int(round(params.duration / plant.dt))
     out: ControlOutput | None = None
     outcome, message = OK, f"ran {params.duration} s"
     start = time.perf_counter()
@@ -145,13 +150,11 @@ def run(
         for k in range(steps):
             t, q, v = plant.t, plant.q, plant.v
             if k % params.control_every == 0:
-                out = controller.compute(t, q, v, sensor(corner_force))
+                out = controller.compute(t, q, v, sensor(plant.corner_force))
             assert out is not None
             if k % params.log_every == 0:
-                _log_sample(log, t, q, v, out, corner_force, corner_contact, controller)
-            report = plant.step(out.tau)
-            corner_force = np.asarray(report.corner_force)
-            corner_contact = np.asarray(report.corner_contact)
+                _log_sample(log, plant, out, controller)
+            plant.step(out.tau)
             check_fall(plant.t, plant.q, params)
             if progress is not None and k % 200 == 0:
                 progress(plant.t, out)
@@ -165,33 +168,18 @@ def run(
     return RunResult(log, outcome, message, wall)
 
 
-def plant_step(plant: Plant) -> float:
-    """The plant's time step [s]."""
-    h = getattr(plant, "dt", None) or getattr(plant, "h", None)
-    if h is None:
-        raise AttributeError("plant has no time step attribute 'dt' or 'h'")
-    return float(h)
-
-
 def _log_sample(
-    log: RunLog,
-    t: float,
-    q: np.ndarray,
-    v: np.ndarray,
-    out: ControlOutput,
-    corner_force: np.ndarray,
-    corner_contact: np.ndarray,
-    controller: WalkingController,
+    log: RunLog, plant: Plant, out: ControlOutput, controller: WalkingController
 ) -> None:
     log.append(
-        t=t,
-        q=q,
-        v=v,
+        t=plant.t,
+        q=plant.q,
+        v=plant.v,
         tau=out.tau,
         trunk_ref=out.target.position,
         trunk_ref_vel=out.target.velocity,
-        corner_force=corner_force,
-        corner_contact=corner_contact,
+        corner_force=plant.corner_force,
+        corner_contact=plant.corner_contact,
         phase=int(out.phase),
         qp_status=out.qp_status,
         qp_solve_time=out.qp_solve_time,

@@ -100,6 +100,20 @@ class HybridSwing:
     height_profile: float = 0.0  # stiff baseline only: swing apex [m] (0: z = 0 reference)
     swing_duration: float = 0.9  # stiff baseline only: duration of the apex bump [s]
     real_gravity_only: bool = False  # stiff baseline: compensate the real g, no virtual g
+    #: Change: bound the swing height. The virtual g_z is capped by
+    #: g + k (h_max - z) - c z', a one-sided virtual spring on the sole height: it never
+    #: lifts more than (7.10) does, it only stops the rise near h_max. None: thesis.
+    max_height: float | None = None  # [m]
+    #: Change: the PD of (6.9) in task space, tau = K_fc (S (Kx e + Dx e_dot)), instead of
+    #: joint space. Joint gains on e_theta = K_fc^-T S e give the foot a non-diagonal
+    #: Cartesian stiffness K_fc^-1 Kp K_fc^-T: a horizontal error then also pushes along
+    #: z, which s_3 = 0 was meant to leave free. In task space z is force-free by
+    #: construction (and no inverse is needed). Gains: Kp, Kd over a 0.5 m lever.
+    task_space: bool = False
+    Kx: tuple[float, ...] = (400.0, 400.0, 400.0, 100.0, 100.0, 100.0)  # [N/m], [N m/rad]
+    Dx: tuple[float, ...] = (80.0, 80.0, 80.0, 4.0, 4.0, 4.0)  # [N s/m], [N m s/rad]
+    height_stiffness: float = 100.0  # k [1/s^2]
+    height_damping: float = 20.0  # c [1/s]
 
     def foot_reference(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level."""
@@ -119,10 +133,11 @@ class HybridSwing:
                 p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
         return p, p_dot
 
-    def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
-        """(e_theta, e_theta_dot) of (6.3)-(6.8)."""
+    def foot_errors(
+        self, model: RobotModel, state: SwingState
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Selected foot errors S e, S e_dot of (6.3), (6.7) (world) and the leg's 6x6 Jacobian."""
         k = SIDE_INDEX[state.side]
-        legs = model.leg_v_indices(state.side)
         p_ref, p_ref_dot = self.foot_reference(model, state)
         J = model.J_soles[6 * k : 6 * k + 6]  # world-aligned, (6, nv)
         twist = J @ model.v  # sole's linear and angular velocity, world
@@ -130,7 +145,11 @@ class HybridSwing:
         error = np.concatenate([p_ref - model.sole_in_world[k], orientation_error(R, np.eye(3))])
         error_rate = np.concatenate([p_ref_dot - twist[0:3], -twist[3:6]])
         S = np.asarray(self.selection)
-        J_leg = J[:, legs]  # K_fc^T of (6.8): the swing leg's block
+        return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
+
+    def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
+        """(e_theta, e_theta_dot) of (6.8): the selected foot errors through K_fc^-T."""
+        e_S, e_S_dot, J_leg = self.foot_errors(model, state)  # J_leg = K_fc^T's leg block
         if self.damping > 0.0:
             inverse = J_leg.T @ np.linalg.inv(J_leg @ J_leg.T + self.damping**2 * np.eye(6))
         else:
@@ -140,21 +159,31 @@ class HybridSwing:
                     "(straight knee?): use HybridSwing(damping=...)"
                 )
             inverse = np.linalg.inv(J_leg)
-        return inverse @ (S * error), inverse @ (S * error_rate)
+        return inverse @ e_S, inverse @ e_S_dot
 
-    def gravity(self, state: SwingState) -> np.ndarray:
+    def gravity(self, model: RobotModel, state: SwingState) -> np.ndarray:
         """Virtual (0, 0, g_z) of (7.10), thesis sign; the real g for the stiff baseline."""
+        g_real = model.robot.gravity
         if self.real_gravity_only:
-            return np.array([0.0, 0.0, MARI2.gravity])
-        return np.array(
-            [0.0, 0.0, decaying_gravity(state.t, state.swing_start, self.gz_high, self.gz_hold)]
-        )
+            return np.array([0.0, 0.0, g_real])
+        gz = decaying_gravity(state.t, state.swing_start, self.gz_high, self.gz_hold)
+        if self.max_height is not None:
+            k = SIDE_INDEX[state.side]
+            z = model.sole_in_world[k, 2]
+            z_dot = model.J_soles[6 * k + 2] @ model.v
+            rise = self.height_stiffness * (self.max_height - z) - self.height_damping * z_dot
+            gz = min(gz, g_real + rise)
+        return np.array([0.0, 0.0, gz])
 
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """tau_swing = Kp e_theta + Kd e_theta_dot + b-hat_3(g_z) (6.9)-(6.11)."""
-        e, e_dot = self.joint_errors(model, state)
-        g = self.gravity(state)
-        tau = np.asarray(self.Kp) * e + np.asarray(self.Kd) * e_dot
+        g = self.gravity(model, state)
+        if self.task_space:
+            e_S, e_S_dot, J_leg = self.foot_errors(model, state)
+            tau = J_leg.T @ (np.asarray(self.Kx) * e_S + np.asarray(self.Dx) * e_S_dot)
+        else:
+            e, e_dot = self.joint_errors(model, state)
+            tau = np.asarray(self.Kp) * e + np.asarray(self.Kd) * e_dot
         return tau + virtual_gravity_torques(model, state.side, g), g
 
 

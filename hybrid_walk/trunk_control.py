@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hybrid_walk.model import cross3
 from hybrid_walk.references import TrunkTarget
 
 
@@ -38,7 +39,9 @@ class TrunkGains:
 
 def orientation_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
     """Small-angle orientation error 0.5 (n x n_ref + s x s_ref + a x a_ref) (4.5), world."""
-    return 0.5 * np.cross(R.T, R_ref.T).sum(axis=0)
+    # sum_i R e_i x R_ref e_i = vee(R_ref R^T - R R_ref^T)
+    P = R_ref @ R.T
+    return 0.5 * np.array([P[2, 1] - P[1, 2], P[0, 2] - P[2, 0], P[1, 0] - P[0, 1]])
 
 
 def reference_acceleration(
@@ -85,6 +88,6 @@ def desired_base_wrench(
 
     """
     nu = np.empty(6)
-    nu[0:3] = R.T @ nu_world[0:3] - np.cross(v[3:6], v[0:3])
+    nu[0:3] = R.T @ nu_world[0:3] - cross3(v[3:6], v[0:3])
     nu[3:6] = R.T @ nu_world[3:6]
     return H[0:6, 0:6] @ nu + b[0:6]

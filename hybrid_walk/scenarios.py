@@ -1,0 +1,204 @@
+"""Scenarios of chapter 7, as dataclasses: reference, swing law, controller, plant, run.
+
+Top layer (with :mod:`hybrid_walk.runner` and the command line): the only place besides
+them that knows both the controller and ``sim``. Every parameter has a dotted name
+(``reference.sway``, ``swing.damping``, ``controller.qp.solver``, ``contact.stiffness``,
+``run.duration`` ...) that :func:`with_overrides` and ``hybrid-walk run --set`` change.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.mari2 import MARI2
+from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import PhaseParams
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import StepReference, WalkReference
+from hybrid_walk.runner import RunParams, RunResult, run
+from hybrid_walk.swing import HybridSwing, VirtualGravitySwing, stiff_swing
+from sim import ContactParams, SimParams, Simulator
+
+
+@dataclass(frozen=True)
+class Initial:
+    """Initial posture: the stand-up posture of Appendix A."""
+
+    height: float = MARI2.stand_height  # trunk height [m]
+    foot_x: float = MARI2.stand_foot_x  # sole centres relative to the body origin [m]
+    clearance: float = 0.0002  # soles above the ground at t = 0 [m]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one run needs, by value."""
+
+    name: str
+    description: str
+    reference: WalkReference | StepReference
+    swing: HybridSwing | VirtualGravitySwing
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    contact: ContactParams = field(default_factory=ContactParams)
+    sim: SimParams = field(default_factory=SimParams)
+    run: RunParams = field(default_factory=RunParams)
+    initial: Initial = field(default_factory=Initial)
+
+    @property
+    def direction(self) -> float:
+        """+1 forward, -1 backward."""
+        return -1.0 if getattr(self.reference, "speed", 0.0) < 0 else 1.0
+
+    def build(self) -> tuple[WalkingController, Simulator]:
+        """A controller (own model and data) and a simulator (own model and data)."""
+        model = RobotModel()
+        controller = WalkingController(
+            self.reference, self.swing, self.controller, model, self.direction
+        )
+        q0 = stand_configuration(model, self.initial.height, self.initial.foot_x)
+        q0[2] += self.initial.clearance
+        plant = Simulator(self.sim, self.contact, q=q0)
+        return controller, plant
+
+    def execute(self, **kwargs: Any) -> RunResult:
+        """Build and run; keyword arguments go to :func:`hybrid_walk.runner.run`."""
+        controller, plant = self.build()
+        meta = {"scenario": self.name, "parameters": dataclasses.asdict(self)}
+        return run(controller, plant, self.run, meta=meta, **kwargs)
+
+
+#: The changes to the thesis that make the walk real (issue 4), each switchable by its
+#: parameter (README, "How the results compare with the thesis").
+IMPROVED_SWING = {"damping": 0.05, "max_height": 0.04}
+IMPROVED_REFERENCE = {"sway": 0.095}
+IMPROVED_PHASE = {"require_liftoff": True}
+#: Walking backward, the trunk moves towards the heel, which reaches 5 cm behind the foot
+#: centre against 15 cm ahead. The swing foot lands where the centre of mass (about 3 cm
+#: behind the trunk frame) spends its next single support (0.8 to 2.1 s after landing,
+#: 1.45 s on average) over the sole's middle (5 cm ahead of the foot centre):
+#: x_foot - x_ref = v 1.45 s - 0.03 - 0.05 = -0.167 m, so (6.1)'s -0.05 becomes -0.134 with
+#: d = -0.03 (forward, the same rule gives +0.007: the thesis's -0.02 is close). The ramp
+#: starts after the first step, which the feet, level at the start, cannot otherwise
+#: survive; and the PD of (6.9) acts in task space, since in joint space pulling the foot
+#: backward presses it into the ground and it never lifts.
+BACKWARD_SWING = {"foot_x_offset": -0.134, "task_space": True}
+BACKWARD_REFERENCE = {"ramp_start": 1.7}
+
+
+def _walk(name: str, speed: float, thesis: bool, swing: Any, description: str) -> Scenario:
+    reference = WalkReference(speed=speed)
+    controller = ControllerParams()
+    if not thesis:
+        reference = dataclasses.replace(reference, **IMPROVED_REFERENCE)
+        controller = dataclasses.replace(
+            controller, phase=dataclasses.replace(PhaseParams(), **IMPROVED_PHASE)
+        )
+        if isinstance(swing, HybridSwing):
+            swing = dataclasses.replace(swing, **IMPROVED_SWING)
+        if speed < 0 and isinstance(swing, HybridSwing):
+            swing = dataclasses.replace(swing, **BACKWARD_SWING)
+            reference = dataclasses.replace(reference, **BACKWARD_REFERENCE)
+    return Scenario(name, description, reference, swing, controller)
+
+
+SCENARIOS: dict[str, Scenario] = {
+    s.name: s
+    for s in (
+        Scenario(
+            "stand-steps",
+            "7.1: step references of the trunk pose in double support",
+            StepReference(),
+            HybridSwing(),
+            run=RunParams(duration=10.0),
+        ),
+        _walk("vg-forward", 0.06, True, VirtualGravitySwing(), "7.2: virtual gravity swing"),
+        _walk("forward", 0.06, False, HybridSwing(), "7.3: hybrid swing law, forward"),
+        _walk("backward", -0.06, False, HybridSwing(), "7.3: hybrid swing law, backward"),
+        _walk("forward-thesis", 0.06, True, HybridSwing(), "7.3 as written, forward"),
+        _walk("backward-thesis", -0.06, True, HybridSwing(), "7.3 as written, backward"),
+        _walk(
+            "forward-stiff",
+            0.06,
+            False,
+            stiff_swing(damping=0.05),
+            "baseline: position-controlled swing (S = I), real gravity compensated",
+        ),
+    )
+}
+
+
+def scenario(name: str) -> Scenario:
+    """The scenario called ``name``."""
+    if name not in SCENARIOS:
+        raise KeyError(f"no scenario '{name}'; scenarios: {', '.join(SCENARIOS)}")
+    return SCENARIOS[name]
+
+
+def parameter_keys(obj: Any, prefix: str = "") -> list[str]:
+    """Dotted names of every settable parameter of a dataclass tree."""
+    keys: list[str] = []
+    for f in dataclasses.fields(obj):
+        if f.name.startswith("_") or not f.init:
+            continue
+        value = getattr(obj, f.name)
+        key = prefix + f.name
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            keys.extend(parameter_keys(value, key + "."))
+        else:
+            keys.append(key)
+    return keys
+
+
+def with_overrides(obj: Any, overrides: dict[str, str]) -> Any:
+    """Copy of a dataclass tree with dotted-name parameters set from strings.
+
+    Raises:
+        KeyError: an unknown key, with the list of valid ones.
+        ValueError: a value that does not parse as the parameter's type.
+    """
+    for key, text in overrides.items():
+        obj = _set(obj, key.split("."), text, key, obj)
+    return obj
+
+
+def _set(obj: Any, path: list[str], text: str, key: str, root: Any) -> Any:
+    names = {f.name for f in dataclasses.fields(obj) if f.init and not f.name.startswith("_")}
+    if path[0] not in names:
+        raise KeyError(f"unknown parameter '{key}'; valid: {', '.join(parameter_keys(root))}")
+    value = getattr(obj, path[0])
+    if len(path) > 1:
+        if not dataclasses.is_dataclass(value):
+            raise KeyError(f"unknown parameter '{key}'; valid: {', '.join(parameter_keys(root))}")
+        new = _set(value, path[1:], text, key, root)
+    else:
+        if dataclasses.is_dataclass(value):
+            raise KeyError(
+                f"'{key}' is a group; set one of its parameters: "
+                f"{', '.join(parameter_keys(value, key + '.'))}"
+            )
+        hint = typing.get_type_hints(type(obj)).get(path[0], type(value))
+        new = _parse(text, value, hint, key)
+    return dataclasses.replace(obj, **{path[0]: new})
+
+
+def _parse(text: str, current: Any, hint: Any, key: str) -> Any:
+    try:
+        if isinstance(current, bool):
+            if text.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                raise ValueError(text)
+            return text.lower() in ("true", "1", "yes")
+        if isinstance(current, tuple):
+            items = [float(x) for x in text.strip("()[] ").split(",") if x.strip()]
+            if current and len(items) != len(current):
+                raise ValueError(f"{len(items)} values, expected {len(current)}")
+            return tuple(items)
+        if isinstance(current, int):
+            return int(text)
+        if isinstance(current, float) or current is None:
+            return None if text.lower() == "none" else float(text)
+        return type(current)(text)
+    except ValueError as exc:
+        raise ValueError(f"bad value '{text}' for {key} ({hint}): {exc}") from exc

@@ -1,0 +1,157 @@
+"""Controller pieces against closed forms: pose error (4.5), (4.10)-(4.11), swing errors, phases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hybrid_walk.controller import WalkingController
+from hybrid_walk.model import RobotModel, to_thesis_convention
+from hybrid_walk.phase import Phase, PhaseLogic, PhaseParams
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import StepReference, WalkReference
+from hybrid_walk.swing import HybridSwing, SwingState, decaying_gravity
+from hybrid_walk.trunk_control import (
+    TrunkGains,
+    desired_base_wrench,
+    orientation_error,
+    reference_acceleration,
+)
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel()
+
+
+def test_orientation_error_is_the_small_rotation_vector() -> None:
+    """(4.8)-(4.9): for R_ref = exp(theta) R, the error is theta to second order."""
+    rng = np.random.default_rng(20)
+    for _ in range(20):
+        R = pin.exp3(rng.normal(size=3))
+        theta = rng.normal(size=3) * 1e-3
+        error = orientation_error(R, pin.exp3(theta) @ R)
+        np.testing.assert_allclose(error, theta, atol=2e-6 * np.linalg.norm(theta) * 1e3)
+
+
+def test_walk_reference_derivatives_by_finite_differences() -> None:
+    ref = WalkReference(speed=-0.05, sway=0.09, period=3.0)
+    for t in np.linspace(0.25, 6.0, 12):  # away from the ramp start
+        eps = 1e-6
+        a, b = ref(t - eps), ref(t + eps)
+        np.testing.assert_allclose(
+            (b.position - a.position) / (2 * eps), ref(t).velocity, atol=1e-8
+        )
+        np.testing.assert_allclose(
+            (b.velocity - a.velocity) / (2 * eps), ref(t).acceleration, atol=1e-7
+        )
+    assert ref(1.0).position[0] == pytest.approx(-0.05)
+    assert WalkReference()(1.0).position[1] == pytest.approx(-0.075)  # Appendix B at t = 1 s
+
+
+def test_desired_wrench_equals_the_thesis_world_form(robot) -> None:
+    """(4.11) in Pinocchio's rows is T^-T of the thesis's world-frame (H nu + b)_base."""
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        q = stand_configuration(robot)
+        q[3:7] = pin.Quaternion(pin.exp3(rng.normal(size=3) * 0.3)).coeffs()
+        v = rng.normal(size=robot.model.nv)
+        robot.update(q, v)
+        R = robot.data.oMi[1].rotation
+        nu = rng.normal(size=6)
+        wrench = desired_base_wrench(robot.H, robot.b, nu, R, v)
+        H_w, b_w, _ = to_thesis_convention(q, v, robot.H, robot.b)
+        nu_w = np.concatenate([nu, np.zeros(robot.model.nv - 6)])
+        # The base rows of H_w nu_w + b_w, with joint accelerations neglected as (4.11) does.
+        expected = (H_w @ nu_w + b_w)[0:6]
+        np.testing.assert_allclose(np.r_[R @ wrench[0:3], R @ wrench[3:6]], expected, atol=1e-9)
+
+
+def test_reference_acceleration_is_the_pd_law_of_4_10() -> None:
+    gains = TrunkGains()
+    target = WalkReference()(0.7)
+    p = target.position + np.array([0.01, -0.02, 0.005])
+    v = target.velocity + np.array([0.1, 0.0, -0.05])
+    w = np.array([0.0, 0.2, 0.0])
+    nu = reference_acceleration(gains, target, p, np.eye(3), v, w)
+    expected_lin = (
+        target.acceleration
+        + np.array(gains.K0[:3]) * (target.position - p)
+        + np.array(gains.K1[:3]) * (target.velocity - v)
+    )
+    np.testing.assert_allclose(nu[:3], expected_lin, atol=1e-12)
+    np.testing.assert_allclose(nu[3:], -np.array(gains.K1[3:]) * w, atol=1e-12)
+    with pytest.raises(ValueError, match="K0"):
+        TrunkGains(K0=(1.0, 2.0))
+
+
+def test_swing_joint_errors_invert_the_foot_jacobian(robot) -> None:
+    """(6.8): with S = I, e_theta maps back through the leg Jacobian to the foot error."""
+    law = HybridSwing(selection=(1.0,) * 6, damping=0.0)
+    q = stand_configuration(robot)
+    robot.update(q, np.zeros(robot.model.nv))
+    state = SwingState("l", 0.5, 0.0, False, WalkReference()(0.5), 1.0)
+    e_theta, _ = law.joint_errors(robot, state)
+    p_ref, _ = law.foot_reference(robot, state)
+    J = robot.J_soles[6:12][:, robot.leg_v_indices("l")]
+    error = np.concatenate([p_ref - robot.sole_in_world[1], np.zeros(3)])
+    np.testing.assert_allclose(J @ e_theta, error, atol=1e-12)
+    # At a straight knee the plain inverse refuses; the damped one answers.
+    straight = robot.stance_configuration()
+    robot.update(straight, np.zeros(robot.model.nv))
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        law.joint_errors(robot, state)
+    e_damped, _ = HybridSwing(damping=0.05).joint_errors(robot, state)
+    assert np.all(np.isfinite(e_damped))
+
+
+def test_decaying_gravity_of_7_10() -> None:
+    assert decaying_gravity(1.3, 1.0, 12.0, 0.4) == 12.0
+    assert decaying_gravity(2.4, 1.0, 12.0, 0.4) == pytest.approx(12.0 * np.exp(-1.0))
+
+
+def test_phase_logic_follows_appendix_b() -> None:
+    """Right support 1 cm past the right foot's inner edge, touchdown back inside it."""
+    logic = PhaseLogic(PhaseParams())
+    corner_y = np.array([-0.047, -0.047, -0.123, -0.123, 0.123, 0.123, 0.047, 0.047])
+    loaded = np.full(8, 100.0)
+    right_only = np.r_[np.full(4, 200.0), np.zeros(4)]
+    assert logic.update(0.0, 0.0, corner_y, loaded) == Phase.DOUBLE
+    assert logic.update(0.5, -0.058, corner_y, loaded) == Phase.RIGHT
+    assert logic.rs_time == 0.5 and logic.swing_start == 0.5
+    # Latched: stays in right support while the trunk is between the edges...
+    assert logic.update(1.0, -0.05, corner_y, right_only) == Phase.RIGHT
+    # ... and past the inner edge without a touchdown.
+    assert logic.update(1.4, -0.04, corner_y, right_only) == Phase.RIGHT
+    assert not logic.first_step_done
+    assert logic.update(1.5, -0.04, corner_y, loaded) == Phase.DOUBLE
+    assert logic.touchdowns == [(1.5, "l")] and logic.first_step_done
+    assert logic.update(2.5, 0.058, corner_y, loaded) == Phase.LEFT
+    assert logic.ls_time == 2.5
+
+
+def test_phase_logic_can_require_a_liftoff() -> None:
+    corner_y = np.array([-0.047] * 2 + [-0.123] * 2 + [0.123] * 2 + [0.047] * 2)
+    loaded = np.full(8, 100.0)
+    strict = PhaseLogic(PhaseParams(require_liftoff=True))
+    thesis = PhaseLogic(PhaseParams())
+    for logic in (strict, thesis):
+        logic.update(0.5, -0.06, corner_y, loaded)
+        logic.update(1.4, -0.04, corner_y, loaded)  # trunk back, swing foot never lifted
+    assert thesis.phase == Phase.DOUBLE  # the thesis accepts the shuffle
+    assert strict.phase == Phase.RIGHT
+
+
+def test_double_support_tick_balances_the_weight(robot) -> None:
+    """At rest on the stand posture with a step reference, the planned forces carry m g."""
+    controller = WalkingController(StepReference(), model=RobotModel())
+    q = stand_configuration(controller.model)
+    out = controller.compute(0.0, q, np.zeros(18), np.full(8, 100.0))
+    assert out.phase == Phase.DOUBLE and out.qp_status == 0
+    weight = controller.model.mass * controller.model.robot.gravity
+    assert out.forces[:, 2].sum() == pytest.approx(weight, rel=1e-4)
+    # Mirror symmetry: right corners 1..4 face left corners 3, 4, 1, 2 across the midplane.
+    mirror = out.forces[4:][[2, 3, 0, 1]]
+    np.testing.assert_allclose(out.forces[:4, [0, 2]], mirror[:, [0, 2]], atol=1e-3)
+    np.testing.assert_allclose(out.forces[:4, 1], -mirror[:, 1], atol=1e-3)
