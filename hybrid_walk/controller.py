@@ -18,7 +18,12 @@ from hybrid_walk.model import RobotModel, cross3
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
-from hybrid_walk.trunk_control import TrunkGains, desired_base_wrench, reference_acceleration
+from hybrid_walk.trunk_control import (
+    TrunkGains,
+    base_acceleration,
+    desired_base_wrench,
+    reference_acceleration,
+)
 
 Reference = Callable[[float], TrunkTarget]
 
@@ -34,6 +39,11 @@ class ControllerParams:
     #: qdd_swing from the swing leg's own dynamics under its torques. The thesis (False)
     #: neglects all leg accelerations in (4.11).
     swing_reaction: bool = False
+    #: Change: consistent inverse dynamics for the stance legs, (4.23) kept whole. The
+    #: stance legs' joint accelerations follow from the trunk's nu with the feet fixed
+    #: (J_foot a = 0); the wrench of (4.11) and the torques of (4.20) then include
+    #: H a + b for all rows, not b alone. The thesis (False) neglects H31, H32, H33 terms.
+    stance_feedforward: bool = False
 
 
 @dataclass
@@ -108,7 +118,12 @@ class WalkingController:
         phase = self.phase_logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
         # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
         nu = reference_acceleration(self.params.gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6])
-        wrench = desired_base_wrench(m.H, m.b, nu, R, v)
+        if self.params.stance_feedforward:
+            generalized = m.H @ self._stance_acceleration(phase, base_acceleration(nu, R, v)) + m.b
+            wrench = generalized[0:6]
+        else:
+            generalized = m.b
+            wrench = desired_base_wrench(m.H, m.b, nu, R, v)
         swing_tau = np.zeros(6)
         swing_g = np.zeros(3)
         if phase != Phase.DOUBLE:
@@ -128,7 +143,7 @@ class WalkingController:
         cols = self._cols[phase]
         J_support = m.J_corners[cols]  # (3M, nv), K = J^T
         solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
-        b3 = m.b[6:] + m.H[6:, 0:3] @ cross3(v[0:3], v[3:6])  # b_3 at zero world acceleration
+        b3 = generalized[6:] + m.H[6:, 0:3] @ cross3(v[0:3], v[3:6])  # zero world acceleration
         tau = b3 - J_support[:, 6:].T @ solution.forces
         if phase != Phase.DOUBLE:
             tau[self._joint[SWING_SIDE[phase]]] = swing_tau
@@ -146,6 +161,19 @@ class WalkingController:
             swing_gravity=swing_g,
             target=target,
         )
+
+    def _stance_acceleration(self, phase: Phase, base: np.ndarray) -> np.ndarray:
+        """Generalized acceleration: the base's, stance legs' from J_foot a = 0, swing 0."""
+        m = self.model
+        a = np.zeros(m.model.nv)
+        a[0:6] = base
+        sides = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+        for side in sides:
+            k = 0 if side == "r" else 1
+            J = m.J_soles[6 * k : 6 * k + 6]
+            legs = self._legs[side]
+            a[legs] = -np.linalg.solve(J[:, legs], J[:, 0:6] @ base)
+        return a
 
     def _swing_reaction(self, side: str, swing_tau: np.ndarray) -> np.ndarray:
         """H[:6, swing] qdd_swing, qdd_swing = H_ss^-1 (tau_swing - b_s): the leg's own motion."""

@@ -38,6 +38,9 @@ class ForceQPParams:
     regularization: float = 1e-6
     solver: str = "clarabel"  # any name in qpsolvers.available_solvers
     tolerance: float = 1e-7  # constraint violation accepted, relative to max(1 N, max |f|)
+    #: Change: each corner's planned normal force at least this [N] (0: (4.15) as written),
+    #: so that the plan keeps the whole sole loaded rather than tipping it on an edge.
+    min_normal_force: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.mu > 0.0:
@@ -67,8 +70,10 @@ class ForceSolution:
     status: int = SOLVED
 
 
-def friction_pyramid(n_corners: int, mu: float, scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """G f <= h for (4.15) f_z >= 0 and (4.17) |f_x|, |f_y| <= scale mu f_z, per corner."""
+def friction_pyramid(
+    n_corners: int, mu: float, scale: float, min_normal: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """G f <= h for (4.15) f_z >= min_normal and (4.17) |f_x|, |f_y| <= scale mu f_z."""
     m = scale * mu
     block = np.array(
         [
@@ -80,7 +85,9 @@ def friction_pyramid(n_corners: int, mu: float, scale: float) -> tuple[np.ndarra
         ]
     )
     G = np.kron(np.eye(n_corners), block)
-    return G, np.zeros(G.shape[0])
+    h = np.zeros(G.shape[0])
+    h[0::5] = -min_normal
+    return G, h
 
 
 def _cost(K_base: np.ndarray, wrench: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -110,7 +117,9 @@ def build_force_qp(
     if not (np.all(np.isfinite(K_base)) and np.all(np.isfinite(wrench))):
         raise ValueError("K' or the wrench is not finite")
     P, q = _cost(K_base, wrench, params.regularization)
-    G, h = friction_pyramid(K_base.shape[1] // 3, params.mu, params.pyramid_scale)
+    G, h = friction_pyramid(
+        K_base.shape[1] // 3, params.mu, params.pyramid_scale, params.min_normal_force
+    )
     return qpsolvers.Problem(P, q, G, h)
 
 
@@ -176,6 +185,7 @@ class _ClarabelQP:
         rows = self.A.indices
         cols = np.repeat(np.arange(self.A.shape[1]), np.diff(self.A.indptr))
         self._K_entries = np.flatnonzero((rows < 6) & (cols < n))  # K' in column order
+        self._h = problem.h.copy()
         self._b = np.r_[np.zeros(6), problem.h]
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -196,6 +206,7 @@ class _ClarabelQP:
         scale = max(1.0, float(np.abs(wrench).max()))
         self.A.data[self._K_entries] = K_base.ravel(order="F")
         self._b[0:6] = wrench / scale
+        self._b[6:] = self._h / scale
         self.solver.update(A=self.A, b=self._b)
         solution = self.solver.solve()
         if solution.status not in self._ok:

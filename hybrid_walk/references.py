@@ -74,21 +74,22 @@ class StepReference:
     """
 
     origin: tuple[float, float, float] = (0.0, 0.0, MARI2.stand_height)
-    times: tuple[float, ...] = (0.5, 2.0, 3.5, 5.0, 6.5, 8.0)  # [s]
+    # One coordinate at a time, out and back, 1.5 s apart: x, y, z by 2 cm, then pitch,
+    # roll and yaw by 0.01 rad (larger angle steps lift a heel for a few milliseconds).
+    times: tuple[float, ...] = tuple(0.5 + 1.5 * k for k in range(12))  # [s]
     offsets: tuple[tuple[float, float, float], ...] = (
         (0.02, 0.0, 0.0),
-        (0.02, 0.03, 0.0),
-        (0.0, 0.03, -0.02),
+        (0.0, 0.0, 0.0),
+        (0.0, 0.02, 0.0),
+        (0.0, 0.0, 0.0),
         (0.0, 0.0, -0.02),
+    ) + ((0.0, 0.0, 0.0),) * 7
+    rpy: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),) * 6 + (
+        (0.0, 0.01, 0.0),
         (0.0, 0.0, 0.0),
+        (0.01, 0.0, 0.0),
         (0.0, 0.0, 0.0),
-    )
-    rpy: tuple[tuple[float, float, float], ...] = (
-        (0.0, 0.0, 0.0),
-        (0.0, 0.0, 0.0),
-        (0.0, 0.0, 0.0),
-        (0.0, 0.05, 0.0),
-        (0.05, 0.0, 0.05),
+        (0.0, 0.0, 0.01),
         (0.0, 0.0, 0.0),
     )
     _rotations: list[np.ndarray] = field(default_factory=list, repr=False, compare=False)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.force_distribution import ForceQPParams
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import PhaseParams
@@ -112,7 +113,8 @@ SCENARIOS: dict[str, Scenario] = {
             "7.1: step references of the trunk pose in double support",
             StepReference(),
             HybridSwing(),
-            run=RunParams(duration=10.0),
+            ControllerParams(stance_feedforward=True, qp=ForceQPParams(min_normal_force=10.0)),
+            run=RunParams(duration=18.5),
         ),
         _walk("vg-forward", 0.06, True, VirtualGravitySwing(), "7.2: virtual gravity swing"),
         _walk("forward", 0.06, False, HybridSwing(), "7.3: hybrid swing law, forward"),

@@ -66,15 +66,26 @@ def reference_acceleration(
     return gains._K0 @ error + gains._K1 @ error_rate + feedforward
 
 
+def base_acceleration(nu_world: np.ndarray, R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Pinocchio's base acceleration for the world-frame nu of (4.10).
+
+    nu_pin = T nu + Tdot v_w = (R^T nu_lin - w_b x v_b, R^T nu_ang), base frame.
+    """
+    nu = np.empty(6)
+    nu[0:3] = R.T @ nu_world[0:3] - cross3(v[3:6], v[0:3])
+    nu[3:6] = R.T @ nu_world[3:6]
+    return nu
+
+
 def desired_base_wrench(
     H: np.ndarray, b: np.ndarray, nu_world: np.ndarray, R: np.ndarray, v: np.ndarray
 ) -> np.ndarray:
     """Desired ground wrench on the trunk (4.11), in Pinocchio's base-frame convention.
 
     The thesis writes (H11 H12; H21 H22) nu + (b1; b2) with world-frame velocities. With
-    Pinocchio's v = T v_w this is T^-T of H[:6, :6] nu_pin + b[:6], with
-    nu_pin = T nu + Tdot v_w = (R^T nu_lin - w_b x v_b, R^T nu_ang): the same equation,
-    its rows rotated to the base frame, so (4.19)'s least squares is unchanged.
+    Pinocchio's v = T v_w this is T^-T of H[:6, :6] nu_pin + b[:6] (see
+    :func:`base_acceleration`): the same equation, its rows rotated to the base frame,
+    so (4.19)'s least squares is unchanged.
 
     Args:
         H: Pinocchio mass matrix at q.
@@ -85,9 +96,5 @@ def desired_base_wrench(
 
     Returns:
         The 6-vector u_E,ref of (4.11), base-frame rows (force [N], moment [N m]).
-
     """
-    nu = np.empty(6)
-    nu[0:3] = R.T @ nu_world[0:3] - cross3(v[3:6], v[0:3])
-    nu[3:6] = R.T @ nu_world[3:6]
-    return H[0:6, 0:6] @ nu + b[0:6]
+    return H[0:6, 0:6] @ base_acceleration(nu_world, R, v) + b[0:6]

@@ -1,0 +1,40 @@
+"""The plant: floating-base Mari-2 on penalty foot-corner contacts (issue 3).
+
+Semi-implicit Euler at 0.5 ms over Pinocchio's forward dynamics, eight penalty corners
+with stick/slip anchors on a terrain, a stability advisor for the contact springs, and
+loud failures. See :mod:`sim.simulator`.
+"""
+
+from sim.advisor import ContactAdvice, ContactStabilityWarning, advise
+from sim.contact import ContactParams, CornerContacts
+from sim.simulator import (
+    N_CORNERS,
+    EnergyTerms,
+    Push,
+    SimParams,
+    SimulationDiverged,
+    Simulator,
+    StateHistory,
+    StepReport,
+)
+from sim.terrain import Flat, Slope, Step, Terrain
+
+__all__ = [
+    "N_CORNERS",
+    "ContactAdvice",
+    "ContactParams",
+    "ContactStabilityWarning",
+    "CornerContacts",
+    "EnergyTerms",
+    "Flat",
+    "Push",
+    "SimParams",
+    "SimulationDiverged",
+    "Simulator",
+    "Slope",
+    "StateHistory",
+    "Step",
+    "StepReport",
+    "Terrain",
+    "advise",
+]

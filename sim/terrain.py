@@ -1,0 +1,158 @@
+"""Terrains: ground height and unit normal at horizontal positions (x, y).
+
+Every terrain answers :meth:`Terrain.height` and :meth:`Terrain.normal` (vectorized over
+arrays of x and y) and :meth:`Terrain.penetration`, the depth of points below the ground
+and the normal there, which is what the contact law uses. Planar terrains (:class:`Flat`,
+:class:`Slope`) also publish their plane (``n . p = offset``) so that the simulator can
+take a fast path (one matrix product for the eight corners).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+class Terrain:
+    """Ground as a height field z = height(x, y) with normal(x, y) (unit, pointing up)."""
+
+    #: ``(n, offset)`` of a planar terrain: the ground is ``{p : n . p = offset}``; else None.
+    plane: tuple[np.ndarray, float] | None = None
+    #: The normal, where it is the same everywhere (planes, levels of a step); else None.
+    constant_normal: np.ndarray | None = None
+
+    def frame(self) -> np.ndarray | None:
+        """Rotation (rows t1, t2, n) from world to the terrain frame, if the normal is constant.
+
+        t1 is the steepest ascent in the plane (world x on level ground), t2 = n x t1.
+        """
+        n = self.constant_normal
+        if n is None:
+            return None
+        n = np.asarray(n, dtype=float) / np.linalg.norm(n)
+        t1 = np.array([1.0, 0.0, 0.0]) - n[0] * n  # x projected on the plane
+        if np.linalg.norm(t1) < 1e-9:
+            t1 = np.array([0.0, 1.0, 0.0]) - n[1] * n
+        if abs(n[2]) < 1.0 - 1e-15:  # steepest ascent: -(n_x, n_y, 0) projected
+            up = np.array([-n[0], -n[1], 0.0])
+            t1 = up - (up @ n) * n
+        t1 /= np.linalg.norm(t1)
+        return np.array([t1, np.cross(n, t1), n])
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Ground height [m] at (x, y) [m], broadcast over x and y."""
+        raise NotImplementedError
+
+    def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Unit ground normal at (x, y), shape ``broadcast(x, y).shape + (3,)``."""
+        raise NotImplementedError
+
+    def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Depth [m] of ``points`` (..., 3) below the ground (> 0 inside) and the normal there.
+
+        For a height field the depth is measured along the normal, ``(height - z) n_z``:
+        exact for a plane, first order in the slope change otherwise.
+        """
+        x, y, z = points[..., 0], points[..., 1], points[..., 2]
+        n = self.normal(x, y)
+        return (self.height(x, y) - z) * n[..., 2], n
+
+
+@dataclass(frozen=True)
+class Flat(Terrain):
+    """Horizontal ground at height ``z0``."""
+
+    z0: float = 0.0  # [m]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "plane", (_UP.copy(), float(self.z0)))
+        object.__setattr__(self, "constant_normal", _UP.copy())
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Ground height [m]: z0 everywhere."""
+        return np.full(np.broadcast(np.asarray(x), np.asarray(y)).shape, self.z0)
+
+    def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Unit normal: +z everywhere."""
+        shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
+        return np.broadcast_to(_UP, shape + (3,)).copy()
+
+
+@dataclass(frozen=True)
+class Slope(Terrain):
+    """Plane through (0, 0, z0) rising at ``angle`` along the horizontal ``heading``.
+
+    Heading 0 rises along +x: z = z0 + tan(angle) (x cos(heading) + y sin(heading)).
+    """
+
+    angle: float = 0.0  # inclination [rad], |angle| < pi/2
+    heading: float = 0.0  # horizontal direction of steepest ascent, from +x [rad]
+    z0: float = 0.0  # height at the origin [m]
+
+    def __post_init__(self) -> None:
+        if not abs(self.angle) < math.pi / 2:
+            raise ValueError(f"slope angle must be in (-pi/2, pi/2), got {self.angle}")
+        sa, ca = math.sin(self.angle), math.cos(self.angle)
+        n = np.array([-sa * math.cos(self.heading), -sa * math.sin(self.heading), ca])
+        object.__setattr__(self, "plane", (n, float(self.z0 * ca)))
+        object.__setattr__(self, "constant_normal", n.copy())
+
+    @property
+    def uphill(self) -> np.ndarray:
+        """Unit vector along the steepest ascent, in the plane."""
+        sa, ca = math.sin(self.angle), math.cos(self.angle)
+        return np.array([ca * math.cos(self.heading), ca * math.sin(self.heading), sa])
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Ground height [m] of the plane."""
+        t = math.tan(self.angle)
+        return self.z0 + t * (
+            np.asarray(x) * math.cos(self.heading) + np.asarray(y) * math.sin(self.heading)
+        )
+
+    def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Unit normal of the plane, the same everywhere."""
+        shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
+        assert self.plane is not None
+        return np.broadcast_to(self.plane[0], shape + (3,)).copy()
+
+
+@dataclass(frozen=True)
+class Step(Terrain):
+    """Flat ground at ``z0`` with a level ``rise`` higher beyond an edge.
+
+    The edge is the vertical plane through (edge, 0) facing ``heading`` (0: the step up
+    lies at x >= edge). Its riser is not a contact surface: a corner that reaches past
+    the edge below the top is ``z0 + rise - z`` deep, which trips the simulator's
+    penetration bound if it exceeds it (the foot ran into the step).
+    """
+
+    rise: float = 0.05  # step height [m] (negative: a step down)
+    edge: float = 0.5  # distance of the edge from the origin along the heading [m]
+    heading: float = 0.0  # direction in which the ground steps [rad]
+    z0: float = 0.0  # ground height before the edge [m]
+    _dir: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_dir", np.array([math.cos(self.heading), math.sin(self.heading)]))
+        object.__setattr__(self, "constant_normal", _UP.copy())
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Ground height [m]: z0 before the edge, z0 + rise beyond it."""
+        s = np.asarray(x) * self._dir[0] + np.asarray(y) * self._dir[1]
+        return np.where(s >= self.edge, self.z0 + self.rise, self.z0)
+
+    def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Unit normal: +z on both levels."""
+        shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
+        return np.broadcast_to(_UP, shape + (3,)).copy()
+
+    def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Depth [m] below the level under each point, and +z."""
+        x, y = points[..., 0], points[..., 1]
+        return self.height(x, y) - points[..., 2], _UP

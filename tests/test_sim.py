@@ -1,0 +1,429 @@
+"""The plant (issue 3): each test against an independent reference (closed forms,
+conservation laws, Pinocchio's centroidal momentum, linear algebra), not against itself."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hybrid_walk.mari2 import MARI2, corner_frames
+from sim import (
+    ContactAdvice,
+    ContactParams,
+    ContactStabilityWarning,
+    Flat,
+    Push,
+    SimParams,
+    SimulationDiverged,
+    Simulator,
+    Slope,
+    Step,
+    Terrain,
+)
+
+G = MARI2.gravity
+H = 5e-4
+# Joint PD holding a posture. Its damping is bounded by the lightest joint-space mode, the
+# ankle roll (about 0.013 kg m^2): explicit damping is stable iff 4 I > h^2 kp + 2 h d
+# (sim.advisor), so kd + friction = 35 N m s/rad < 52; kp = 5000 N m/rad.
+KP, KD = 5000.0, 30.0
+
+
+@pytest.fixture(scope="module")
+def sim() -> Simulator:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ContactStabilityWarning)  # defaults must be stable
+        return Simulator()
+
+
+def pd(s: Simulator, q_ref: np.ndarray) -> np.ndarray:
+    return KP * (q_ref[7:] - s.q[7:]) - KD * s.v[6:]
+
+
+def momentum(s: Simulator, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    data = s.model.createData()
+    hg = pin.computeCentroidalMomentum(s.model, data, q, v)
+    return hg.linear.copy(), hg.angular.copy()
+
+
+def com(s: Simulator, q: np.ndarray) -> np.ndarray:
+    return pin.centerOfMass(s.model, s.model.createData(), q).copy()
+
+
+# -- flight -------------------------------------------------------------------------------
+def test_free_fall_is_g_t2_over_2(sim: Simulator) -> None:
+    q0 = sim.standing_configuration(clearance=2.0)
+    sim.reset(q0)
+    n = 400
+    for _ in range(n):
+        sim.step(np.zeros(12))
+    t = sim.t
+    assert not sim.corner_contact.any()
+    # Semi-implicit Euler under constant g: z_n = z_0 - g h^2 n (n + 1) / 2 exactly, which
+    # is the continuous g t^2 / 2 plus g h t / 2 (first order in h).
+    drop = q0[2] - sim.q[2]
+    assert drop == pytest.approx(G * H * H * n * (n + 1) / 2, rel=1e-12)
+    assert abs(drop - G * t * t / 2) <= G * H * t / 2 * (1 + 1e-9)
+    assert np.allclose(sim.q[3:], q0[3:], atol=1e-12)  # nothing turns
+
+
+@pytest.mark.parametrize("h", [H])
+def test_flight_momentum(sim: Simulator, h: float) -> None:
+    """Linear momentum changes by m g t only; angular momentum about the CoM is constant.
+
+    Both to O(h): the errors at h and h/2 shrink by half (first order), and are small.
+    """
+    rng = np.random.default_rng(7)
+    v0 = np.zeros(18)
+    v0[6:] = rng.uniform(-2.0, 2.0, 12)  # random joint velocities [rad/s]
+    q0 = sim.standing_configuration(clearance=3.0)
+    errs = []
+    for dt in (h, h / 2):
+        s = Simulator(SimParams(dt=dt))  # joint friction on: internal, conserves momentum
+        s.reset(q0, v0)
+        p0, l0 = momentum(s, q0, v0)
+        n = int(round(0.1 / dt))
+        e_p = e_l = 0.0
+        for _ in range(n):
+            s.step(np.zeros(12))
+            p, ang = momentum(s, s.q, s.v)
+            e_p = max(e_p, np.linalg.norm(p - p0 - s.mass * np.array([0, 0, -G]) * s.t))
+            e_l = max(e_l, np.linalg.norm(ang - l0))
+        errs.append((e_p, e_l))
+        assert not s.corner_contact.any()
+    (p1, l1), (p2, l2) = errs
+    scale_p = s.mass * G * 0.1  # momentum gravity adds over the run [N s]
+    assert p1 < 1e-3 * scale_p and l1 < 1e-2 * np.linalg.norm(l0)
+    assert 0.4 < p2 / p1 < 0.6 and 0.4 < l2 / l1 < 0.6  # first order in h
+
+
+def test_push_adds_its_impulse(sim: Simulator) -> None:
+    q0 = sim.standing_configuration(clearance=2.0)
+    sim.reset(q0)
+    sim.add_push(Push(force=(30.0, -20.0, 10.0), point=(0.1, 0.0, 0.3), start=0.01, duration=0.02))
+    p0, _ = momentum(sim, sim.q, sim.v)
+    for _ in range(100):
+        sim.step(np.zeros(12))
+    p, _ = momentum(sim, sim.q, sim.v)
+    sim.clear_pushes()
+    impulse = np.array([30.0, -20.0, 10.0]) * 0.02 + sim.mass * np.array([0, 0, -G]) * sim.t
+    # To O(h), as the flight momentum (the body turns during the push): 1e-3 N s of 0.72.
+    assert np.allclose(p - p0, impulse, rtol=0, atol=1e-3)
+
+
+# -- standing -----------------------------------------------------------------------------
+def test_standing_rest(sim: Simulator) -> None:
+    """Dropped from 2 cm, joints held by a PD: rests on m g, CoPs in the soles, no drift."""
+    q_ref = sim.stand_up_configuration(clearance=0.02)
+    sim.reset(q_ref)
+    for _ in range(int(3.0 / H)):
+        sim.step(pd(sim, q_ref))
+    corners0 = sim.corner_position
+    for _ in range(int(0.5 / H)):
+        sim.step(pd(sim, q_ref))
+    f = sim.corner_force
+    assert sim.corner_contact.all()
+    assert f[:, 2].sum() == pytest.approx(MARI2.total_mass * G, rel=1e-3)
+    # Sole rectangle of each foot from Appendix A's corners (foot frame: y across, z along).
+    half_w = max(c[1] for c in MARI2.corners)
+    zs = [c[2] for c in MARI2.corners]
+    pos = sim.corner_position
+    for k in range(2):
+        idx = slice(4 * k, 4 * k + 4)
+        cop = (f[idx, 2] @ pos[idx]) / f[idx, 2].sum()
+        centre = pos[idx].mean(axis=0)
+        assert abs(cop[1] - centre[1]) <= half_w  # level feet: foot y is world y
+        assert abs(cop[0] - centre[0]) <= (max(zs) - min(zs)) / 2
+    drift = np.linalg.norm((sim.corner_position - corners0)[:, :2], axis=1)
+    assert drift.max() < 1e-5  # 10 um in 0.5 s: the corners hold
+
+
+# -- friction -----------------------------------------------------------------------------
+def slope_run(angle: float, duration: float) -> tuple[Simulator, list[float], list[float]]:
+    s = Simulator(terrain=Slope(angle))
+    q_ref = s.stand_up_configuration(clearance=0.0, sole_pitch=-angle)
+    s.reset(q_ref)
+    up = s.terrain.uphill
+    c0 = com(s, s.q)
+    ts, along = [], []
+    for _ in range(int(duration / H)):
+        s.step(pd(s, q_ref))
+        ts.append(s.t)
+        along.append(float((com(s, s.q) - c0) @ up))
+    return s, ts, along
+
+
+def test_slope_below_friction_angle_holds() -> None:
+    angle = 0.8 * math.atan(0.7)  # 28 deg
+    s, _, along = slope_run(angle, 2.5)
+    window = np.array(along[int(0.5 / H) :])  # 2 s after landing
+    assert np.ptp(window) < 1e-3
+    # No corner slides either: the anchors stay within the elastic deflection of the
+    # tangential spring, m g sin / (8 k_t) per corner.
+    load = s.mass * G * math.sin(angle) / 8
+    assert np.max(np.abs(np.array(along))) < 1e-3 + 4 * load / s.contact_params.tangent_stiffness
+
+
+def test_slope_above_friction_angle_slides() -> None:
+    angle = 0.7  # 40 deg > atan(0.7) = 35 deg
+    s, ts, along = slope_run(angle, 0.8)
+    # A block sliding down an incline: a = g (sin - mu cos). Fit the CoM's distance along
+    # the slope over 0.3 .. 0.8 s (after the landing's rocking has died out).
+    t, x = np.array(ts), np.array(along)
+    window = (t >= 0.3) & (t <= 0.8)
+    accel = -2.0 * np.polyfit(t[window], x[window], 2)[0]
+    assert x[-1] < -0.2  # slid by more than 20 cm
+    assert accel == pytest.approx(G * (math.sin(angle) - 0.7 * math.cos(angle)), rel=0.02)
+
+
+# -- energy -------------------------------------------------------------------------------
+def test_energy_never_rises_through_impacts() -> None:
+    """tau = 0, joint friction off: kinetic + gravity + spring energy is non-increasing.
+
+    Semi-implicit Euler conserves a shadow energy that differs from E by O(h): for a spring
+    f = -k x, E - E~ = (h/2) f . v. The tolerance is therefore (h/2) sum_c |f_c . v_c|,
+    the largest over the run (a bound, computed from the run's forces and velocities).
+    """
+    s = Simulator(SimParams(joint_friction=0.0))
+    q0 = s.standing_configuration(clearance=0.02)  # straight legs: lands, then tips slowly
+    rng = np.random.default_rng(3)
+    v0 = np.zeros(18)
+    v0[6:] = rng.uniform(-0.2, 0.2, 12)
+    s.reset(q0, v0)
+    energies, power = [], []
+    impacts = 0
+    was = s.corner_contact.copy()
+    for _ in range(int(0.4 / H)):
+        s.step(np.zeros(12))
+        energies.append(s.energy().total)
+        v_world = s._contacts.state[1]  # corner velocities, terrain (= world) frame
+        f = s._contacts.force
+        power.append(float(np.sum(np.abs(np.sum(f * v_world, axis=0)))))
+        impacts += int(np.sum(s.corner_contact & ~was))
+        was = s.corner_contact.copy()
+    e = np.array(energies)
+    rise = e - np.minimum.accumulate(e)
+    tol = H / 2 * max(power) * 2  # both ends of the interval
+    assert impacts >= 8 and s.corner_contact.any()  # it landed and rests on corners
+    assert e[-1] < e[0]  # the dampers took energy
+    assert rise.max() <= tol, (rise.max(), tol)
+
+
+# -- determinism --------------------------------------------------------------------------
+def test_bit_identical_runs() -> None:
+    def run() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = Simulator()
+        q_ref = s.stand_up_configuration(clearance=0.01)
+        s.reset(q_ref)
+        rng = np.random.default_rng(11)
+        forces = []
+        for _ in range(600):
+            s.step(pd(s, q_ref) + rng.normal(0.0, 5.0, 12))
+            forces.append(s.corner_force)
+        h = s.history()
+        return h.q, h.v, np.array(forces)
+
+    a, b = run(), run()
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x, y)
+
+
+# -- forward dynamics ---------------------------------------------------------------------
+def test_aba_and_crba_agree() -> None:
+    q_ref = Simulator().stand_up_configuration(clearance=0.0)
+    runs = []
+    for dyn in ("aba", "crba"):
+        s = Simulator(SimParams(dynamics=dyn))
+        s.reset(q_ref)
+        for _ in range(300):
+            s.step(pd(s, q_ref))
+        runs.append(s.v)
+    assert np.allclose(runs[0], runs[1], rtol=0, atol=1e-8)
+
+
+# -- terrains -----------------------------------------------------------------------------
+class _GeneralSlope(Terrain):
+    """A slope that hides its plane: drives the world-frame (per-corner normal) law."""
+
+    def __init__(self, angle: float) -> None:
+        self._s = Slope(angle)
+
+    def height(self, x, y):  # noqa: ANN001, ANN201
+        return self._s.height(x, y)
+
+    def normal(self, x, y):  # noqa: ANN001, ANN201
+        return self._s.normal(x, y)
+
+
+def test_general_terrain_law_matches_plane_law() -> None:
+    angle = 0.2
+    out = []
+    for terrain in (Slope(angle), _GeneralSlope(angle)):
+        s = Simulator(terrain=terrain)
+        q_ref = s.stand_up_configuration(clearance=0.005, sole_pitch=-angle)
+        s.reset(q_ref)
+        for _ in range(600):
+            s.step(pd(s, q_ref))
+        out.append((s.q, s.corner_force, s.energy().total))
+    assert np.allclose(out[0][0], out[1][0], atol=1e-9)
+    assert np.allclose(out[0][1], out[1][1], atol=1e-5)
+    assert out[0][2] == pytest.approx(out[1][2], abs=1e-6)
+
+
+def test_standing_on_a_step_and_running_into_it() -> None:
+    step = Step(rise=0.05, edge=-0.3)  # everything at x > -0.3 is 5 cm up
+    s = Simulator(terrain=step)
+    q_ref = s.stand_up_configuration(clearance=0.002)
+    s.reset(q_ref)
+    assert s.corner_position[:, 2].min() == pytest.approx(0.052)
+    for _ in range(int(1.0 / H)):
+        s.step(pd(s, q_ref))
+    assert s.corner_force[:, 2].sum() == pytest.approx(s.mass * G, rel=2e-2)
+    # Feet straddling the edge, placed at the lower level: the front corners are inside
+    # the riser, 5 cm deep, beyond the 2 cm bound.
+    s2 = Simulator(terrain=Step(rise=0.05, edge=0.05))
+    q = s2.standing_configuration(clearance=0.0)
+    q[2] -= 0.05
+    with pytest.raises(SimulationDiverged) as err:
+        s2.reset(q)
+    assert err.value.cause == "penetration"
+
+
+# -- advisor ------------------------------------------------------------------------------
+@pytest.mark.parametrize("k,c,m", [(1e6, 1000.0, 0.6), (1e6, 0.0, 10.75), (2e4, 2000.0, 3.0)])
+def test_advisor_bound_is_the_unit_circle(k: float, c: float, m: float) -> None:
+    """The advised h_max puts an eigenvalue of the semi-implicit Euler step on |z| = 1."""
+    adv = ContactAdvice.of(k, c, m, H)
+
+    def radius(h: float) -> float:
+        step = np.array([[1 - h * h * k / m, h * (1 - h * c / m)], [-h * k / m, 1 - h * c / m]])
+        return float(np.max(np.abs(np.linalg.eigvals(step))))
+
+    assert radius(adv.max_dt * 0.999) < 1.0 + 1e-12
+    assert radius(adv.max_dt * 1.001) > 1.0 + 1e-6
+    assert adv.natural_frequency == pytest.approx(math.sqrt(k / m))
+    assert adv.damping_ratio == pytest.approx(c / (2 * math.sqrt(k * m)))
+    assert ContactAdvice.of(k, c, adv.min_mass, H).max_dt == pytest.approx(H)
+
+
+def _stiffest_corner_mass(s: Simulator, q: np.ndarray) -> float:
+    """k / omega_max^2 of an isotropic contact (stiffness k on all axes) at all 8 corners."""
+    model, data = s.model, s.model.createData()
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    JtJ = np.zeros((18, 18))
+    for side in ("r", "l"):
+        for name in corner_frames(side):
+            J = pin.getFrameJacobian(model, data, model.getFrameId(name), pin.LOCAL_WORLD_ALIGNED)
+            JtJ += J[:3].T @ J[:3]
+    return 1.0 / float(np.max(np.linalg.eigvals(np.linalg.solve(M, JtJ)).real))
+
+
+def test_advisor_bound_confirmed_by_running_above_and_below() -> None:
+    """Isotropic contact, free joints: damping is then proportional to stiffness and the
+    linearized robot splits into independent mass-spring-damper modes; the stiffest mode's
+    mass per corner (generalized eigenproblem, plain linear algebra) goes to the advisor.
+    Just below its h_max the plant rings down; just above, it chatters (the period-two
+    mode grows until corners lift off: the second difference of v stays large)."""
+    k, c = 1e6, 1000.0
+    iso = ContactParams(stiffness=k, damping=c, tangent_stiffness=k, tangent_damping=c)
+    probe = Simulator(contact=iso)
+    q0 = probe.standing_configuration(clearance=0.0)
+    h_max = ContactAdvice.of(k, c, _stiffest_corner_mass(probe, q0), H).max_dt
+    rng = np.random.default_rng(0)
+    v0 = np.zeros(18)
+    v0[6:] = rng.normal(0.0, 0.01, 12)
+    ringing = {}
+    for factor in (0.95, 1.05):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ContactStabilityWarning)
+            s = Simulator(SimParams(dt=factor * h_max, joint_friction=0.0), contact=iso)
+        s.reset(q0, v0)
+        vs = []
+        for _ in range(int(0.1 / s.params.dt)):
+            s.step(np.zeros(12))
+            vs.append(s.v)
+        v = np.array(vs[-12:])
+        ringing[factor] = float(np.max(np.abs(v[2:] - 2 * v[1:-1] + v[:-2])))
+    assert ringing[0.95] < 1e-2
+    assert ringing[1.05] > 0.1
+
+
+def test_advisor_warns_above_the_bound() -> None:
+    with pytest.warns(ContactStabilityWarning):
+        Simulator(contact=ContactParams(damping=5000.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ContactStabilityWarning)
+        Simulator(contact=ContactParams.appendix_a())  # soft: stable at 0.5 ms
+
+
+# -- failing loudly -----------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "tau",
+    [np.full(12, np.nan), np.r_[np.zeros(11), np.inf], np.zeros(11), np.zeros((12, 1)), "x"],
+)
+def test_bad_torque_raises_and_keeps_state(sim: Simulator, tau: object) -> None:
+    sim.reset()
+    for _ in range(10):
+        sim.step(np.zeros(12))
+    q, t = sim.q, sim.t
+    with pytest.raises(SimulationDiverged) as err:
+        sim.step(tau)  # type: ignore[arg-type]
+    assert err.value.cause == "torque" and err.value.time == t
+    assert np.array_equal(sim.q, q) and len(err.value.history) == 11
+    sim.step(np.zeros(12))  # a bad torque is refused, not fatal
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
+def test_state_blowing_up_raises_with_history(sim: Simulator) -> None:
+    sim.reset()
+    for _ in range(5):
+        sim.step(np.zeros(12))
+    with pytest.raises(SimulationDiverged) as err:
+        for _ in range(100):
+            sim.step(np.full(12, 1e306))
+    e = err.value
+    assert e.cause == "state" and "not finite" in str(e)
+    assert np.all(np.isfinite(e.history.q)) and np.all(np.isfinite(e.history.v))
+    assert e.history.t[-1] == pytest.approx(e.time - H)
+    assert np.all(np.isfinite(sim.q))  # rolled back to the last finite state
+    with pytest.raises(SimulationDiverged):
+        sim.step(np.zeros(12))  # stays failed until reset
+    sim.reset()
+    sim.step(np.zeros(12))
+
+
+def test_deep_penetration_raises(sim: Simulator) -> None:
+    v = np.zeros(18)
+    v[2] = -30.0  # 15 mm per step: through the 20 mm bound in two steps
+    sim.reset(sim.standing_configuration(clearance=1e-3), v)
+    with pytest.raises(SimulationDiverged) as err:
+        for _ in range(10):
+            sim.step(np.zeros(12))
+    e = err.value
+    assert e.cause == "penetration" and "mm deep" in str(e)
+    assert e.history.t[-1] == pytest.approx(e.time)
+    assert np.array_equal(e.history.q[-1], e.q)
+
+
+def test_bad_state_is_refused(sim: Simulator) -> None:
+    q = sim.standing_configuration()
+    with pytest.raises(ValueError):
+        sim.reset(q[:-1])
+    q_nan = q.copy()
+    q_nan[9] = np.nan
+    with pytest.raises(ValueError):
+        sim.reset(q_nan)
+    sim.reset()
+
+
+def test_flat_is_z0(sim: Simulator) -> None:
+    flat = Flat(0.1)
+    assert np.all(flat.height(np.zeros(3), np.ones(3)) == 0.1)
+    assert np.allclose(flat.normal(0.0, 0.0), [0, 0, 1])
