@@ -5,9 +5,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from hybrid_walk.log import RunLog
 from hybrid_walk.phase import Phase
+from hybrid_walk.references import StepReference
 
 SIDES = ("r", "l")
 
@@ -123,3 +125,39 @@ def walk_figures(log: RunLog, direction: float = 1.0, settle: float = 1.0) -> Wa
         fallback_ticks=int(np.sum(log["qp_status"] == 1)),
         steps=found,
     )
+
+
+@dataclass
+class StepResponse:
+    """Response of the trunk to one step of a :class:`~hybrid_walk.references.StepReference`."""
+
+    time: float  # step time [s]
+    coordinate: str  # 'x', 'y', 'z', 'roll', 'pitch' or 'yaw'
+    size: float  # step size [m] or [rad]
+    settling_time: float  # last exit from +-band * size around the final value [s]
+    reached: float  # final value's share of the step (1: no steady-state error)
+
+
+def step_responses(log: RunLog, reference: StepReference, band: float = 0.05) -> list[StepResponse]:
+    """Settling time and steady-state share of each step of a step reference."""
+    t, q = log["t"], log["q"]
+    names = ("x", "y", "z", "roll", "pitch", "yaw")
+    pose = np.zeros((len(t), 6))
+    pose[:, 0:3] = q[:, 0:3]
+    pose[:, 3:6] = [pin.log3(pin.Quaternion(row[3:7]).matrix()) for row in q]
+    ends = (*reference.times[1:], float(t[-1]))
+    found = []
+    for start, end in zip(reference.times, ends, strict=True):
+        before, after = reference(start - 1e-9), reference(start)
+        delta = np.r_[
+            after.position - before.position, pin.log3(before.rotation.T @ after.rotation)
+        ]
+        axis = int(np.argmax(np.abs(delta)))
+        size = float(delta[axis])
+        window = (t >= start) & (t < end)
+        y = pose[window, axis]
+        y0 = pose[t < start, axis][-1] if np.any(t < start) else y[0]
+        outside = np.flatnonzero(np.abs(y - y[-1]) > band * abs(size))
+        settle = float(t[window][outside[-1]] - start) if len(outside) else 0.0
+        found.append(StepResponse(start, names[axis], size, settle, float((y[-1] - y0) / size)))
+    return found

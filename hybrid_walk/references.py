@@ -74,13 +74,13 @@ class StepReference:
     """
 
     origin: tuple[float, float, float] = (0.0, 0.0, MARI2.stand_height)
-    # One coordinate at a time, out and back, 1.5 s apart: x, y, z by 2 cm, then pitch,
-    # roll and yaw by 0.01 rad (larger angle steps lift a heel for a few milliseconds).
+    # One coordinate at a time, out and back, 1.5 s apart: x and z by 2 cm, y by 1.5 cm, then
+    # pitch, roll and yaw by 0.01 rad (larger steps lift a corner for a few milliseconds).
     times: tuple[float, ...] = tuple(0.5 + 1.5 * k for k in range(12))  # [s]
     offsets: tuple[tuple[float, float, float], ...] = (
         (0.02, 0.0, 0.0),
         (0.0, 0.0, 0.0),
-        (0.0, 0.02, 0.0),
+        (0.0, 0.015, 0.0),
         (0.0, 0.0, 0.0),
         (0.0, 0.0, -0.02),
     ) + ((0.0, 0.0, 0.0),) * 7

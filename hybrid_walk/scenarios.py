@@ -113,7 +113,7 @@ SCENARIOS: dict[str, Scenario] = {
             "7.1: step references of the trunk pose in double support",
             StepReference(),
             HybridSwing(),
-            ControllerParams(stance_feedforward=True, qp=ForceQPParams(min_normal_force=10.0)),
+            ControllerParams(qp=ForceQPParams(min_normal_force=10.0)),
             run=RunParams(duration=18.5),
         ),
         _walk("vg-forward", 0.06, True, VirtualGravitySwing(), "7.2: virtual gravity swing"),
