@@ -204,10 +204,11 @@ class _ClarabelQP:
     def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
         # Forces in units of the wrench's size (about the weight): fewer iterations.
         scale = max(1.0, float(np.abs(wrench).max()))
-        self.A.data[self._K_entries] = K_base.ravel(order="F")
+        data = self.A.data
+        data[self._K_entries] = K_base.ravel(order="F")
         self._b[0:6] = wrench / scale
         self._b[6:] = self._h / scale
-        self.solver.update(A=self.A, b=self._b)
+        self.solver.update(A=data, b=self._b)  # values only: the pattern is fixed
         solution = self.solver.solve()
         if solution.status not in self._ok:
             return None

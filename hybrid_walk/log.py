@@ -21,6 +21,7 @@ SAMPLE_KEYS: dict[str, tuple[int, ...]] = {
     "tau": (12,),
     "trunk_ref": (3,),
     "trunk_ref_vel": (3,),
+    "trunk_ref_rpy": (3,),
     "corner_force": (8, 3),
     "corner_contact": (8,),
     "phase": (),

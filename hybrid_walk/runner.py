@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from hybrid_walk.controller import ControlOutput, WalkingController
 from hybrid_walk.log import RunLog
@@ -178,6 +179,7 @@ def _log_sample(
         tau=out.tau,
         trunk_ref=out.target.position,
         trunk_ref_vel=out.target.velocity,
+        trunk_ref_rpy=pin.rpy.matrixToRpy(out.target.rotation),
         corner_force=plant.corner_force,
         corner_contact=plant.corner_contact,
         phase=int(out.phase),
