@@ -8,6 +8,7 @@ from a :class:`~hybrid_walk.swing.SwingLaw`.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -98,21 +99,26 @@ class WalkingController:
         m = self.model
         self._legs = {s: m.leg_v_indices(s) for s in ("r", "l")}
         self._joint = {s: self._legs[s] - 6 for s in ("r", "l")}  # indices in tau
-        self._cols = {
-            key: np.concatenate([3 * c + np.arange(3) for c in corners])
-            for key, corners in {
-                Phase.DOUBLE: np.arange(8),
-                Phase.RIGHT: CORNERS["r"],
-                Phase.LEFT: CORNERS["l"],
-            }.items()
+        #: Wall time [s] summed over ticks: model terms, QP build, QP solve, swing law, all.
+        self.timing = dict.fromkeys(
+            ("model", "qp_build", "qp_solve", "swing", "total", "ticks"), 0.0
+        )
+        # Rows of J_corners (3 per corner) of each support: slices, so no copies.
+        self._rows = {
+            Phase.DOUBLE: slice(0, 24),
+            Phase.RIGHT: slice(0, 12),
+            Phase.LEFT: slice(12, 24),
         }
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
     ) -> ControlOutput:
         """Joint torques at time t [s] from (q, v) and the sensed corner normal forces [N] (8,)."""
+        clock = time.perf_counter
+        start = clock()
         m = self.model
         m.update(q, v)
+        after_model = clock()
         R = m.data.oMi[1].rotation
         target = self.reference(t)
         phase = self.phase_logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
@@ -136,17 +142,24 @@ class WalkingController:
                 target=target,
                 direction=self.direction,
             )
+            before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)
+            self.timing["swing"] += clock() - before_swing
             if self.params.swing_reaction:
                 wrench = wrench + self._swing_reaction(swing, swing_tau)
         # (4.19): corner forces of the support; (4.20): stance torques b_3 - K'' f.
-        cols = self._cols[phase]
-        J_support = m.J_corners[cols]  # (3M, nv), K = J^T
+        J_support = m.J_corners[self._rows[phase]]  # (3M, nv), K = J^T
         solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
         b3 = generalized[6:] + m.H[6:, 0:3] @ cross3(v[0:3], v[3:6])  # zero world acceleration
         tau = b3 - J_support[:, 6:].T @ solution.forces
         if phase != Phase.DOUBLE:
             tau[self._joint[SWING_SIDE[phase]]] = swing_tau
+        timing = self.timing
+        timing["model"] += after_model - start
+        timing["qp_build"] += solution.build_time
+        timing["qp_solve"] += solution.solve_time
+        timing["total"] += clock() - start
+        timing["ticks"] += 1
         forces = np.zeros((8, 3))
         corners = np.arange(8) if phase == Phase.DOUBLE else CORNERS[STANCE_SIDE[phase]]
         forces[corners] = solution.forces.reshape(-1, 3)

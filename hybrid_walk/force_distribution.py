@@ -9,6 +9,7 @@ does the same at every control tick with its problems built once and updated in 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -66,8 +67,9 @@ class ForceSolution:
 
     forces: np.ndarray
     wrench_residual: np.ndarray  # K' f - u_E,ref [N, N m]
-    solve_time: float  # [s], wall
+    solve_time: float  # [s], wall, of the solver call
     status: int = SOLVED
+    build_time: float = 0.0  # [s], wall, of writing this tick's data into the problem
 
 
 def friction_pyramid(
@@ -127,7 +129,7 @@ def check_solution(
     problem: qpsolvers.Problem, x: np.ndarray | None, tolerance: float
 ) -> np.ndarray:
     """Return x if it is finite and meets G x <= h to tolerance; raise otherwise."""
-    if x is None or x.shape != problem.q.shape or not np.all(np.isfinite(x)):
+    if x is None or x.shape != problem.q.shape or not math.isfinite(x @ x):
         raise ForceDistributionError(f"force QP returned no valid solution: {x!r}", problem)
     scale = max(1.0, float(np.abs(x).max()))
     violation = float((problem.G @ x - problem.h).max())
@@ -200,8 +202,10 @@ class _ClarabelQP:
         cones = [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(G.shape[0])]
         self.solver = clarabel.DefaultSolver(P, np.zeros(n + 6), self.A, self._b, cones, settings)
         self._ok = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+        self.build_time = self.solve_time = 0.0  # [s] of the last solve
 
     def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
+        start = time.perf_counter()
         # Forces in units of the wrench's size (about the weight): fewer iterations.
         scale = max(1.0, float(np.abs(wrench).max()))
         data = self.A.data
@@ -209,7 +213,9 @@ class _ClarabelQP:
         self._b[0:6] = wrench / scale
         self._b[6:] = self._h / scale
         self.solver.update(A=data, b=self._b)  # values only: the pattern is fixed
+        built = time.perf_counter()
         solution = self.solver.solve()
+        self.build_time, self.solve_time = built - start, time.perf_counter() - built
         if solution.status not in self._ok:
             return None
         return np.asarray(solution.x)[: self.n] * scale
@@ -237,17 +243,27 @@ class ForceDistributor:
 
     def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
         """Checked solution; raises :class:`ForceDistributionError` on failure."""
-        problem = self.problem(K_base, wrench)
-        if self.params.solver != "clarabel":
-            return solve_force_qp(problem, K_base, wrench, self.params)
         n = K_base.shape[1]
+        if self.params.solver != "clarabel":
+            start = time.perf_counter()
+            problem = self.problem(K_base, wrench)
+            build = time.perf_counter() - start
+            solution = solve_force_qp(problem, K_base, wrench, self.params)
+            solution.build_time = build
+            return solution
+        # Clarabel holds its own data, updated in place; the Problem's P and q are only
+        # brought up to date when a failure reports it.
         if n not in self._clarabel:
-            self._clarabel[n] = _ClarabelQP(problem, self.params.regularization)
-        start = time.perf_counter()
-        x = self._clarabel[n].solve(K_base, wrench)
-        elapsed = time.perf_counter() - start
-        f = check_solution(problem, x, self.params.tolerance)
-        return ForceSolution(f, K_base @ f - wrench, elapsed)
+            self._clarabel[n] = _ClarabelQP(
+                self.problem(K_base, wrench), self.params.regularization
+            )
+        qp = self._clarabel[n]
+        x = qp.solve(K_base, wrench)
+        try:
+            f = check_solution(self._problems[n], x, self.params.tolerance)
+        except ForceDistributionError as exc:
+            raise ForceDistributionError(str(exc), self.problem(K_base, wrench)) from None
+        return ForceSolution(f, K_base @ f - wrench, qp.solve_time, build_time=qp.build_time)
 
     def solve_or_fallback(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
         """As :meth:`solve`, but on failure the documented :func:`fallback_forces`, flagged."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -72,10 +73,11 @@ class PhaseLogic:
         ``normal_forces`` are the 8 corners' sensed normal forces, right 1..4 then left 1..4.
         """
         p = self.params
-        right_edge = float(np.max(corner_y[0:4]))
-        left_edge = float(np.min(corner_y[4:8]))
-        right_load = float(np.linalg.norm(normal_forces[0:4]))
-        left_load = float(np.linalg.norm(normal_forces[4:8]))
+        right_edge = float(corner_y[0:4].max())
+        left_edge = float(corner_y[4:8].min())
+        right, left = normal_forces[0:4], normal_forces[4:8]
+        right_load = math.sqrt(right @ right)
+        left_load = math.sqrt(left @ left)
         in_right = self.trigger_1 or trunk_y < right_edge - p.margin
         in_left = self.trigger_2 or trunk_y > left_edge + p.margin
         if not in_right and not in_left:

@@ -37,11 +37,15 @@ class TrunkGains:
         object.__setattr__(self, "_K1", _diag6(self.K1, "K1"))
 
 
+_VEE_PLUS = np.array([7, 2, 3])  # P[2, 1], P[0, 2], P[1, 0] in row-major order
+_VEE_MINUS = np.array([5, 6, 1])  # P[1, 2], P[2, 0], P[0, 1]
+
+
 def orientation_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
     """Small-angle orientation error 0.5 (n x n_ref + s x s_ref + a x a_ref) (4.5), world."""
     # sum_i R e_i x R_ref e_i = vee(R_ref R^T - R R_ref^T)
     P = R_ref @ R.T
-    return 0.5 * np.array([P[2, 1] - P[1, 2], P[0, 2] - P[2, 0], P[1, 0] - P[0, 1]])
+    return 0.5 * (P.ravel()[_VEE_PLUS] - P.ravel()[_VEE_MINUS])
 
 
 def reference_acceleration(

@@ -1,0 +1,126 @@
+"""Closed-loop cost of the forward walk: per-tick split and real-time factor, per QP solver.
+
+Runs the ``forward`` scenario with Clarabel and with the fastest other installed qpsolvers
+backend (picked by a short trial of each), side by side in one process, and prints:
+the per-tick cost of the model terms, the QP build, the QP solve, the swing law, the rest
+of the controller, and the plant step (medians over chunks of ticks), and the real-time
+factor (simulated seconds per wall second). ``--json PATH`` writes the figures.
+
+    python benchmarks/walk.py [--duration 40] [--json walk.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import numpy as np  # noqa: E402
+import qpsolvers  # noqa: E402
+
+from hybrid_walk.runner import check_fall  # noqa: E402
+from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
+
+PARTS = ("model", "qp_build", "qp_solve", "swing", "controller_rest", "plant", "tick")
+CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "ecos", "scs")
+
+
+def timed_walk(solver: str, duration: float, chunk: int = 2000) -> dict:
+    """Run the forward walk with ``solver``; per-chunk medians of each part [us/tick]."""
+    sc = with_overrides(scenario("forward"), {"controller.qp.solver": solver})
+    controller, plant = sc.build()
+    steps = int(round(duration / plant.dt))
+    samples: dict[str, list[float]] = {p: [] for p in PARTS}
+    last = dict(controller.timing)
+    plant_time = 0.0
+    start_chunk = time.perf_counter()
+    wall_start = start_chunk
+    outcome = "ok"
+    for k in range(steps):
+        out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
+        t0 = time.perf_counter()
+        plant.step(out.tau)
+        plant_time += time.perf_counter() - t0
+        try:
+            check_fall(plant.t, plant.q, sc.run)
+        except RuntimeError as exc:
+            outcome = str(exc)
+            break
+        if (k + 1) % chunk == 0:
+            now = time.perf_counter()
+            timing = controller.timing
+            per = {key: (timing[key] - last[key]) / chunk * 1e6 for key in timing if key != "ticks"}
+            samples["model"].append(per["model"])
+            samples["qp_build"].append(per["qp_build"])
+            samples["qp_solve"].append(per["qp_solve"])
+            samples["swing"].append(per["swing"])
+            rest = per["total"] - per["model"] - per["qp_build"] - per["qp_solve"] - per["swing"]
+            samples["controller_rest"].append(rest)
+            samples["plant"].append(plant_time / chunk * 1e6)
+            samples["tick"].append((now - start_chunk) / chunk * 1e6)
+            last, plant_time, start_chunk = dict(timing), 0.0, now
+    wall = time.perf_counter() - wall_start
+    return {
+        "solver": solver,
+        "simulated": plant.t,
+        "wall": wall,
+        "rtf": plant.t / wall,
+        "outcome": outcome,
+        "per_tick_us": {p: float(np.median(v)) if v else float("nan") for p, v in samples.items()},
+    }
+
+
+def fastest_backend(trial: float) -> tuple[str, dict[str, float]]:
+    """The qpsolvers backend (other than Clarabel) with the best trial real-time factor."""
+    rtf = {}
+    for name in CANDIDATES:
+        if name in qpsolvers.available_solvers:
+            try:
+                rtf[name] = timed_walk(name, trial, chunk=500)["rtf"]
+            except Exception as exc:  # noqa: BLE001 - a backend that fails is not a candidate
+                print(f"  {name}: failed ({type(exc).__name__}: {exc})")
+    if not rtf:
+        raise SystemExit(
+            "no qpsolvers backend besides Clarabel is installed (pip install .[bench])"
+        )
+    return max(rtf, key=rtf.__getitem__), rtf
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=40.0, help="walk length [s]")
+    parser.add_argument("--trial", type=float, default=1.5, help="trial per backend [s]")
+    parser.add_argument("--json", type=Path, help="write the figures here")
+    args = parser.parse_args()
+    print(f"trial of {args.trial} s per backend: {', '.join(qpsolvers.available_solvers)}")
+    best, trials = fastest_backend(args.trial)
+    print("  trial RTF: " + ", ".join(f"{k} {v:.2f}" for k, v in trials.items()))
+    results = [timed_walk("clarabel", args.duration), timed_walk(best, args.duration)]
+    header = f"{'per tick [us]':18s}" + "".join(f"{r['solver']:>12s}" for r in results)
+    print(f"\nforward walk, {args.duration} s at h = 0.5 ms, controller every step")
+    print(header)
+    for part in PARTS:
+        print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:12.1f}" for r in results))
+    print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:12.2f}" for r in results))
+    ratio = results[0]["per_tick_us"]["tick"] / results[1]["per_tick_us"]["tick"]
+    print(f"{'outcome':18s}" + "".join(f"{r['outcome']:>12s}" for r in results))
+    print(f"tick ratio clarabel / {best}: {ratio:.2f}")
+    if args.json:
+        figures = {
+            "machine": platform.platform(),
+            "python": platform.python_version(),
+            "trial_rtf": trials,
+            "runs": results,
+        }
+        args.json.write_text(json.dumps(figures, indent=1))
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
