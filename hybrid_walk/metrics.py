@@ -25,8 +25,10 @@ class Step:
     lift_x: float  # sole x at the start [m]
     land_x: float  # sole x at touchdown (or at the end) [m]
     other_x: float  # the stance sole's x at touchdown [m]
-    peak_force: float  # peak normal force of the landing foot within 0.1 s of touchdown [N]
-    peak_rate: float  # peak rate of that force [N/s]
+    contact: float | None  # first ground contact of the swing foot after it lifted [s]
+    landing_speed: float  # downward speed of the sole at that contact [m/s]
+    peak_force: float  # peak normal force of the landing foot in the impact window [N]
+    peak_rate: float  # peak rate of that force in the window [N/s]
 
     def lands_ahead(self, direction: float) -> bool:
         """True if the foot landed beyond the other foot in the walking direction."""
@@ -67,8 +69,12 @@ def foot_normal_force(log: RunLog, side: str) -> np.ndarray:
     return log["corner_force"][:, corners, 2].sum(axis=1)
 
 
-def steps(log: RunLog, window: float = 0.1) -> list[Step]:
-    """Swings, from the phase codes: single support begins a swing, double support ends it."""
+def steps(log: RunLog, window: float = 0.03) -> list[Step]:
+    """Swings, from the phase codes: single support begins a swing, double support ends it.
+
+    The impact is measured over ``window`` seconds from the swing foot's first contact
+    after its apex (the phase logic's touchdown can come later: it waits for the trunk). Rates need a log sampled every step (``run.log_every=1``) to mean much.
+    """
     t, phase, sole = log["t"], log["phase"], log["sole_pos"]
     found: list[Step] = []
     k = 0
@@ -85,23 +91,41 @@ def steps(log: RunLog, window: float = 0.1) -> list[Step]:
         touched = end < n and phase[end] == Phase.DOUBLE
         last = min(end, n - 1)
         force = foot_normal_force(log, swing)
-        after = (t >= t[last]) & (t <= t[last] + window)
         rate = np.gradient(force, t) if n > 1 else np.zeros(n)
+        apex = k + int(np.argmax(sole[k:end, s, 2]))  # the landing comes after the apex
+        contact = _first_contact(force[apex : last + 1])
+        if contact is not None:
+            c = apex + contact
+            after = (t >= t[c]) & (t <= t[c] + window)
         found.append(
             Step(
                 side=swing,
                 start=float(t[k]),
                 touchdown=float(t[end]) if touched else None,
+                contact=float(t[c]) if contact is not None else None,
+                landing_speed=_landing_speed(t, sole[:, s, 2], c) if contact is not None else 0.0,
                 apex=float(sole[k:end, s, 2].max()),
                 lift_x=float(sole[k, s, 0]),
                 land_x=float(sole[last, s, 0]),
                 other_x=float(sole[last, o, 0]),
-                peak_force=float(force[after].max()) if touched else 0.0,
-                peak_rate=float(rate[after].max()) if touched else 0.0,
+                peak_force=float(force[after].max()) if contact is not None else 0.0,
+                peak_rate=float(rate[after].max()) if contact is not None else 0.0,
             )
         )
         k = end
     return found
+
+
+def _landing_speed(t: np.ndarray, z: np.ndarray, c: int, before: float = 0.01) -> float:
+    """Mean downward speed of the sole centre over ``before`` seconds up to contact [m/s]."""
+    b = int(np.searchsorted(t, t[c] - before))
+    return float(-(z[c] - z[b]) / (t[c] - t[b])) if c > b else 0.0
+
+
+def _first_contact(force: np.ndarray) -> int | None:
+    """Index of the first loaded sample, or None."""
+    loaded = np.flatnonzero(force > 0.0)
+    return int(loaded[0]) if len(loaded) else None
 
 
 def walk_figures(log: RunLog, direction: float = 1.0, settle: float = 1.0) -> WalkFigures:
