@@ -73,7 +73,8 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
     """Swings, from the phase codes: single support begins a swing, double support ends it.
 
     The impact is measured over ``window`` seconds from the swing foot's first contact
-    after its apex (the phase logic's touchdown can come later: it waits for the trunk). Rates need a log sampled every step (``run.log_every=1``) to mean much.
+    after its apex (the phase logic's touchdown can come later: it waits for the trunk).
+    Rates need a log sampled every step (``run.log_every=1``) to mean much.
     """
     t, phase, sole = log["t"], log["phase"], log["sole_pos"]
     found: list[Step] = []
