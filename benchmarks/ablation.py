@@ -26,13 +26,16 @@ from hybrid_walk.metrics import step_responses, walk_figures  # noqa: E402
 from hybrid_walk.references import StepReference  # noqa: E402
 from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
 
-#: Leave-one-out variants: (name, scenario, overrides that undo one change).
+#: Variants: (name, scenario, overrides): '-' undoes one change of the preset, '+' adds one
+#: that the preset leaves off.
 VARIANTS = [
     ("forward", "forward", {}),
-    ("  - damped inverse", "forward", {"swing.damping": "0"}),
     ("  - sway 9.5 cm", "forward", {"reference.sway": "0.075"}),
     ("  - height bound", "forward", {"swing.max_height": "none"}),
-    ("  - wait for lift-off", "forward", {"controller.phase.require_liftoff": "false"}),
+    ("  + damped inverse", "forward", {"swing.damping": "0.05"}),
+    ("  + wait for lift-off", "forward", {"controller.phase.require_liftoff": "true"}),
+    ("  + swing reaction", "forward", {"controller.swing_reaction": "true"}),
+    ("  + stance feedforward", "forward", {"controller.stance_feedforward": "true"}),
     ("forward-thesis", "forward-thesis", {}),
     ("forward-stiff", "forward-stiff", {}),
     ("backward", "backward", {}),
@@ -41,7 +44,8 @@ VARIANTS = [
     ("  - late ramp", "backward", {"reference.ramp_start": "0"}),
     ("  - height bound", "backward", {"swing.max_height": "none"}),
     ("  - sway 9.5 cm", "backward", {"reference.sway": "0.075"}),
-    ("  - wait for lift-off", "backward", {"controller.phase.require_liftoff": "false"}),
+    ("  + swing reaction", "backward", {"controller.swing_reaction": "true"}),
+    ("  + stance feedforward", "backward", {"controller.stance_feedforward": "true"}),
     ("backward-thesis", "backward-thesis", {}),
     ("vg-forward", "vg-forward", {}),
 ]

@@ -72,10 +72,16 @@ class Scenario:
 
 
 #: The changes to the thesis that make the walk real (issue 4), each switchable by its
-#: parameter (README, "How the results compare with the thesis").
-IMPROVED_SWING = {"damping": 0.05, "max_height": 0.04}
+#: parameter; benchmarks/ablation.py measures each (README, "How the results compare").
+#: Forward: the swing height bounded (without it the second swing rises 17 cm, lands late
+#: and the robot falls at 4.7 s) and the sway matched to the mass distribution (9.5 cm:
+#: the legs' 36 kg pull the centre of mass to the swing side; at 7.5 cm the trunk tilts
+#: 2.1 degrees and lands ten times harder). The damped inverse (``swing.damping``) and the
+#: touchdown that waits for a lift-off (``controller.phase.require_liftoff``) are there
+#: but off: they changed no figure of these walks.
+IMPROVED_SWING = {"max_height": 0.04}
 IMPROVED_REFERENCE = {"sway": 0.095}
-IMPROVED_PHASE = {"require_liftoff": True}
+IMPROVED_PHASE: dict[str, object] = {}
 #: Walking backward, the trunk moves towards the heel, which reaches 5 cm behind the foot
 #: centre against 15 cm ahead. The swing foot lands where the centre of mass (about 3 cm
 #: behind the trunk frame) spends its next single support (0.8 to 2.1 s after landing,

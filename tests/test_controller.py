@@ -155,3 +155,38 @@ def test_double_support_tick_balances_the_weight(robot) -> None:
     mirror = out.forces[4:][[2, 3, 0, 1]]
     np.testing.assert_allclose(out.forces[:4, [0, 2]], mirror[:, [0, 2]], atol=1e-3)
     np.testing.assert_allclose(out.forces[:4, 1], -mirror[:, 1], atol=1e-3)
+
+
+def test_stance_feedforward_keeps_the_feet_still(robot) -> None:
+    """With the feedforward, the stance legs' accelerations leave both soles at rest."""
+    rng = np.random.default_rng(22)
+    controller = WalkingController(StepReference(), model=RobotModel())
+    m = controller.model
+    q = stand_configuration(m)
+    m.update(q, np.zeros(m.model.nv))
+    base = rng.normal(size=6)
+    a = controller._stance_acceleration(Phase.DOUBLE, base)
+    np.testing.assert_allclose(a[0:6], base)
+    np.testing.assert_allclose(m.J_soles @ a, 0.0, atol=1e-10)  # J_foot a = 0, both feet
+    a_right = controller._stance_acceleration(Phase.RIGHT, base)
+    np.testing.assert_allclose(m.J_soles[0:6] @ a_right, 0.0, atol=1e-10)
+    np.testing.assert_array_equal(a_right[m.leg_v_indices("l")], 0.0)  # swing leg: none
+
+
+def test_swing_reaction_is_the_base_wrench_of_the_leg_motion(robot) -> None:
+    """H[:6, leg] qdd against Pinocchio's RNEA with only that leg accelerating."""
+    rng = np.random.default_rng(23)
+    controller = WalkingController(WalkReference(), model=RobotModel())
+    m = controller.model
+    q = stand_configuration(m)
+    v = rng.normal(size=m.model.nv) * 0.1
+    m.update(q, v)
+    tau = rng.normal(size=6) * 10.0
+    legs = m.leg_v_indices("l")
+    reaction = controller._swing_reaction("l", tau)
+    data = m.model.createData()
+    qdd = np.linalg.solve(m.H[np.ix_(legs, legs)], tau - m.b[legs])
+    a = np.zeros(m.model.nv)
+    a[legs] = qdd
+    expected = (pin.rnea(m.model, data, q, v, a) - pin.rnea(m.model, data, q, v, 0 * a))[0:6]
+    np.testing.assert_allclose(reaction, expected, atol=1e-9)
