@@ -26,7 +26,13 @@ class TrunkTarget:
     angular_acceleration: np.ndarray  # [rad/s^2]
 
 
-_ZERO3 = np.zeros(3)
+def _constant(x: np.ndarray) -> np.ndarray:
+    x.flags.writeable = False
+    return x
+
+
+_ZERO3 = _constant(np.zeros(3))
+_LEVEL = _constant(np.eye(3))
 
 
 @dataclass(frozen=True)
@@ -59,7 +65,7 @@ class WalkReference:
             position=np.array([self.x0 + self.speed * ramp, self.y0 - self.sway * s, self.height]),
             velocity=np.array([speed, -self.sway * w * c, 0.0]),
             acceleration=np.array([0.0, self.sway * w * w * s, 0.0]),
-            rotation=np.eye(3),
+            rotation=_LEVEL,
             angular_velocity=_ZERO3,
             angular_acceleration=_ZERO3,
         )
@@ -109,7 +115,7 @@ class StepReference:
         """Reference at time t [s]."""
         k = self.active_step(t)
         offset = np.zeros(3) if k < 0 else np.array(self.offsets[k])
-        rotation = np.eye(3) if k < 0 else self._rotations[k]
+        rotation = _LEVEL if k < 0 else self._rotations[k]
         return TrunkTarget(
             position=np.array(self.origin) + offset,
             velocity=_ZERO3,

@@ -53,7 +53,7 @@ def virtual_gravity_torques(model: RobotModel, side: str, gravity_thesis: np.nda
     ``gravity_thesis`` is the thesis's g, the opposite of the gravity vector: (0, 0, 9.81)
     compensates the real gravity, a larger g_z lifts the leg.
     """
-    b_hat = model.bias_with_gravity(-np.asarray(gravity_thesis, dtype=float))
+    b_hat = model.bias_with_gravity(-gravity_thesis)
     return b_hat[model.leg_v_indices(side)]
 
 
@@ -164,20 +164,23 @@ class HybridSwing:
     def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """(e_theta, e_theta_dot) of (6.8): the selected foot errors through K_fc^-T."""
         e_S, e_S_dot, J_leg = self.foot_errors(model, state)  # J_leg = K_fc^T's leg block
-        rhs = np.column_stack([e_S, e_S_dot])
+        rhs = np.empty((6, 2))
+        rhs[:, 0] = e_S
+        rhs[:, 1] = e_S_dot
         if self.damping > 0.0:
             gram = J_leg @ J_leg.T
             gram.flat[::7] += self.damping**2
             _, y, info = dposv(gram, rhs)  # LAPACK: 1.9 us against numpy's 7.6 for 6 x 6
             e = J_leg.T @ y
         else:
-            singular = np.linalg.svd(J_leg, compute_uv=False)
-            if singular[-1] < 1e-8 * singular[0]:
+            lu, _, e, info = dgesv(J_leg, rhs)
+            pivots = np.abs(lu.diagonal())
+            # The LU's pivot ratio: a free singularity test (1 / ratio bounds cond from below).
+            if info != 0 or pivots.min() < 1e-8 * pivots.max():
                 raise np.linalg.LinAlgError(
                     f"swing Jacobian of leg '{state.side}' is singular at t = {state.t:.4f} s "
                     "(straight knee?): use HybridSwing(damping=...)"
                 )
-            _, _, e, info = dgesv(J_leg, rhs)
         if info != 0:
             raise np.linalg.LinAlgError(f"swing Jacobian solve failed (LAPACK info {info})")
         return e[:, 0], e[:, 1]

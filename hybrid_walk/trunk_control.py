@@ -60,14 +60,16 @@ def reference_acceleration(
 
     Arguments are the trunk's actual pose and world-frame twist (3.2).
     """
-    error = np.concatenate(
-        [target.position - position, orientation_error(rotation, target.rotation)]
-    )
-    error_rate = np.concatenate(
-        [target.velocity - velocity, target.angular_velocity - angular_velocity]
-    )
-    feedforward = np.concatenate([target.acceleration, target.angular_acceleration])
-    return gains._K0 @ error + gains._K1 @ error_rate + feedforward
+    error, error_rate, nu = np.empty(6), np.empty(6), np.empty(6)
+    error[0:3] = target.position - position
+    error[3:6] = orientation_error(rotation, target.rotation)
+    error_rate[0:3] = target.velocity - velocity
+    error_rate[3:6] = target.angular_velocity - angular_velocity
+    nu[0:3] = target.acceleration
+    nu[3:6] = target.angular_acceleration
+    nu += gains._K0 @ error
+    nu += gains._K1 @ error_rate
+    return nu
 
 
 def base_acceleration(nu_world: np.ndarray, R: np.ndarray, v: np.ndarray) -> np.ndarray:
