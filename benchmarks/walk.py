@@ -1,7 +1,8 @@
 """Closed-loop cost of the forward walk: per-tick split and real-time factor, per QP solver.
 
 Runs the ``forward`` scenario with Clarabel and with the fastest other installed qpsolvers
-backend (picked by a short trial of each), side by side in one process, and prints:
+backend (picked by a short trial of each), side by side in one process, with the controller
+every plant step (2 kHz) and every other one (1 kHz, ``--every``), and prints:
 the per-tick cost of the model terms, the QP build, the QP solve, the swing law, the rest
 of the controller, and the plant step (medians over chunks of ticks), and the real-time
 factor (simulated seconds per wall second). ``--json PATH`` writes the figures.
@@ -31,9 +32,14 @@ PARTS = ("model", "qp_build", "qp_solve", "swing", "controller_rest", "plant", "
 CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "ecos", "scs")
 
 
-def timed_walk(solver: str, duration: float, chunk: int = 2000) -> dict:
-    """Run the forward walk with ``solver``; per-chunk medians of each part [us/tick]."""
-    sc = with_overrides(scenario("forward"), {"controller.qp.solver": solver})
+def timed_walk(solver: str, duration: float, chunk: int = 2000, every: int = 1) -> dict:
+    """Run the forward walk with ``solver``, the controller every ``every`` plant steps.
+
+    Returns the real-time factor and per-chunk medians of each part [us per plant step].
+    """
+    sc = with_overrides(
+        scenario("forward"), {"controller.qp.solver": solver, "run.control_every": str(every)}
+    )
     controller, plant = sc.build()
     steps = int(round(duration / plant.dt))
     samples: dict[str, list[float]] = {p: [] for p in PARTS}
@@ -43,7 +49,8 @@ def timed_walk(solver: str, duration: float, chunk: int = 2000) -> dict:
     wall_start = start_chunk
     outcome = "ok"
     for k in range(steps):
-        out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
+        if k % every == 0:
+            out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
         t0 = time.perf_counter()
         plant.step(out.tau)
         plant_time += time.perf_counter() - t0
@@ -68,6 +75,8 @@ def timed_walk(solver: str, duration: float, chunk: int = 2000) -> dict:
     wall = time.perf_counter() - wall_start
     return {
         "solver": solver,
+        "control_every": every,
+        "control_rate_hz": 1.0 / (every * plant.dt),
         "simulated": plant.t,
         "wall": wall,
         "rtf": plant.t / wall,
@@ -97,20 +106,28 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=40.0, help="walk length [s]")
     parser.add_argument("--trial", type=float, default=1.5, help="trial per backend [s]")
     parser.add_argument("--json", type=Path, help="write the figures here")
+    parser.add_argument(
+        "--every", default="1,2", help="controller every N plant steps, comma-separated"
+    )
     args = parser.parse_args()
     print(f"trial of {args.trial} s per backend: {', '.join(qpsolvers.available_solvers)}")
     best, trials = fastest_backend(args.trial)
     print("  trial RTF: " + ", ".join(f"{k} {v:.2f}" for k, v in trials.items()))
-    results = [timed_walk("clarabel", args.duration), timed_walk(best, args.duration)]
-    header = f"{'per tick [us]':18s}" + "".join(f"{r['solver']:>12s}" for r in results)
-    print(f"\nforward walk, {args.duration} s at h = 0.5 ms, controller every step")
-    print(header)
+    everies = [int(x) for x in args.every.split(",")]
+    results = [
+        timed_walk(solver, args.duration, every=every)
+        for every in everies
+        for solver in ("clarabel", best)
+    ]
+    print(f"\nforward walk, {args.duration} s at h = 0.5 ms; costs per plant step [us]")
+    print(f"{'solver':18s}" + "".join(f"{r['solver']:>12s}" for r in results))
+    print(f"{'control [Hz]':18s}" + "".join(f"{r['control_rate_hz']:12.0f}" for r in results))
     for part in PARTS:
         print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:12.1f}" for r in results))
     print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:12.2f}" for r in results))
-    ratio = results[0]["per_tick_us"]["tick"] / results[1]["per_tick_us"]["tick"]
     print(f"{'outcome':18s}" + "".join(f"{r['outcome']:>12s}" for r in results))
-    print(f"tick ratio clarabel / {best}: {ratio:.2f}")
+    ratio = results[0]["per_tick_us"]["tick"] / results[1]["per_tick_us"]["tick"]
+    print(f"tick ratio clarabel / {best}, controller every step: {ratio:.2f}")
     if args.json:
         figures = {
             "machine": platform.platform(),
