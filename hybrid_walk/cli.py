@@ -1,8 +1,8 @@
 """Command line: ``hybrid-walk run | replay | plot``.
 
 Exit codes: 0 the run reached its duration; 1 bad usage or input; 3 the robot fell;
-4 the simulation diverged; 5 the controller failed. A run that ends early still writes
-its log, replay and figures, and says when and why on standard error.
+4 the simulation diverged; 5 the controller failed; 130 interrupted (Ctrl-C). A run that
+ends early still writes its log, replay and figures, and says when and why on stderr.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-EXIT = {"ok": 0, "usage": 1, "fell": 3, "diverged": 4, "failed": 5}
+EXIT = {"ok": 0, "usage": 1, "fell": 3, "diverged": 4, "failed": 5, "interrupted": 130}
 
 
 def _parser() -> argparse.ArgumentParser:

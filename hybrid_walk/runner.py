@@ -19,7 +19,7 @@ import pinocchio as pin
 from hybrid_walk.controller import ControlOutput, WalkingController
 from hybrid_walk.log import RunLog
 
-OK, FELL, DIVERGED, FAILED = "ok", "fell", "diverged", "failed"
+OK, FELL, DIVERGED, FAILED, INTERRUPTED = "ok", "fell", "diverged", "failed", "interrupted"
 
 
 class Plant(Protocol):
@@ -105,7 +105,7 @@ class RunResult:
     """The log and how the run ended."""
 
     log: RunLog
-    outcome: str  # OK, FELL, DIVERGED or FAILED
+    outcome: str  # OK, FELL, DIVERGED, FAILED or INTERRUPTED
     message: str
     wall_time: float  # [s]
 
@@ -136,8 +136,8 @@ def run(
 ) -> RunResult:
     """Run the closed loop for ``params.duration``; failures end the run, not the log.
 
-    A fall, a diverged simulation or a controller error stops the loop; the result then
-    holds every sample logged so far, the outcome and the message naming time and cause.
+    A fall, a diverged simulation, a controller error or Ctrl-C stops the loop; the result
+    then holds every sample logged so far, the outcome and the message naming time and cause.
     """
     sensor = IdealForceSensor() if sensor is None else sensor
     log = RunLog(list(controller.model.model.names)[2:])
@@ -161,6 +161,8 @@ def run(
                 progress(plant.t, out)
     except RobotFell as exc:
         outcome, message = FELL, str(exc)
+    except KeyboardInterrupt:  # Ctrl-C keeps what was computed
+        outcome, message = INTERRUPTED, f"interrupted at t = {plant.t:.4f} s"
     except Exception as exc:  # noqa: BLE001 - every failure ends the run with its log
         outcome = DIVERGED if type(exc).__name__ == "SimulationDiverged" else FAILED
         message = f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"

@@ -96,3 +96,24 @@ def test_console_script_is_installed() -> None:
         [sys.executable, "-m", "hybrid_walk.cli", "run", "x"], capture_output=True, text=True
     )
     assert done.returncode == EXIT["usage"]
+
+
+def test_an_interrupted_run_keeps_its_log(tmp_path, monkeypatch, capsys) -> None:
+    """Ctrl-C in a long run: the outputs are still written, exit code 130."""
+    import sim
+
+    calls = {"n": 0}
+    step = sim.Simulator.step
+
+    def interrupt_later(self, tau):
+        calls["n"] += 1
+        if calls["n"] == 300:
+            raise KeyboardInterrupt
+        return step(self, tau)
+
+    monkeypatch.setattr(sim.Simulator, "step", interrupt_later)
+    out = tmp_path / "int"
+    code = main(["run", "forward", "--out", str(out), "--quiet", "--no-replay"])
+    assert code == EXIT["interrupted"]
+    log = RunLog.load(out / "log.npz")
+    assert log.meta["outcome"] == "interrupted" and len(log) == 30  # every 10th of 300 steps
