@@ -61,3 +61,25 @@ def test_thesis_backward_walk_falls_as_the_notes_say() -> None:
     result = with_overrides(scenario("backward-thesis"), {"run.duration": "6"}).execute()
     assert result.outcome == "fell"
     assert "pitch" in result.message
+
+
+def test_closed_loop_runs_are_bit_identical() -> None:
+    """Same inputs, same outputs: the whole loop (QP included) is deterministic."""
+    runs = [
+        with_overrides(scenario("forward"), {"run.duration": "0.8"}).execute() for _ in range(2)
+    ]
+    for key in ("q", "v", "tau", "corner_force"):
+        np.testing.assert_array_equal(runs[0].log[key], runs[1].log[key])
+
+
+def test_force_sensors() -> None:
+    from hybrid_walk.runner import IdealForceSensor, NoisyForceSensor
+
+    forces = np.zeros((8, 3))
+    forces[:, 2] = np.arange(8) * 10.0
+    np.testing.assert_array_equal(IdealForceSensor()(forces), forces[:, 2])
+    a, b = NoisyForceSensor(sigma=2.0, seed=3), NoisyForceSensor(sigma=2.0, seed=3)
+    sensed = a(forces)
+    np.testing.assert_array_equal(sensed, b(forces))  # seeded
+    assert sensed[0] == 0.0 or sensed[0] > 1.0  # the dead band cuts small readings
+    assert np.abs(sensed[2:] - forces[2:, 2]).max() < 10.0  # 5 sigma
