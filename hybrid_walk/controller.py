@@ -13,9 +13,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
-from hybrid_walk.model import RobotModel, cross3
+from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
@@ -91,6 +92,7 @@ class WalkingController:
         self.params = ControllerParams() if params is None else params
         self.model = RobotModel() if model is None else model
         self.phase_logic = PhaseLogic(self.params.phase)
+        self._drift_data = self.model.model.createData()  # for Jdot v (stance_feedforward)
         self.distributor = ForceDistributor(self.params.qp)
         speed = getattr(reference, "speed", 0.0)
         self.direction = (
@@ -125,10 +127,11 @@ class WalkingController:
         # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
         nu = reference_acceleration(self.params.gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6])
         if self.params.stance_feedforward:
+            # H a + b with the base's part of a in Pinocchio's terms: (4.23) whole.
             generalized = m.H @ self._stance_acceleration(phase, base_acceleration(nu, R, v)) + m.b
             wrench = generalized[0:6]
         else:
-            generalized = m.b
+            generalized = m.world_bias()  # the thesis's b: its joint rows are b_3
             wrench = desired_base_wrench(m.H, m.b, nu, R, v)
         swing_tau = np.zeros(6)
         swing_g = np.zeros(3)
@@ -150,8 +153,7 @@ class WalkingController:
         # (4.19): corner forces of the support; (4.20): stance torques b_3 - K'' f.
         J_support = m.J_corners[self._rows[phase]]  # (3M, nv), K = J^T
         solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
-        b3 = generalized[6:] + m.H[6:, 0:3] @ cross3(v[0:3], v[3:6])  # zero world acceleration
-        tau = b3 - J_support[:, 6:].T @ solution.forces
+        tau = generalized[6:] - J_support[:, 6:].T @ solution.forces
         if phase != Phase.DOUBLE:
             tau[self._joint[SWING_SIDE[phase]]] = swing_tau
         timing = self.timing
@@ -176,21 +178,33 @@ class WalkingController:
         )
 
     def _stance_acceleration(self, phase: Phase, base: np.ndarray) -> np.ndarray:
-        """Generalized acceleration: the base's, stance legs' from J_foot a = 0, swing 0."""
+        """Generalized acceleration: the base's; the stance legs' keep their soles still.
+
+        J_foot a + Jdot_foot v = 0 for each stance foot (world-aligned classical sole
+        acceleration zero); the swing leg's joint accelerations are left at zero.
+        """
         m = self.model
         a = np.zeros(m.model.nv)
         a[0:6] = base
         sides = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+        model, data = m.model, self._drift_data
+        pin.forwardKinematics(model, data, m.q, m.v, np.zeros(model.nv))
         for side in sides:
             k = 0 if side == "r" else 1
             J = m.J_soles[6 * k : 6 * k + 6]
+            drift = pin.getFrameClassicalAcceleration(
+                model, data, m.sole_ids[k], pin.LOCAL_WORLD_ALIGNED
+            )
             legs = self._legs[side]
-            a[legs] = -np.linalg.solve(J[:, legs], J[:, 0:6] @ base)
+            a[legs] = -np.linalg.solve(J[:, legs], J[:, 0:6] @ base + drift.vector)
         return a
 
     def _swing_reaction(self, side: str, swing_tau: np.ndarray) -> np.ndarray:
-        """H[:6, swing] qdd_swing, qdd_swing = H_ss^-1 (tau_swing - b_s): the leg's own motion."""
+        """H[:6, swing] qdd_swing, qdd_swing = H_ss^-1 (tau_swing - b_s): the leg's own motion.
+
+        b_s is the thesis's (zero world-frame base acceleration), as in the stance rows.
+        """
         m = self.model
         legs = self._legs[side]
-        qdd = np.linalg.solve(m.H[np.ix_(legs, legs)], swing_tau - m.b[legs])
+        qdd = np.linalg.solve(m.H[np.ix_(legs, legs)], swing_tau - m.world_bias()[legs])
         return m.H[0:6, legs] @ qdd

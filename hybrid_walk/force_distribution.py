@@ -156,12 +156,13 @@ def solve_force_qp(
 def fallback_forces(K_base: np.ndarray, wrench: np.ndarray, params: ForceQPParams) -> np.ndarray:
     """Documented fallback when the QP fails: least squares projected into the pyramid.
 
-    The minimum-norm solution of K' f = w, each corner's normal force clipped at 0 and its
+    The minimum-norm solution of K' f = w, each corner's normal force clipped at the
+    minimum (0, (4.15), unless ``min_normal_force``) and its
     tangential force scaled into the pyramid. Feasible, but the wrench is not met exactly;
     the controller flags the tick (status ``FALLBACK``).
     """
     f = np.linalg.lstsq(K_base, wrench, rcond=None)[0].reshape(-1, 3)
-    f[:, 2] = np.maximum(f[:, 2], 0.0)
+    f[:, 2] = np.maximum(f[:, 2], params.min_normal_force)
     limit = params.pyramid_scale * params.mu * f[:, 2]
     f[:, 0:2] = np.clip(f[:, 0:2], -limit[:, None], limit[:, None])
     return f.ravel()
@@ -172,7 +173,7 @@ class _ClarabelQP:
 
     It solves the same QP as :func:`build_force_qp` in a sparse, lifted form that Clarabel
     factors faster (measured 170 against 250 us on the 24-force problem):
-    minimize eps/2 |f|^2 + 1/2 |r|^2 subject to K' f - r = w and G f <= 0.
+    minimize eps/2 |f|^2 + 1/2 |r|^2 subject to K' f - r = w and G f <= h.
     """
 
     def __init__(self, problem: qpsolvers.Problem, eps: float) -> None:

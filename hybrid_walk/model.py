@@ -264,6 +264,18 @@ class RobotModel:
             raise ModelError(f"gravity must be a finite 3-vector [m/s^2], got {gravity!r}")
         return self.b - (self.mass * dg) @ self.Jcom
 
+    def world_bias(self, gravity: np.ndarray | None = None) -> np.ndarray:
+        """Bias at zero *world-frame* base acceleration, the thesis's b of (3.13), Pinocchio's rows.
+
+        Pinocchio's b is the bias at zero base-frame spatial acceleration; the thesis's
+        zeroes the world-frame one (3.2), which adds H[:, :3] (v_b x w_b) (see
+        :func:`to_thesis_convention`). The joint rows are then the thesis's b_3 exactly.
+        With ``gravity``, as :meth:`bias_with_gravity`.
+        """
+        b = self.b if gravity is None else self.bias_with_gravity(gravity)
+        v = self.v
+        return b + self.H[:, 0:3] @ cross3(v[0:3], v[3:6])
+
     # -- velocity conventions -----------------------------------------------------------
     @staticmethod
     def velocity_to_world(q: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -51,10 +51,10 @@ def virtual_gravity_torques(model: RobotModel, side: str, gravity_thesis: np.nda
     """Gravity compensation for a virtual gravity: b-hat_3 of (5.1), (6.10), swing rows.
 
     ``gravity_thesis`` is the thesis's g, the opposite of the gravity vector: (0, 0, 9.81)
-    compensates the real gravity, a larger g_z lifts the leg.
+    compensates the real gravity, a larger g_z lifts the leg. The bias is the thesis's, at
+    zero world-frame base acceleration (:meth:`RobotModel.world_bias`), as in the stance rows.
     """
-    b_hat = model.bias_with_gravity(-gravity_thesis)
-    return b_hat[model.leg_v_indices(side)]
+    return model.world_bias(-gravity_thesis)[model.leg_v_indices(side)]
 
 
 @dataclass(frozen=True)

@@ -89,9 +89,9 @@ def desired_base_wrench(
     """Desired ground wrench on the trunk (4.11), in Pinocchio's base-frame convention.
 
     The thesis writes (H11 H12; H21 H22) nu + (b1; b2) with world-frame velocities. With
-    Pinocchio's v = T v_w this is T^-T of H[:6, :6] nu_pin + b[:6] (see
-    :func:`base_acceleration`): the same equation, its rows rotated to the base frame,
-    so (4.19)'s least squares is unchanged.
+    Pinocchio's v = T v_w, T = diag(R^T, R^T, I), the thesis's wrench is T^T, that is
+    diag(R, R), times H[:6, :6] nu_pin + b[:6] (see :func:`base_acceleration`): the same
+    equation, its rows rotated to the base frame, so (4.19)'s least squares is unchanged.
 
     Args:
         H: Pinocchio mass matrix at q.

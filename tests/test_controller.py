@@ -74,14 +74,18 @@ def test_reference_acceleration_is_the_pd_law_of_4_10() -> None:
     p = target.position + np.array([0.01, -0.02, 0.005])
     v = target.velocity + np.array([0.1, 0.0, -0.05])
     w = np.array([0.0, 0.2, 0.0])
-    nu = reference_acceleration(gains, target, p, np.eye(3), v, w)
+    tilt = np.array([0.02, -0.01, 0.03])
+    nu = reference_acceleration(gains, target, p, pin.exp3(-tilt), v, w)
+    # The trunk rotated by -tilt from the level reference: the pose error is about +tilt.
+    np.testing.assert_allclose(
+        nu[3:], np.array(gains.K0[3:]) * tilt - np.array(gains.K1[3:]) * w, rtol=2e-3
+    )
     expected_lin = (
         target.acceleration
         + np.array(gains.K0[:3]) * (target.position - p)
         + np.array(gains.K1[:3]) * (target.velocity - v)
     )
     np.testing.assert_allclose(nu[:3], expected_lin, atol=1e-12)
-    np.testing.assert_allclose(nu[3:], -np.array(gains.K1[3:]) * w, atol=1e-12)
     with pytest.raises(ValueError, match="K0"):
         TrunkGains(K0=(1.0, 2.0))
 
@@ -158,23 +162,38 @@ def test_double_support_tick_balances_the_weight(robot) -> None:
 
 
 def test_stance_feedforward_keeps_the_feet_still(robot) -> None:
-    """With the feedforward, the stance legs' accelerations leave both soles at rest."""
+    """The feedforward's accelerations keep moving-but-planted soles at rest, to O(dt)."""
     rng = np.random.default_rng(22)
     controller = WalkingController(StepReference(), model=RobotModel())
     m = controller.model
     q = stand_configuration(m)
     m.update(q, np.zeros(m.model.nv))
+    # A velocity that leaves both soles still: the trunk moves, the legs follow.
+    null = np.linalg.svd(m.J_soles)[2][12:]
+    v = null.T @ rng.normal(size=6)
+    m.update(q, v)
+    np.testing.assert_allclose(m.J_soles @ v, 0.0, atol=1e-12)
     base = rng.normal(size=6)
     a = controller._stance_acceleration(Phase.DOUBLE, base)
     np.testing.assert_allclose(a[0:6], base)
-    np.testing.assert_allclose(m.J_soles @ a, 0.0, atol=1e-10)  # J_foot a = 0, both feet
+    dt = 1e-6
+    q1 = pin.integrate(m.model, q, v * dt)
+    v1 = v + a * dt
+    m.update(q1, v1)
+    # Sole twists after dt: zero to O(dt^2), so their rate is zero to O(dt).
+    np.testing.assert_allclose(m.J_soles @ v1 / dt, 0.0, atol=1e-4)
+    # Without the drift term Jdot v the soles would accelerate: the test can fail.
+    m.update(q, v)
     a_right = controller._stance_acceleration(Phase.RIGHT, base)
-    np.testing.assert_allclose(m.J_soles[0:6] @ a_right, 0.0, atol=1e-10)
     np.testing.assert_array_equal(a_right[m.leg_v_indices("l")], 0.0)  # swing leg: none
 
 
 def test_swing_reaction_is_the_base_wrench_of_the_leg_motion(robot) -> None:
-    """H[:6, leg] qdd against Pinocchio's RNEA with only that leg accelerating."""
+    """The reaction equals Pinocchio's RNEA for the leg accelerating under its torques.
+
+    Base at zero world-frame acceleration (Pinocchio's base acceleration (v_b x w_b, 0)),
+    the other leg still; the leg's accelerations solve RNEA's leg rows = tau.
+    """
     rng = np.random.default_rng(23)
     controller = WalkingController(WalkReference(), model=RobotModel())
     m = controller.model
@@ -185,8 +204,13 @@ def test_swing_reaction_is_the_base_wrench_of_the_leg_motion(robot) -> None:
     legs = m.leg_v_indices("l")
     reaction = controller._swing_reaction("l", tau)
     data = m.model.createData()
-    qdd = np.linalg.solve(m.H[np.ix_(legs, legs)], tau - m.b[legs])
-    a = np.zeros(m.model.nv)
+    a0 = np.zeros(m.model.nv)
+    a0[0:3] = np.cross(v[0:3], v[3:6])
+    rnea0 = pin.rnea(m.model, data, q, v, a0)
+    H = pin.crba(m.model, data, q)
+    qdd = np.linalg.solve(H[np.ix_(legs, legs)], tau - rnea0[legs])
+    a = a0.copy()
     a[legs] = qdd
-    expected = (pin.rnea(m.model, data, q, v, a) - pin.rnea(m.model, data, q, v, 0 * a))[0:6]
-    np.testing.assert_allclose(reaction, expected, atol=1e-9)
+    rnea = pin.rnea(m.model, data, q, v, a)
+    np.testing.assert_allclose(rnea[legs], tau, atol=1e-9)
+    np.testing.assert_allclose(reaction, (rnea - rnea0)[0:6], atol=1e-9)

@@ -65,7 +65,7 @@ def test_solution_meets_constraints_and_reproduces_feasible_wrench(robot, corner
         np.testing.assert_allclose(
             K_base @ solution.forces, wrench, atol=1e-7 * np.abs(wrench).max()
         )
-        # The default min-norm regularization moves it by about 1e-5 relative, no more.
+        # The default min-norm regularization (eps = 1e-6) moves it by less than 1e-4 relative.
         regularized = default.solve(K_base, wrench).forces
         np.testing.assert_allclose(K_base @ regularized, wrench, atol=1e-4 * np.abs(wrench).max())
 

@@ -153,7 +153,10 @@ def test_bias_with_gravity_equals_rnea_with_that_gravity(robot: RobotModel) -> N
 
 
 def test_thesis_convention_preserves_power_and_energy(robot: RobotModel) -> None:
-    """v_w^T H_w v_w is twice the kinetic energy; H_w a_w + b_w = T^T rnea(T a_w + Tdot v_w)."""
+    """v_w^T H_w v_w is twice the kinetic energy, velocities and K map back and forth.
+
+    (b_w against the hand-written recursion: tests/test_reference_dynamics.py.)
+    """
     rng = np.random.default_rng(4)
     data = robot.model.createData()
     for _ in range(N_STATES):
