@@ -17,7 +17,6 @@ from hybrid_walk.controller import ControllerParams, WalkingController
 from hybrid_walk.force_distribution import ForceQPParams
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
-from hybrid_walk.phase import PhaseParams
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import StepReference, WalkReference
 from hybrid_walk.runner import RunParams, RunResult, run
@@ -74,14 +73,13 @@ class Scenario:
 #: The changes to the thesis that make the walk real (issue 4), each switchable by its
 #: parameter; benchmarks/ablation.py measures each (README, "How the results compare").
 #: Forward: the swing height bounded (without it the second swing rises 17 cm, lands late
-#: and the robot falls at 4.7 s) and the sway matched to the mass distribution (9.5 cm:
+#: and the robot falls at 4.4 s) and the sway matched to the mass distribution (9.5 cm:
 #: the legs' 36 kg pull the centre of mass to the swing side; at 7.5 cm the trunk tilts
-#: 2.1 degrees and lands ten times harder). The damped inverse (``swing.damping``) and the
+#: 2.0 degrees and lands nine times harder). The damped inverse (``swing.damping``) and the
 #: touchdown that waits for a lift-off (``controller.phase.require_liftoff``) are there
 #: but off: they changed no figure of these walks.
 IMPROVED_SWING = {"max_height": 0.04}
 IMPROVED_REFERENCE = {"sway": 0.095}
-IMPROVED_PHASE: dict[str, object] = {}
 #: Walking backward, the trunk moves towards the heel, which reaches 5 cm behind the foot
 #: centre against 15 cm ahead. The swing foot lands where the centre of mass (about 3 cm
 #: behind the trunk frame) spends its next single support (0.8 to 2.1 s after landing,
@@ -97,18 +95,14 @@ BACKWARD_REFERENCE = {"ramp_start": 1.7}
 
 def _walk(name: str, speed: float, thesis: bool, swing: Any, description: str) -> Scenario:
     reference = WalkReference(speed=speed)
-    controller = ControllerParams()
     if not thesis:
         reference = dataclasses.replace(reference, **IMPROVED_REFERENCE)
-        controller = dataclasses.replace(
-            controller, phase=dataclasses.replace(PhaseParams(), **IMPROVED_PHASE)
-        )
         if isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **IMPROVED_SWING)
         if speed < 0 and isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **BACKWARD_SWING)
             reference = dataclasses.replace(reference, **BACKWARD_REFERENCE)
-    return Scenario(name, description, reference, swing, controller)
+    return Scenario(name, description, reference, swing)
 
 
 SCENARIOS: dict[str, Scenario] = {
