@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames, joint_names
+from hybrid_walk.posture import stand_pose
 from sim.advisor import ContactAdvice, advise
 from sim.contact import ContactParams, CornerContacts
 from sim.terrain import Flat, Terrain
@@ -381,38 +382,10 @@ class Simulator:
         toes down; -angle fits a slope rising along +x). (``TRight``, ``TLeft`` of
         Appendix A: 0.527 m, feet 0.05 m behind.)
         """
-        model = self.model
-        data = model.createData()
-        q = pin.neutral(model)
-        q[2] = height
-        sole_ids = [model.getFrameId(f"{s}_sole") for s in SIDES]
-        pin.framesForwardKinematics(model, data, q)  # straight legs: soles level
-        targets = []
-        for fid, side in zip(sole_ids, SIDES, strict=True):
-            hip_y = MARI2.hip_offset[side][1]
-            rot = pin.utils.rotate("y", sole_pitch) @ data.oMf[fid].rotation
-            targets.append(pin.SE3(rot, np.array([foot_x, hip_y, 0.0])))
-        for side in SIDES:  # start from bent knees: the straight leg is singular
-            q[self.joint_q_index(f"{side}_knee")] = -0.6
-        for _ in range(100):
-            pin.framesForwardKinematics(model, data, q)
-            pin.computeJointJacobians(model, data, q)
-            err = np.concatenate(
-                [
-                    pin.log6(data.oMf[fid].actInv(tgt)).vector
-                    for fid, tgt in zip(sole_ids, targets, strict=True)
-                ]
-            )
-            if np.max(np.abs(err)) < 1e-12:
-                break
-            J = np.vstack(
-                [pin.getFrameJacobian(model, data, fid, pin.LOCAL)[:, 6:] for fid in sole_ids]
-            )
-            dq = np.zeros(self.nv)
-            dq[6:] = J.T @ np.linalg.solve(J @ J.T + 1e-10 * np.eye(12), err)
-            q = pin.integrate(model, q, dq)
-        else:
-            raise ValueError(f"no stand-up posture at height {height} m, feet at x = {foot_x} m")
+        try:
+            q = stand_pose(self.model, height, foot_x, sole_pitch=sole_pitch)
+        except RuntimeError as exc:
+            raise ValueError(f"no stand-up posture: {exc}") from exc
         return self._lift(q, clearance)
 
     def _lift(self, q: np.ndarray, clearance: float) -> np.ndarray:
