@@ -77,9 +77,11 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
     Rates need a log sampled every step (``run.log_every=1``) to mean much.
     """
     t, phase, sole = log["t"], log["phase"], log["sole_pos"]
+    n = len(t)
+    force = {side: foot_normal_force(log, side) for side in SIDES}
+    rate = {side: np.gradient(f, t) if n > 1 else np.zeros(n) for side, f in force.items()}
     found: list[Step] = []
     k = 0
-    n = len(t)
     while k < n:
         if phase[k] == Phase.DOUBLE:
             k += 1
@@ -91,26 +93,29 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
             end += 1
         touched = end < n and phase[end] == Phase.DOUBLE
         last = min(end, n - 1)
-        force = foot_normal_force(log, swing)
-        rate = np.gradient(force, t) if n > 1 else np.zeros(n)
         apex = k + int(np.argmax(sole[k:end, s, 2]))  # the landing comes after the apex
-        contact = _first_contact(force[apex : last + 1])
-        if contact is not None:
-            c = apex + contact
-            after = (t >= t[c]) & (t <= t[c] + window)
+        first = _first_contact(force[swing][apex : last + 1])
+        contact, speed, peak, peak_rate = None, 0.0, 0.0, 0.0
+        if first is not None:
+            c = apex + first
+            after = slice(c, int(np.searchsorted(t, t[c] + window, side="right")))
+            contact = float(t[c])
+            speed = _landing_speed(t, sole[:, s, 2], c)
+            peak = float(force[swing][after].max())
+            peak_rate = float(rate[swing][after].max())
         found.append(
             Step(
                 side=swing,
                 start=float(t[k]),
                 touchdown=float(t[end]) if touched else None,
-                contact=float(t[c]) if contact is not None else None,
-                landing_speed=_landing_speed(t, sole[:, s, 2], c) if contact is not None else 0.0,
+                contact=contact,
+                landing_speed=speed,
                 apex=float(sole[k:end, s, 2].max()),
                 lift_x=float(sole[k, s, 0]),
                 land_x=float(sole[last, s, 0]),
                 other_x=float(sole[last, o, 0]),
-                peak_force=float(force[after].max()) if contact is not None else 0.0,
-                peak_rate=float(rate[after].max()) if contact is not None else 0.0,
+                peak_force=peak,
+                peak_rate=peak_rate,
             )
         )
         k = end
