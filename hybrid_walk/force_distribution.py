@@ -18,7 +18,7 @@ import qpsolvers
 import scipy.sparse as sp
 
 #: Solver statuses written to the run log.
-SOLVED, FALLBACK, NO_QP = 0, 1, -1
+SOLVED, FALLBACK = 0, 1
 
 
 @dataclass(frozen=True)
