@@ -63,7 +63,7 @@ class ControlOutput:
     target: TrunkTarget
 
 
-CORNERS = {"r": np.arange(0, 4), "l": np.arange(4, 8)}
+CORNERS = {Phase.DOUBLE: slice(0, 8), Phase.RIGHT: slice(0, 4), Phase.LEFT: slice(4, 8)}
 
 
 class WalkingController:
@@ -163,8 +163,7 @@ class WalkingController:
         timing["total"] += clock() - start
         timing["ticks"] += 1
         forces = np.zeros((8, 3))
-        corners = np.arange(8) if phase == Phase.DOUBLE else CORNERS[STANCE_SIDE[phase]]
-        forces[corners] = solution.forces.reshape(-1, 3)
+        forces[CORNERS[phase]] = solution.forces.reshape(-1, 3)
         return ControlOutput(
             tau=tau,
             phase=phase,

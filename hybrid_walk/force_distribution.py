@@ -213,7 +213,9 @@ class _ClarabelQP:
         data[self._K_entries] = K_base.ravel(order="F")
         self._b[0:6] = wrench / scale
         self._b[6:] = self._h / scale
-        self.solver.update(A=data, b=self._b)  # values only: the pattern is fixed
+        # Values only (the pattern is fixed), as lists: Clarabel's binding reads a list in
+        # 7 us, the same NumPy arrays in 17 (measured on the 24-force problem).
+        self.solver.update(A=data.tolist(), b=self._b.tolist())
         built = time.perf_counter()
         solution = self.solver.solve()
         self.build_time, self.solve_time = built - start, time.perf_counter() - built

@@ -82,6 +82,71 @@ def skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
+def _point_rows(p: np.ndarray, one: float = 1.0) -> np.ndarray:
+    """[I, -[p]x]: a point p's velocity from a world spatial twist (v at the origin, w)."""
+    return np.hstack([one * np.eye(3), -skew(p)])
+
+
+class _FootPoints:
+    """World-aligned Jacobians and positions of the soles and corners, in two products.
+
+    ``pin.jacobianCenterOfMass`` leaves ``data.J``: the joint Jacobians as world spatial twists
+    (velocity of the point at the world origin, angular velocity). Point p of a foot moves
+    at v_O - [p]x w, over the joints that support the foot. The rows W of that map, for
+    the soles (with their angular rows) and for the corners p_c = R c + p, are affine in
+    the entries of the soles' placements T = [[R, p], [0, 1]]; so are the corner
+    positions. One product with a constant map gives them from T, a second W data.J gives
+    all Jacobian rows, and a constant mask keeps each foot's supporting columns.
+    """
+
+    def __init__(self, model: pin.Model, sole_ids: list[int], corner_in_sole: np.ndarray):
+        ns, nc = corner_in_sole.shape[0], corner_in_sole.shape[1]
+        self.T = np.zeros((ns, 4, 4))  # sole placements, world, homogeneous
+        self.rows = 6 * ns + 3 * nc * ns  # soles (6 each), then corners (3 each)
+
+        def derived(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            R, p, one = T[:, 0:3, 0:3], T[:, 0:3, 3], T[:, 3, 3]  # one = 1 in a placement
+            corners = corner_in_sole @ R.transpose(0, 2, 1) + p[:, None, :]
+            W = np.zeros((self.rows, 6))
+            for k in range(ns):
+                W[6 * k : 6 * k + 3] = _point_rows(p[k], one[k])
+                W[6 * k + 3 : 6 * k + 6, 3:6] = one[k] * np.eye(3)
+                for c in range(nc):
+                    r = 6 * ns + 3 * (nc * k + c)
+                    W[r : r + 3] = _point_rows(corners[k, c], one[k])
+            return corners.ravel(), W.ravel()
+
+        # Columns of the affine map: its value at each unit placement entry.
+        images = [derived(E) for E in np.eye(16 * ns).reshape(16 * ns, ns, 4, 4)]
+        corner_map = np.column_stack([c for c, _ in images])
+        W_map = np.column_stack([w for _, w in images])
+        ones = [16 * k + 15 for k in range(ns)]  # entries T_k[3, 3]
+        self.W = (W_map[:, ones].sum(axis=1)).reshape(self.rows, 6)  # constant part
+        self._W_flat = self.W.reshape(-1)
+        self._varying = np.flatnonzero(np.abs(np.delete(W_map, ones, axis=1)).sum(axis=1))
+        self.map = np.vstack([corner_map, W_map[self._varying]])
+        self._out = np.zeros(self.map.shape[0])
+        self.corner_in_world = self._out[0 : 3 * nc * ns].reshape(nc * ns, 3)
+        self._W_values = self._out[3 * nc * ns :]
+        self._T_flat = self.T.reshape(-1)
+        # Columns of v that move each foot: its parent joint's supports (the universe aside).
+        self.mask = np.zeros((self.rows, model.nv))
+        for k, fid in enumerate(sole_ids):
+            joints = [model.joints[j] for j in model.supports[model.frames[fid].parentJoint]]
+            cols = [i for jm in joints[1:] for i in range(jm.idx_v, jm.idx_v + jm.nv)]
+            self.mask[np.ix_(range(6 * k, 6 * k + 6), cols)] = 1.0
+            first = 6 * ns + 3 * nc * k
+            self.mask[np.ix_(range(first, first + 3 * nc), cols)] = 1.0
+        self.J = np.zeros((self.rows, model.nv))  # soles' rows, then corners'
+
+    def update(self, J_world: np.ndarray) -> None:
+        """Positions and Jacobians from ``T`` (set by the caller) and data.J."""
+        np.dot(self.map, self._T_flat, out=self._out)
+        self._W_flat[self._varying] = self._W_values
+        np.dot(self.W, J_world, out=self.J)
+        np.multiply(self.J, self.mask, out=self.J)
+
+
 def to_thesis_convention(
     q: np.ndarray, v: np.ndarray, H: np.ndarray, b: np.ndarray, J: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -118,7 +183,9 @@ class RobotModel:
       the sole origin [N m], world-aligned) to generalized forces.
     - ``Jcom`` (3 x nv), ``com`` (3): centre of mass and its Jacobian, world.
     - ``sole_rotation`` (2 x 3 x 3), ``sole_in_world`` (2 x 3), ``corner_in_world``
-      (8 x 3) [m]: placements.
+      (8 x 3) [m]: placements, world.
+
+    All are buffers that the next :meth:`update` overwrites: copy what you keep.
     """
 
     def __init__(
@@ -135,9 +202,7 @@ class RobotModel:
         self.mass = float(sum(inertia.mass for inertia in model.inertias))
         self.sole_ids = [frame_id(model, _sole_frame(s)) for s in sides]
         self.corner_ids = [frame_id(model, f) for s in sides for f in corner_frames(s)]
-        # Corner positions in their sole frame (constant), and the constant map from a
-        # sole's local twist to its own twist and its corners' velocities, all local:
-        # v_c = v_sole - [c]x w_sole.
+        # Corner positions in their sole frame [m] (constant).
         self.corner_in_sole = np.array(
             [
                 model.frames[self.sole_ids[k]]
@@ -147,37 +212,28 @@ class RobotModel:
                 for cid in self.corner_ids[4 * k : 4 * k + 4]
             ]
         ).reshape(ns, 4, 3)
-        self._A = np.zeros((ns, 18, 6))
-        for k in range(ns):
-            self._A[k, 0:6] = np.eye(6)
-            for c in range(4):
-                rows = slice(6 + 3 * c, 9 + 3 * c)
-                self._A[k, rows, 0:3] = np.eye(3)
-                self._A[k, rows, 3:6] = -skew(self.corner_in_sole[k, c])
-        self._J_local = np.zeros((ns, 6, nv))
-        self._R = np.zeros((ns, 1, 3, 3))
-        self.sole_rotation = self._R[:, 0]
-        self._Rt = self.sole_rotation.transpose(0, 2, 1)  # a view: follows _R
-        self._gravity = model.gravity.linear.copy()
-        self.sole_in_world = np.zeros((ns, 3))
-        self._stacked = np.zeros((ns, 6, 3, nv))
-        self.J_soles = np.zeros((6 * ns, nv))
-        self.J_corners = np.zeros((12 * ns, nv))
+        self._feet = _FootPoints(model, self.sole_ids, self.corner_in_sole)
+        self.sole_rotation = self._feet.T[:, 0:3, 0:3]
+        self.sole_in_world = self._feet.T[:, 0:3, 3]
+        self.corner_in_world = self._feet.corner_in_world
+        self.J_soles = self._feet.J[0 : 6 * ns]
+        self.J_corners = self._feet.J[6 * ns :]
         self.K = self.J_corners.T
         self.K_fc = self.J_soles.T
-        self._J_soles_view = self.J_soles.reshape(ns, 2, 3, nv)
-        self._J_corners_view = self.J_corners.reshape(ns, 4, 3, nv)
+        self._gravity = model.gravity.linear.copy()
         q0 = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
-        pin.computeAllTerms(model, self.data, q0, np.zeros(nv))
+        pin.crba(model, self.data, q0)
         self._symmetrize = not np.allclose(self.data.M, self.data.M.T)  # Pinocchio < 4
         # H, b and Jcom are views on this model's own pin.Data, refreshed by update().
         self.H = np.zeros((nv, nv)) if self._symmetrize else self.data.M
         self.b = self.data.nle
         self.Jcom = self.data.Jcom
+        self._J_world = self.data.J  # joint Jacobians, world spatial twists
         self._q_shape, self._v_shape = (model.nq,), (nv,)
         self._leg_v: dict[str, np.ndarray] = {}
         self.q = pin.neutral(model)
         self.v = np.zeros(nv)
+        self._world_term: np.ndarray | None = None  # H[:, :3] (v_b x w_b), see world_bias
 
     # -- indices -----------------------------------------------------------------------
     def joint_v_index(self, name: str) -> int:
@@ -214,39 +270,29 @@ class RobotModel:
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Compute H, b, K, K_fc, Jcom and placements at (q, v)."""
         try:  # fast path of check_state; any doubt goes to the full check, which raises
-            quat = q[3:7] @ q[3:7]
+            quat = q[3:7]
             ok = (
                 q.shape == self._q_shape
                 and v.shape == self._v_shape
-                and math.isfinite(q @ q + v @ v)
-                and abs(quat - 1.0) < 2e-9
+                and math.isfinite(q.dot(q) + v.dot(v))
+                and abs(quat.dot(quat) - 1.0) < 2e-9
             )
         except (AttributeError, TypeError, ValueError):
             ok = False
         if not ok:
             check_state(self.model, q, v)
-        model, data = self.model, self.data
+        model, data, T = self.model, self.data, self._feet.T
         self.q, self.v = q, v
-        pin.computeAllTerms(model, data, q, v)  # M, nle, joint Jacobians, com, Jcom
-        pin.updateFramePlacements(model, data)
+        self._world_term = None
+        # Three passes cost 4.5 us, computeAllTerms (which adds what we do not use) 5.5.
+        pin.crba(model, data, q)  # M
+        pin.nonLinearEffects(model, data, q, v)  # nle
+        pin.jacobianCenterOfMass(model, data, q)  # com, Jcom, joint placements, data.J
         if self._symmetrize:
             self.H[:] = np.triu(data.M) + np.triu(data.M, 1).T
-        R, J_local = self._R, self._J_local
         for k, fid in enumerate(self.sole_ids):
-            J_local[k] = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
-            oMf = data.oMf[fid]
-            R[k, 0] = oMf.rotation
-            self.sole_in_world[k] = oMf.translation
-        # Local twists of the soles and velocities of their corners, rotated to world axes.
-        np.matmul(R, (self._A @ J_local).reshape(self._stacked.shape), self._stacked)
-        self._J_soles_view[:] = self._stacked[:, 0:2]
-        self._J_corners_view[:] = self._stacked[:, 2:6]
-
-    @property
-    def corner_in_world(self) -> np.ndarray:
-        """Positions of the 8 corners (right 1..4, left 1..4), world [m]."""
-        corners = self.corner_in_sole @ self._Rt + self.sole_in_world[:, None, :]
-        return corners.reshape(-1, 3)
+            T[k] = pin.updateFramePlacement(model, data, fid).homogeneous
+        self._feet.update(self._J_world)
 
     @property
     def com(self) -> np.ndarray:
@@ -259,10 +305,14 @@ class RobotModel:
         Gravity's generalized force is linear in the gravity vector, -m Jcom^T g, so
         b(g) = b - m Jcom^T (g - g_model): the swing laws' virtual gravity (5.1), (6.10).
         """
-        dg = np.asarray(gravity, dtype=float) - self._gravity
-        if dg.shape != (3,) or not math.isfinite(dg @ dg):
+        try:
+            dg = gravity - self._gravity  # a (3,) array, or a sequence numpy converts
+            ok = dg.shape == (3,) and math.isfinite(dg.dot(dg))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
             raise ModelError(f"gravity must be a finite 3-vector [m/s^2], got {gravity!r}")
-        return self.b - (self.mass * dg) @ self.Jcom
+        return self.b - (self.mass * dg).dot(self.Jcom)
 
     def world_bias(self, gravity: np.ndarray | None = None) -> np.ndarray:
         """Bias at zero *world-frame* base acceleration, the thesis's b of (3.13), Pinocchio's rows.
@@ -273,8 +323,10 @@ class RobotModel:
         With ``gravity``, as :meth:`bias_with_gravity`.
         """
         b = self.b if gravity is None else self.bias_with_gravity(gravity)
-        v = self.v
-        return b + self.H[:, 0:3] @ cross3(v[0:3], v[3:6])
+        if self._world_term is None:  # once per update: the stance and swing rows share it
+            v = self.v
+            self._world_term = self.H[:, 0:3] @ cross3(v[0:3], v[3:6])
+        return b + self._world_term
 
     # -- velocity conventions -----------------------------------------------------------
     @staticmethod

@@ -6,6 +6,7 @@ the thesis; step references may add a roll-pitch-yaw offset (section 7.1).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,8 +58,8 @@ class WalkReference:
 
     def __call__(self, t: float) -> TrunkTarget:
         """Reference at time t [s]."""
-        w = 2.0 * np.pi / self.period
-        s, c = np.sin(w * t), np.cos(w * t)
+        w = 2.0 * math.pi / self.period
+        s, c = math.sin(w * t), math.cos(w * t)
         ramp = max(0.0, t - self.ramp_start)
         speed = self.speed if t >= self.ramp_start else 0.0
         return TrunkTarget(

@@ -6,6 +6,7 @@ Any object with the :class:`SwingLaw` call signature can be plugged into the con
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -44,7 +45,7 @@ class SwingLaw(Protocol):
 def decaying_gravity(t: float, swing_start: float, g_high: float, hold: float) -> float:
     """g_z of (7.6) and (7.10): g_high for ``hold`` seconds of swing, then g_high e^-(t - ...)."""
     elapsed = t - swing_start - hold
-    return g_high if elapsed < 0.0 else g_high * float(np.exp(-elapsed))
+    return g_high if elapsed < 0.0 else g_high * math.exp(-elapsed)
 
 
 def virtual_gravity_torques(model: RobotModel, side: str, gravity_thesis: np.ndarray) -> np.ndarray:
