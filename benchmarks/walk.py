@@ -77,11 +77,23 @@ def timed_walk(solver: str, duration: float, chunk: int = 2000, every: int = 1) 
         "solver": solver,
         "control_every": every,
         "control_rate_hz": 1.0 / (every * plant.dt),
+        "dt": plant.dt,
         "simulated": plant.t,
         "wall": wall,
         "rtf": plant.t / wall,
         "outcome": outcome,
         "per_tick_us": {p: float(np.median(v)) if v else float("nan") for p, v in samples.items()},
+    }
+
+
+def rtf_bounds(run: dict, target: float = 10.0) -> dict[str, float]:
+    """What the plant step alone allows: its RTF ceiling, and the controller's budget at target."""
+    per, dt = run["per_tick_us"], run["dt"]
+    controller = per["model"] + per["qp_build"] + per["qp_solve"] + per["swing"]
+    return {
+        "plant_only_rtf": dt * 1e6 / per["plant"],
+        "controller_budget_us": dt * 1e6 / target - per["plant"],
+        "controller_us": controller + per["controller_rest"],
     }
 
 
@@ -128,12 +140,22 @@ def main() -> None:
     print(f"{'outcome':18s}" + "".join(f"{r['outcome']:>12s}" for r in results))
     ratio = results[0]["per_tick_us"]["tick"] / results[1]["per_tick_us"]["tick"]
     print(f"tick ratio clarabel / {best}, controller every step: {ratio:.2f}")
+    fast = [r for r in results if r["solver"] == best and r["control_every"] == 1]
+    bounds = rtf_bounds(fast[0]) if fast else {}
+    if bounds:
+        print(
+            f"targets, controller every step: RTF 2 with Clarabel, 10 with the fastest backend. "
+            f"The plant alone allows {bounds['plant_only_rtf']:.1f}; RTF 10 leaves "
+            f"{bounds['controller_budget_us']:.0f} us per tick to the controller, which takes "
+            f"{bounds['controller_us']:.0f} with {best}."
+        )
     if args.json:
         figures = {
             "machine": platform.platform(),
             "python": platform.python_version(),
             "trial_rtf": trials,
             "runs": results,
+            "rtf_bounds": bounds,
         }
         args.json.write_text(json.dumps(figures, indent=1))
         print(f"wrote {args.json}")
