@@ -217,7 +217,8 @@ def mari2_rows(robot: Robot, model_layer: RobotModel) -> list[Row]:
         model_layer.update(qs[i], vs[i])
         model_layer.bias_with_gravity(SWING_GRAVITY)
 
-    pm, pd = model_layer.model, model_layer.data
+    pm = model_layer.model
+    pd = pm.createData()  # its own data: the model layer's H and b are views on its data
     return [
         Row(
             robot.name,

@@ -59,6 +59,8 @@ def check_state(model: pin.Model, q: np.ndarray, v: np.ndarray) -> None:
         raise ModelError(
             f"q and v must be numpy arrays, got {type(q).__name__}, {type(v).__name__}"
         )
+    if q.dtype.kind not in "fiu" or v.dtype.kind not in "fiu":
+        raise ModelError(f"q and v must be real arrays, got dtypes {q.dtype}, {v.dtype}")
     if q.shape != (model.nq,) or v.shape != (model.nv,):
         raise ModelError(
             f"q, v have shapes {q.shape}, {v.shape}; expected ({model.nq},), ({model.nv},)"
@@ -185,7 +187,9 @@ class RobotModel:
     - ``sole_rotation`` (2 x 3 x 3), ``sole_in_world`` (2 x 3), ``corner_in_world``
       (8 x 3) [m]: placements, world.
 
-    All are buffers that the next :meth:`update` overwrites: copy what you keep.
+    These (``com`` aside, a copy) and ``q``, ``v`` (the last state) are buffers that the next
+    :meth:`update` overwrites: copy what you keep. Of the model's ``data``, the joint
+    placements ``oMi`` and the soles' ``oMf`` are current; other frames' ``oMf`` are not.
     """
 
     def __init__(
@@ -270,11 +274,12 @@ class RobotModel:
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Compute H, b, K, K_fc, Jcom and placements at (q, v)."""
         try:  # fast path of check_state; any doubt goes to the full check, which raises
-            quat = q[3:7]
+            quat, size = q[3:7], q.dot(q) + v.dot(v)
             ok = (
                 q.shape == self._q_shape
                 and v.shape == self._v_shape
-                and math.isfinite(q.dot(q) + v.dot(v))
+                and isinstance(size, float)  # float64 arrays (np.float64 is a float)
+                and math.isfinite(size)
                 and abs(quat.dot(quat) - 1.0) < 2e-9
             )
         except (AttributeError, TypeError, ValueError):
@@ -282,12 +287,17 @@ class RobotModel:
         if not ok:
             check_state(self.model, q, v)
         model, data, T = self.model, self.data, self._feet.T
-        self.q, self.v = q, v
+        # Three passes: 1 us less than computeAllTerms, which adds what is not used here.
+        try:
+            pin.crba(model, data, q)  # M
+            pin.nonLinearEffects(model, data, q, v)  # nle
+            pin.jacobianCenterOfMass(model, data, q)  # com, Jcom, joint placements, data.J
+        except Exception:
+            check_state(self.model, q, v)  # names what the fast path let through
+            raise
+        np.copyto(self.q, q)
+        np.copyto(self.v, v)
         self._world_term = None
-        # Three passes cost 4.5 us, computeAllTerms (which adds what we do not use) 5.5.
-        pin.crba(model, data, q)  # M
-        pin.nonLinearEffects(model, data, q, v)  # nle
-        pin.jacobianCenterOfMass(model, data, q)  # com, Jcom, joint placements, data.J
         if self._symmetrize:
             self.H[:] = np.triu(data.M) + np.triu(data.M, 1).T
         for k, fid in enumerate(self.sole_ids):

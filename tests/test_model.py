@@ -139,6 +139,64 @@ def test_jacobians_by_finite_differences_on_the_manifold(robot: RobotModel) -> N
         np.testing.assert_allclose(robot.corner_in_world, corners0, atol=1e-12)
 
 
+def test_foot_jacobians_equal_pinocchio_frame_jacobians(robot: RobotModel) -> None:
+    """The two-product path of update against Pinocchio's own frame Jacobians, v != 0."""
+    rng = np.random.default_rng(5)
+    model = robot.model
+    data = model.createData()  # independent of the model layer's own data
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    for _ in range(N_STATES):
+        q, v = random_state(model, rng)
+        robot.update(q, v)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        for k, fid in enumerate(robot.sole_ids):
+            J = pin.getFrameJacobian(model, data, fid, lwa)
+            np.testing.assert_allclose(robot.J_soles[6 * k : 6 * k + 6], J, atol=1e-12)
+            np.testing.assert_allclose(
+                robot.sole_in_world[k], data.oMf[fid].translation, atol=1e-12
+            )
+            np.testing.assert_allclose(robot.sole_rotation[k], data.oMf[fid].rotation, atol=1e-12)
+        for c, fid in enumerate(robot.corner_ids):
+            J = pin.getFrameJacobian(model, data, fid, lwa)[0:3]
+            np.testing.assert_allclose(robot.J_corners[3 * c : 3 * c + 3], J, atol=1e-12)
+            np.testing.assert_allclose(
+                robot.corner_in_world[c], data.oMf[fid].translation, atol=1e-12
+            )
+
+
+def test_world_bias_follows_each_update(robot: RobotModel) -> None:
+    """World_bias is RNEA at zero world-frame base acceleration, a_base = (v_b x w_b, 0)."""
+    rng = np.random.default_rng(6)
+    data = robot.model.createData()
+    for _ in range(N_STATES):
+        q, v = random_state(robot.model, rng)
+        robot.update(q, v)
+        a = np.zeros(robot.model.nv)
+        a[0:3] = np.cross(v[0:3], v[3:6])
+        np.testing.assert_allclose(
+            robot.world_bias(), pin.rnea(robot.model, data, q, v, a), atol=1e-9
+        )
+
+
+def test_failed_update_keeps_the_last_state(robot: RobotModel) -> None:
+    rng = np.random.default_rng(7)
+    q, v = random_state(robot.model, rng)
+    robot.update(q, v)
+    kept = [x.copy() for x in (robot.H, robot.b, robot.J_corners, robot.world_bias(), robot.q)]
+    q2, v2 = random_state(robot.model, rng)
+    for bad_q, bad_v, match in [
+        (q2.astype(complex), v2, "real arrays"),
+        (q2, np.full(robot.model.nv, np.nan), "not finite"),
+        (q2[:-1], v2, "shape"),
+    ]:
+        with pytest.raises(ModelError, match=match):
+            robot.update(bad_q, bad_v)
+        now = (robot.H, robot.b, robot.J_corners, robot.world_bias(), robot.q)
+        for before, after in zip(kept, now, strict=True):
+            np.testing.assert_array_equal(after, before)
+
+
 def test_bias_with_gravity_equals_rnea_with_that_gravity(robot: RobotModel) -> None:
     rng = np.random.default_rng(3)
     other = robot.model.copy()
