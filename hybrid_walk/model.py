@@ -187,9 +187,10 @@ class RobotModel:
     - ``sole_rotation`` (2 x 3 x 3), ``sole_in_world`` (2 x 3), ``corner_in_world``
       (8 x 3) [m]: placements, world.
 
-    These (``com`` aside, a copy) and ``q``, ``v`` (the last state) are buffers that the next
-    :meth:`update` overwrites: copy what you keep. Of the model's ``data``, the joint
-    placements ``oMi`` and the soles' ``oMf`` are current; other frames' ``oMf`` are not.
+    These (``com`` aside, a copy) are buffers that the next :meth:`update` overwrites: copy
+    what you keep. ``q``, ``v`` are the arrays of the last update, kept, not copied. Of
+    the model's ``data``, the joint placements ``oMi`` and the soles' ``oMf`` are current;
+    other frames' ``oMf`` are not.
     """
 
     def __init__(
@@ -295,8 +296,7 @@ class RobotModel:
         except Exception:
             check_state(self.model, q, v)  # names what the fast path let through
             raise
-        np.copyto(self.q, q)
-        np.copyto(self.v, v)
+        self.q, self.v = q, v  # kept, not copied (0.5 us): do not change them in place
         self._world_term = None
         if self._symmetrize:
             self.H[:] = np.triu(data.M) + np.triu(data.M, 1).T
