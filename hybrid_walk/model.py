@@ -101,7 +101,7 @@ class _FootPoints:
     all Jacobian rows, and a constant mask keeps each foot's supporting columns.
     """
 
-    def __init__(self, model: pin.Model, sole_ids: list[int], corner_in_sole: np.ndarray):
+    def __init__(self, model: pin.Model, sole_ids: list[int], corner_in_sole: np.ndarray) -> None:
         ns, nc = corner_in_sole.shape[0], corner_in_sole.shape[1]
         self.T = np.zeros((ns, 4, 4))  # sole placements, world, homogeneous
         self.rows = 6 * ns + 3 * nc * ns  # soles (6 each), then corners (3 each)
