@@ -73,8 +73,8 @@ class PhaseLogic:
         ``normal_forces`` are the 8 corners' sensed normal forces, right 1..4 then left 1..4.
         """
         p = self.params
-        right_edge = float(corner_y[0:4].max())
-        left_edge = float(corner_y[4:8].min())
+        right_edge = max(corner_y[0:4].tolist())  # (lists: half the cost of ndarray.max here)
+        left_edge = min(corner_y[4:8].tolist())
         right, left = normal_forces[0:4], normal_forces[4:8]
         right_load = math.sqrt(right @ right)
         left_load = math.sqrt(left @ left)

@@ -20,6 +20,7 @@ from hybrid_walk.trunk_control import orientation_error
 
 SIDE_INDEX = {"r": 0, "l": 1}
 _LEVEL = np.eye(3)  # level sole: the reference rotation of (6.1)-(6.2), sole axes
+_ZERO3 = np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -153,12 +154,10 @@ class HybridSwing:
         p_ref, p_ref_dot = self.foot_reference(model, state)
         J = model.J_soles[6 * k : 6 * k + 6]  # world-aligned, (6, nv)
         twist = J @ model.v  # sole's linear and angular velocity, world
-        error = np.empty(6)
-        error[0:3] = p_ref - model.sole_in_world[k]
-        error[3:6] = orientation_error(model.sole_rotation[k], _LEVEL)
-        error_rate = np.empty(6)
-        error_rate[0:3] = p_ref_dot - twist[0:3]
-        error_rate[3:6] = -twist[3:6]
+        error = np.concatenate(
+            (p_ref - model.sole_in_world[k], orientation_error(model.sole_rotation[k], _LEVEL))
+        )
+        error_rate = np.concatenate((p_ref_dot, _ZERO3)) - twist  # the reference twist is level
         S = self._arrays["selection"]
         return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
 

@@ -37,15 +37,16 @@ class TrunkGains:
         object.__setattr__(self, "_K1", _diag6(self.K1, "K1"))
 
 
-_VEE_PLUS = np.array([7, 2, 3])  # P[2, 1], P[0, 2], P[1, 0] in row-major order
-_VEE_MINUS = np.array([5, 6, 1])  # P[1, 2], P[2, 0], P[0, 1]
+# vee(P - P^T) / 2 as a map on P's entries (row-major): (P21 - P12, P02 - P20, P10 - P01) / 2.
+_HALF_VEE = np.zeros((3, 9))
+_HALF_VEE[[0, 1, 2], [7, 2, 3]] = 0.5
+_HALF_VEE[[0, 1, 2], [5, 6, 1]] = -0.5
 
 
 def orientation_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
     """Small-angle orientation error 0.5 (n x n_ref + s x s_ref + a x a_ref) (4.5), world."""
     # sum_i R e_i x R_ref e_i = vee(R_ref R^T - R R_ref^T)
-    P = R_ref @ R.T
-    return 0.5 * (P.ravel()[_VEE_PLUS] - P.ravel()[_VEE_MINUS])
+    return _HALF_VEE @ (R_ref @ R.T).ravel()
 
 
 def reference_acceleration(
@@ -60,16 +61,14 @@ def reference_acceleration(
 
     Arguments are the trunk's actual pose and world-frame twist (3.2).
     """
-    error, error_rate, nu = np.empty(6), np.empty(6), np.empty(6)
-    error[0:3] = target.position - position
-    error[3:6] = orientation_error(rotation, target.rotation)
-    error_rate[0:3] = target.velocity - velocity
-    error_rate[3:6] = target.angular_velocity - angular_velocity
-    nu[0:3] = target.acceleration
-    nu[3:6] = target.angular_acceleration
-    nu += gains._K0 @ error
-    nu += gains._K1 @ error_rate
-    return nu
+    error = np.concatenate(
+        (target.position - position, orientation_error(rotation, target.rotation))
+    )
+    error_rate = np.concatenate(
+        (target.velocity - velocity, target.angular_velocity - angular_velocity)
+    )
+    feedforward = np.concatenate((target.acceleration, target.angular_acceleration))
+    return feedforward + gains._K0 @ error + gains._K1 @ error_rate
 
 
 def base_acceleration(nu_world: np.ndarray, R: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -77,9 +76,8 @@ def base_acceleration(nu_world: np.ndarray, R: np.ndarray, v: np.ndarray) -> np.
 
     nu_pin = T nu + Tdot v_w = (R^T nu_lin - w_b x v_b, R^T nu_ang), base frame.
     """
-    nu = np.empty(6)
-    nu[0:3] = R.T @ nu_world[0:3] - cross3(v[3:6], v[0:3])
-    nu[3:6] = R.T @ nu_world[3:6]
+    nu = (nu_world.reshape(2, 3) @ R).ravel()  # R^T on both halves
+    nu[0:3] -= cross3(v[3:6], v[0:3])
     return nu
 
 
