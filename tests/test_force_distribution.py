@@ -70,6 +70,23 @@ def test_solution_meets_constraints_and_reproduces_feasible_wrench(robot, corner
         np.testing.assert_allclose(K_base @ regularized, wrench, atol=1e-4 * np.abs(wrench).max())
 
 
+def test_minimum_normal_force_is_kept(robot) -> None:
+    """With min_normal_force, (4.15) keeps its rows: every f_z stays above it, even when the
+    wrench asks for less (two corners of each foot at 2 N)."""
+    rng = np.random.default_rng(13)
+    f_min = 15.0
+    distributor = ForceDistributor(ForceQPParams(min_normal_force=f_min))
+    for corners in (slice(0, 24), slice(0, 12)):
+        for _ in range(10):
+            robot.update(standing_state(robot, rng), np.zeros(robot.model.nv))
+            K_base = robot.J_corners[corners, 0:6].T
+            f_asked = np.zeros((K_base.shape[1] // 3, 3))
+            f_asked[:, 2] = 150.0
+            f_asked[0::4, 2] = f_asked[1::4, 2] = 2.0
+            f = distributor.solve(K_base, K_base @ f_asked.ravel()).forces
+            assert f.reshape(-1, 3)[:, 2].min() >= f_min - 1e-7 * np.abs(f).max()
+
+
 def test_single_support_torques_are_unique(robot) -> None:
     """(4.21)-(4.22): any two force sets giving the wrench give the same stance torques."""
     rng = np.random.default_rng(11)
