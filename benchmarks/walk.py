@@ -1,7 +1,8 @@
 """Closed-loop cost of the forward walk: per-tick split and real-time factor, per QP solver.
 
 Runs the ``forward`` scenario with Clarabel and with the fastest other installed qpsolvers
-backend (picked by a short trial of each), side by side in one process, with the controller
+backend (picked by a short trial of each), side by side in one process (a chunk of each walk
+in turn, so that the load of a shared machine hits all alike), with the controller
 every plant step (2 kHz) and every other one (1 kHz, ``--every``), and prints:
 the per-tick cost of the model terms, the QP build, the QP solve, the swing law, the rest
 of the controller, and the plant step (medians over chunks of ticks), and the real-time
@@ -32,58 +33,81 @@ PARTS = ("model", "qp_build", "qp_solve", "swing", "controller_rest", "plant", "
 CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "ecos", "scs")
 
 
-def timed_walk(solver: str, duration: float, chunk: int = 2000, every: int = 1) -> dict:
-    """Run the forward walk with ``solver``, the controller every ``every`` plant steps.
+class TimedWalk:
+    """The forward walk with one QP solver, advanced chunk by chunk, its costs recorded."""
 
-    Returns the real-time factor and per-chunk medians of each part [us per plant step].
+    def __init__(self, solver: str, every: int = 1) -> None:
+        self.solver, self.every = solver, every
+        overrides = {"controller.qp.solver": solver, "run.control_every": str(every)}
+        self.scenario = with_overrides(scenario("forward"), overrides)
+        self.controller, self.plant = self.scenario.build()
+        self.samples: dict[str, list[float]] = {p: [] for p in PARTS}
+        self.wall, self.k, self.outcome = 0.0, 0, "ok"
+
+    def advance(self, steps: int) -> None:
+        """Run ``steps`` plant steps (one chunk) unless the walk has ended."""
+        if self.outcome != "ok":
+            return
+        controller, plant, every = self.controller, self.plant, self.every
+        last, plant_time = dict(controller.timing), 0.0
+        start = time.perf_counter()
+        for _ in range(steps):
+            if self.k % every == 0:
+                self.out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
+            self.k += 1
+            t0 = time.perf_counter()
+            plant.step(self.out.tau)
+            plant_time += time.perf_counter() - t0
+            try:
+                check_fall(plant.t, plant.q, self.scenario.run)
+            except RuntimeError as exc:
+                self.outcome = str(exc)
+                break
+        elapsed = time.perf_counter() - start
+        self.wall += elapsed
+        if self.outcome != "ok":
+            return
+        timing = controller.timing
+        per = {key: (timing[key] - last[key]) / steps * 1e6 for key in timing if key != "ticks"}
+        for part in ("model", "qp_build", "qp_solve", "swing"):
+            self.samples[part].append(per[part])
+        rest = per["total"] - per["model"] - per["qp_build"] - per["qp_solve"] - per["swing"]
+        self.samples["controller_rest"].append(rest)
+        self.samples["plant"].append(plant_time / steps * 1e6)
+        self.samples["tick"].append(elapsed / steps * 1e6)
+
+    def figures(self) -> dict:
+        """Real-time factors and per-chunk medians of each part [us per plant step]."""
+        dt, ticks = self.plant.dt, self.samples["tick"]
+        return {
+            "solver": self.solver,
+            "control_every": self.every,
+            "control_rate_hz": 1.0 / (self.every * dt),
+            "dt": dt,
+            "simulated": self.plant.t,
+            "wall": self.wall,
+            "rtf": self.plant.t / self.wall,
+            # Robust to the bursts of a shared machine: dt over the median tick.
+            "rtf_median_tick": dt * 1e6 / float(np.median(ticks)) if ticks else float("nan"),
+            "outcome": self.outcome,
+            "per_tick_us": {
+                p: float(np.median(v)) if v else float("nan") for p, v in self.samples.items()
+            },
+        }
+
+
+def timed_walks(configs: list[tuple[str, int]], duration: float, chunk: int = 2000) -> list[dict]:
+    """Walks (solver, control_every) run side by side: one chunk of each in turn.
+
+    Interleaving puts the walks under the same load of the shared machine, so that
+    their ratios hold even when the absolute figures drift.
     """
-    sc = with_overrides(
-        scenario("forward"), {"controller.qp.solver": solver, "run.control_every": str(every)}
-    )
-    controller, plant = sc.build()
-    steps = int(round(duration / plant.dt))
-    samples: dict[str, list[float]] = {p: [] for p in PARTS}
-    last = dict(controller.timing)
-    plant_time = 0.0
-    start_chunk = time.perf_counter()
-    wall_start = start_chunk
-    outcome = "ok"
-    for k in range(steps):
-        if k % every == 0:
-            out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
-        t0 = time.perf_counter()
-        plant.step(out.tau)
-        plant_time += time.perf_counter() - t0
-        try:
-            check_fall(plant.t, plant.q, sc.run)
-        except RuntimeError as exc:
-            outcome = str(exc)
-            break
-        if (k + 1) % chunk == 0:
-            now = time.perf_counter()
-            timing = controller.timing
-            per = {key: (timing[key] - last[key]) / chunk * 1e6 for key in timing if key != "ticks"}
-            samples["model"].append(per["model"])
-            samples["qp_build"].append(per["qp_build"])
-            samples["qp_solve"].append(per["qp_solve"])
-            samples["swing"].append(per["swing"])
-            rest = per["total"] - per["model"] - per["qp_build"] - per["qp_solve"] - per["swing"]
-            samples["controller_rest"].append(rest)
-            samples["plant"].append(plant_time / chunk * 1e6)
-            samples["tick"].append((now - start_chunk) / chunk * 1e6)
-            last, plant_time, start_chunk = dict(timing), 0.0, now
-    wall = time.perf_counter() - wall_start
-    return {
-        "solver": solver,
-        "control_every": every,
-        "control_rate_hz": 1.0 / (every * plant.dt),
-        "dt": plant.dt,
-        "simulated": plant.t,
-        "wall": wall,
-        "rtf": plant.t / wall,
-        "outcome": outcome,
-        "per_tick_us": {p: float(np.median(v)) if v else float("nan") for p, v in samples.items()},
-    }
+    walks = [TimedWalk(solver, every) for solver, every in configs]
+    steps = int(round(duration / walks[0].plant.dt))
+    for first in range(0, steps, chunk):
+        for walk in walks:
+            walk.advance(min(chunk, steps - first))
+    return [walk.figures() for walk in walks]
 
 
 def rtf_bounds(run: dict, target: float = 10.0) -> dict[str, float]:
@@ -98,12 +122,16 @@ def rtf_bounds(run: dict, target: float = 10.0) -> dict[str, float]:
 
 
 def fastest_backend(trial: float) -> tuple[str, dict[str, float]]:
-    """The qpsolvers backend (other than Clarabel) with the best trial real-time factor."""
+    """The qpsolvers backend (other than Clarabel) with the best trial real-time factor.
+
+    Ranked by the median-tick factor: a burst of the shared machine during one short
+    trial would otherwise pick the wrong backend.
+    """
     rtf = {}
     for name in CANDIDATES:
         if name in qpsolvers.available_solvers:
             try:
-                rtf[name] = timed_walk(name, trial, chunk=500)["rtf"]
+                rtf[name] = timed_walks([(name, 1)], trial, chunk=500)[0]["rtf_median_tick"]
             except Exception as exc:  # noqa: BLE001 - a backend that fails is not a candidate
                 print(f"  {name}: failed ({type(exc).__name__}: {exc})")
     if not rtf:
@@ -124,19 +152,17 @@ def main() -> None:
     args = parser.parse_args()
     print(f"trial of {args.trial} s per backend: {', '.join(qpsolvers.available_solvers)}")
     best, trials = fastest_backend(args.trial)
-    print("  trial RTF: " + ", ".join(f"{k} {v:.2f}" for k, v in trials.items()))
+    print("  trial RTF (median tick): " + ", ".join(f"{k} {v:.2f}" for k, v in trials.items()))
     everies = [int(x) for x in args.every.split(",")]
-    results = [
-        timed_walk(solver, args.duration, every=every)
-        for every in everies
-        for solver in ("clarabel", best)
-    ]
+    configs = [(solver, every) for every in everies for solver in ("clarabel", best)]
+    results = timed_walks(configs, args.duration)
     print(f"\nforward walk, {args.duration} s at h = 0.5 ms; costs per plant step [us]")
     print(f"{'solver':18s}" + "".join(f"{r['solver']:>12s}" for r in results))
     print(f"{'control [Hz]':18s}" + "".join(f"{r['control_rate_hz']:12.0f}" for r in results))
     for part in PARTS:
         print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:12.1f}" for r in results))
     print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:12.2f}" for r in results))
+    print(f"{'  median tick':18s}" + "".join(f"{r['rtf_median_tick']:12.2f}" for r in results))
     print(f"{'outcome':18s}" + "".join(f"{r['outcome']:>12s}" for r in results))
     ratio = results[0]["per_tick_us"]["tick"] / results[1]["per_tick_us"]["tick"]
     print(f"tick ratio clarabel / {best}, controller every step: {ratio:.2f}")
