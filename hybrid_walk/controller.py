@@ -63,6 +63,7 @@ class ControlOutput:
     target: TrunkTarget
 
 
+#: The corners (right 1..4, left 1..4) of each support.
 CORNERS = {Phase.DOUBLE: slice(0, 8), Phase.RIGHT: slice(0, 4), Phase.LEFT: slice(4, 8)}
 
 
@@ -106,11 +107,7 @@ class WalkingController:
             ("model", "qp_build", "qp_solve", "swing", "total", "ticks"), 0.0
         )
         # Rows of J_corners (3 per corner) of each support: slices, so no copies.
-        self._rows = {
-            Phase.DOUBLE: slice(0, 24),
-            Phase.RIGHT: slice(0, 12),
-            Phase.LEFT: slice(12, 24),
-        }
+        self._rows = {p: slice(3 * c.start, 3 * c.stop) for p, c in CORNERS.items()}
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray

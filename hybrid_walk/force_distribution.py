@@ -72,6 +72,11 @@ class ForceSolution:
     build_time: float = 0.0  # [s], wall, of writing this tick's data into the problem
 
 
+#: Rows of :func:`friction_pyramid` per corner, (4.15) first, and the rows of (4.15).
+PYRAMID_ROWS = 5
+UNILATERAL_ROWS = slice(0, None, PYRAMID_ROWS)
+
+
 def friction_pyramid(
     n_corners: int, mu: float, scale: float, min_normal: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +93,7 @@ def friction_pyramid(
     )
     G = np.kron(np.eye(n_corners), block)
     h = np.zeros(G.shape[0])
-    h[0::5] = -min_normal
+    h[UNILATERAL_ROWS] = -min_normal
     return G, h
 
 
@@ -175,8 +180,8 @@ class _ClarabelQP:
     factors faster (measured 170 against 250 us on the 24-force problem):
     minimize eps/2 |f|^2 + 1/2 |r|^2 subject to K' f - r = w and G f <= h.
     Without a minimum normal force, (4.15) f_z >= 0 follows from (4.17) (add
-    f_x <= s mu f_z and -f_x <= s mu f_z), so its rows, the first of each corner's five
-    in :func:`friction_pyramid`, are left out: 9 % faster, the same solution.
+    f_x <= s mu f_z and -f_x <= s mu f_z), so its rows (``UNILATERAL_ROWS`` of
+    :func:`friction_pyramid`) are left out: 9 % faster, the same solution.
     """
 
     def __init__(self, problem: qpsolvers.Problem, eps: float) -> None:
@@ -186,8 +191,8 @@ class _ClarabelQP:
         self.n = n
         P = sp.diags(np.r_[np.full(n, eps), np.ones(6)]).tocsc()
         G, h = problem.G, problem.h
-        if not np.any(h[0::5]):
-            pyramid = np.arange(len(h)) % 5 != 0
+        if not np.any(h[UNILATERAL_ROWS]):
+            pyramid = np.arange(len(h)) % PYRAMID_ROWS != 0
             G, h = G[pyramid], h[pyramid]
         A = sp.bmat([[sp.csc_matrix(np.ones((6, n))), -sp.eye(6)], [sp.csc_matrix(G), None]])
         self.A = A.tocsc()
