@@ -8,6 +8,7 @@ from a :class:`~hybrid_walk.swing.SwingLaw`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
+from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
 from hybrid_walk.references import TrunkTarget
@@ -28,6 +30,9 @@ from hybrid_walk.trunk_control import (
 )
 
 Reference = Callable[[float], TrunkTarget]
+
+#: Which legs' bias rows carry the joint friction D q-dot (``ControllerParams.bias_friction``).
+BIAS_FRICTION = ("none", "stance", "swing", "both")
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,26 @@ class ControllerParams:
     #: (J_foot a = 0); the wrench of (4.11) and the torques of (4.20) then include
     #: H a + b for all rows, not b alone. The thesis (False) neglects H31, H32, H33 terms.
     stance_feedforward: bool = False
+    #: Reading of (3.31): the listings' global b includes the joints' viscous friction
+    #: D q-dot, so b_3 (stance, (4.20)) and b-hat_3 (swing, (5.1), (6.10)) compensate it.
+    #: "none" (default: Pinocchio's bias, no friction), "stance", "swing" or "both" (the
+    #: listings). ``joint_friction`` is D [N m s/rad], Appendix A's 5.
+    bias_friction: str = "none"
+    joint_friction: float = MARI2.joint_friction  # [N m s/rad]
+    #: Reading of ``stepdivider = 100`` (Appendix A's listing): H and b are recomputed
+    #: every ``model_refresh`` ticks and held in between (kinematics, Jacobians and the
+    #: centre-of-mass Jacobian every tick). 1 (default): every tick.
+    model_refresh: int = 1
+
+    def __post_init__(self) -> None:
+        if self.bias_friction not in BIAS_FRICTION:
+            raise ValueError(
+                f"bias_friction must be one of {BIAS_FRICTION}, got {self.bias_friction!r}"
+            )
+        if not (isinstance(self.model_refresh, int) and self.model_refresh >= 1):
+            raise ValueError(f"model_refresh must be an integer >= 1, got {self.model_refresh!r}")
+        if not (np.isfinite(self.joint_friction) and self.joint_friction >= 0.0):
+            raise ValueError(f"joint_friction must be finite and >= 0, got {self.joint_friction}")
 
 
 @dataclass
@@ -108,6 +133,13 @@ class WalkingController:
         )
         # Rows of J_corners (3 per corner) of each support: slices, so no copies.
         self._rows = {p: slice(3 * c.start, 3 * c.stop) for p, c in CORNERS.items()}
+        self._ticks = 0
+        self._last_t: float | None = None
+        self._last: ControlOutput | None = None
+        self._swing_memory: dict = {}  # stateful swing laws' memory, this controller's own
+        friction = self.params.bias_friction
+        self._friction_stance = friction in ("stance", "both")
+        self._friction_swing = friction in ("swing", "both")
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -116,11 +148,18 @@ class WalkingController:
         clock = time.perf_counter
         start = clock()
         m = self.model
-        m.update(q, v)
+        m.update(q, v, dynamics=self._ticks % self.params.model_refresh == 0)
+        self._ticks += 1
+        dt = 0.0 if self._last_t is None else t - self._last_t
+        self._last_t = t
         after_model = clock()
         R = m.data.oMi[1].rotation
         target = self.reference(t)
-        phase = self.phase_logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
+        logic = self.phase_logic
+        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
+        if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
+            # Appendix B between crossing back and touchdown: no new torque, the last held.
+            return dataclasses.replace(self._last, phase=phase, target=target)
         # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
         nu = reference_acceleration(self.params.gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6])
         if self.params.stance_feedforward:
@@ -137,20 +176,27 @@ class WalkingController:
             state = SwingState(
                 side=swing,
                 t=t,
-                swing_start=self.phase_logic.swing_start,
-                first_step_done=self.phase_logic.first_step_done,
+                swing_start=logic.swing_start,
+                first_step_done=logic.first_step_done,
                 target=target,
                 direction=self.direction,
+                last_touchdown=logic.last_touchdown,
+                dt=dt,
+                memory=self._swing_memory,
             )
             before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)
             self.timing["swing"] += clock() - before_swing
+            if self._friction_swing:  # b-hat_3 with (3.31)'s D q-dot
+                swing_tau = swing_tau + self.params.joint_friction * v[self._legs[swing]]
             if self.params.swing_reaction:
                 wrench = wrench + self._swing_reaction(swing, swing_tau)
         # (4.19): corner forces of the support; (4.20): stance torques b_3 - K'' f.
         J_support = m.J_corners[self._rows[phase]]  # (3M, nv), K = J^T
         solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
         tau = generalized[6:] - J_support[:, 6:].T @ solution.forces
+        if self._friction_stance:  # b_3 with (3.31)'s D q-dot
+            tau = tau + self.params.joint_friction * v[6:]
         if phase != Phase.DOUBLE:
             tau[self._joint[SWING_SIDE[phase]]] = swing_tau
         timing = self.timing
@@ -161,7 +207,7 @@ class WalkingController:
         timing["ticks"] += 1
         forces = np.zeros((8, 3))
         forces[CORNERS[phase]] = solution.forces.reshape(-1, 3)
-        return ControlOutput(
+        self._last = ControlOutput(
             tau=tau,
             phase=phase,
             forces=forces,
@@ -172,6 +218,7 @@ class WalkingController:
             swing_gravity=swing_g,
             target=target,
         )
+        return self._last
 
     def _stance_acceleration(self, phase: Phase, base: np.ndarray) -> np.ndarray:
         """Generalized acceleration: the base's; the stance legs' keep their soles still.

@@ -239,6 +239,7 @@ class RobotModel:
         self.q = pin.neutral(model)
         self.v = np.zeros(nv)
         self._world_term: np.ndarray | None = None  # H[:, :3] (v_b x w_b), see world_bias
+        self._has_dynamics = False  # H and b computed at least once
 
     # -- indices -----------------------------------------------------------------------
     def joint_v_index(self, name: str) -> int:
@@ -272,8 +273,13 @@ class RobotModel:
         return q
 
     # -- terms -------------------------------------------------------------------------
-    def update(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Compute H, b, K, K_fc, Jcom and placements at (q, v)."""
+    def update(self, q: np.ndarray, v: np.ndarray, dynamics: bool = True) -> None:
+        """Compute H, b, K, K_fc, Jcom and placements at (q, v).
+
+        With ``dynamics`` False, H, b and the world-bias term keep the values of the last
+        update that computed them (the listing's ``stepdivider``); the kinematic terms
+        (placements, K, K_fc, Jcom) are still computed at (q, v).
+        """
         try:  # fast path of check_state; any doubt goes to the full check, which raises
             quat, size = q[3:7], q.dot(q) + v.dot(v)
             ok = (
@@ -287,18 +293,25 @@ class RobotModel:
             ok = False
         if not ok:
             check_state(self.model, q, v)
+        if not (dynamics or self._has_dynamics):
+            raise ModelError("update(dynamics=False) needs an earlier update with dynamics")
         model, data, T = self.model, self.data, self._feet.T
         # Three passes: 1 us less than computeAllTerms, which adds what is not used here.
         try:
-            pin.crba(model, data, q)  # M
-            pin.nonLinearEffects(model, data, q, v)  # nle
+            if dynamics:
+                pin.crba(model, data, q)  # M
+                pin.nonLinearEffects(model, data, q, v)  # nle
             pin.jacobianCenterOfMass(model, data, q)  # com, Jcom, joint placements, data.J
         except Exception:
             check_state(self.model, q, v)  # names what the fast path let through
             raise
+        if dynamics:
+            self._world_term = None  # computed on first use, from this update's v
+            self._has_dynamics = True
+        elif self._world_term is None:  # held with H and b: from the v they were computed at
+            self.world_bias()
         self.q, self.v = q, v  # kept, not copied (0.5 us): do not change them in place
-        self._world_term = None
-        if self._symmetrize:
+        if dynamics and self._symmetrize:
             self.H[:] = np.triu(data.M) + np.triu(data.M, 1).T
         for k, fid in enumerate(self.sole_ids):
             T[k] = pin.updateFramePlacement(model, data, fid).homogeneous

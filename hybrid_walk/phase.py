@@ -17,6 +17,8 @@ class Phase(IntEnum):
     LEFT = 2  # left foot supports, right foot swings
 
 
+AFTER_CROSSING = ("control", "hold")
+
 SWING_SIDE = {Phase.RIGHT: "l", Phase.LEFT: "r"}
 STANCE_SIDE = {Phase.RIGHT: "r", Phase.LEFT: "l"}
 
@@ -31,6 +33,17 @@ class PhaseParams:
     #: (all its normal forces below ``touchdown_force``) in this swing. The thesis
     #: (False) accepts a foot that never lifted, which lets the feet shuffle.
     require_liftoff: bool = False
+    #: Reading of Appendix B between the trunk crossing back over the stance foot's inner
+    #: edge and the touchdown: "control" keeps the single-support control running (the
+    #: default, our reading); "hold" computes no new torque and holds the last one, as
+    #: the listing does (its branch calls no control routine).
+    after_crossing: str = "control"
+
+    def __post_init__(self) -> None:
+        if self.after_crossing not in AFTER_CROSSING:
+            raise ValueError(
+                f"after_crossing must be one of {AFTER_CROSSING}, got {self.after_crossing!r}"
+            )
 
 
 class PhaseLogic:
@@ -39,10 +52,12 @@ class PhaseLogic:
     Right support starts when the trunk's y passes 1 cm beyond the right foot's inner
     edge (the largest y of its corners) and holds, latched, until the trunk is back
     inside that edge and the left foot's corner forces exceed 10 N; left support
-    likewise. ``rs_time``/``ls_time`` are set on entering right/left support: the t_r,
-    t_l of (7.6) and (7.10) (see thesis-notes: read as the start of the current swing).
-    Where the thesis then computes no control at all (trunk back, no touchdown yet),
-    this keeps the single-support control running until the touchdown.
+    likewise. ``rs_time``/``ls_time`` are set on entering right/left support, as the
+    listing does (:attr:`swing_start`); :attr:`last_touchdown` is the end of the last
+    single support, the text's reading of max(t_r, t_l) in (7.6), (7.10). The swing laws
+    choose between them (``gz_clock``). :attr:`holding` is true where the listing computes
+    no control at all (trunk back, no touchdown yet): the controller then either keeps the
+    single-support control running or holds the last torque (``after_crossing``).
     """
 
     def __init__(self, params: PhaseParams = PhaseParams()) -> None:
@@ -53,12 +68,18 @@ class PhaseLogic:
         self.rs_time = 0.0
         self.ls_time = 0.0
         self.touchdowns: list[tuple[float, str]] = []
+        self.holding = False  # trunk back inside the stance edge, swing foot not down yet
         self._lifted = False
 
     @property
     def swing_start(self) -> float:
         """max(t_r, t_l) of (7.6), (7.10) [s]."""
         return max(self.rs_time, self.ls_time)
+
+    @property
+    def last_touchdown(self) -> float:
+        """End of the last single support (the text's max(t_r, t_l)), 0 before any [s]."""
+        return self.touchdowns[-1][0] if self.touchdowns else 0.0
 
     @property
     def first_step_done(self) -> bool:
@@ -78,6 +99,7 @@ class PhaseLogic:
         right, left = normal_forces[0:4], normal_forces[4:8]
         right_load = math.sqrt(right @ right)
         left_load = math.sqrt(left @ left)
+        self.holding = False
         in_right = self.trigger_1 or trunk_y < right_edge - p.margin
         in_left = self.trigger_2 or trunk_y > left_edge + p.margin
         if not in_right and not in_left:
@@ -102,6 +124,7 @@ class PhaseLogic:
                 self.trigger_2 = False
             self._enter(Phase.DOUBLE, t)
             return
+        self.holding = trunk_back
         if phase == Phase.RIGHT:
             self.trigger_1 = True
         else:

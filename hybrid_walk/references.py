@@ -40,7 +40,7 @@ _LEVEL = _constant(np.eye(3))
 class WalkReference:
     """Ramp and sinusoid of Appendix B: x = v t, y = -A sin(2 pi t / T), z = h, level.
 
-    A negative ``speed`` walks backward.
+    A negative ``speed`` walks backward. An optional step in x (7.2's "ramp with a step").
     """
 
     speed: float = 0.06  # [m/s]
@@ -51,6 +51,10 @@ class WalkReference:
     y0: float = 0.0  # [m]
     #: Change: the ramp starts at this time [s] (0: the thesis's ramp from t = 0).
     ramp_start: float = 0.0
+    #: The step of 7.2's "ramp with a step function": x jumps by ``step`` [m] at
+    #: ``step_time`` [s] (0: no step, Appendix B's reference).
+    step: float = 0.0
+    step_time: float = 0.0
 
     def __post_init__(self) -> None:
         if self.period <= 0.0:
@@ -62,8 +66,9 @@ class WalkReference:
         s, c = math.sin(w * t), math.cos(w * t)
         ramp = max(0.0, t - self.ramp_start)
         speed = self.speed if t >= self.ramp_start else 0.0
+        x = self.x0 + self.speed * ramp + (self.step if t >= self.step_time else 0.0)
         return TrunkTarget(
-            position=np.array([self.x0 + self.speed * ramp, self.y0 - self.sway * s, self.height]),
+            position=np.array([x, self.y0 - self.sway * s, self.height]),
             velocity=np.array([speed, -self.sway * w * c, 0.0]),
             acceleration=np.array([0.0, self.sway * w * w * s, 0.0]),
             rotation=_LEVEL,

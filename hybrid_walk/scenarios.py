@@ -70,15 +70,61 @@ class Scenario:
         return run(controller, plant, self.run, meta=meta, **kwargs)
 
 
+#: The two coherent readings of the thesis's ambiguous passages (README, "Reading the
+#: thesis"), as dotted parameter names. "text": the equations and definitions of
+#: chapters 3-7; "listing": Appendices A-D's MATLAB code where it says otherwise.
+#:
+#: - t_r, t_l of (7.6), (7.10): the text defines them as the time the last right (left)
+#:   support phase *ends*, so max(t_r, t_l) is the last touchdown; the listing sets
+#:   ``rs_time`` on *entering* right support (``swing.gz_clock``).
+#: - S's first entry: 0.3 in (7.8), 0.4 in Appendix D (``swing.selection``).
+#: - e-dot of (6.7): the error's time derivative (analytic, from the sole's twist), or
+#:   Appendix D's finite difference with ``sfl_err_old`` kept across phases
+#:   (``swing.error_rate``).
+#: - b of (3.13) is C v + g, without friction; (3.31) and the listings' b add D q-dot
+#:   (``controller.bias_friction``).
+#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``
+#:   (``controller.model_refresh``).
+#: - Between the trunk crossing back and touchdown Appendix B computes no torque, so
+#:   the last is held; the text's phases keep single-support control to the touchdown
+#:   (``controller.phase.after_crossing``).
+#: Contact: both keep the default penalty contact (1e6 N/m, ``sim/contact.py``), since
+#: Appendix A's plain 2e4 N/m sits beside its adaptive scheme's bounds of 1e6-1e7 N/m.
+READINGS: dict[str, dict[str, str]] = {
+    "text": {
+        "swing.gz_clock": "last_touchdown",
+        "swing.selection": "0.3,1,0,0.6,0.3,1",
+        "swing.error_rate": "analytic",
+        "controller.bias_friction": "none",
+        "controller.model_refresh": "1",
+        "controller.phase.after_crossing": "control",
+    },
+    "listing": {
+        "swing.gz_clock": "support_start",
+        "swing.selection": "0.4,1,0,0.6,0.3,1",
+        "swing.error_rate": "finite_difference",
+        "controller.bias_friction": "both",
+        "controller.model_refresh": "100",
+        "controller.phase.after_crossing": "hold",
+    },
+}
+#: ``forward-thesis`` and ``backward-thesis`` are the text's reading: the text states
+#: its definitions (t_r, b, e-dot) where the listings are partial (the left-support code,
+#: ``i_kine_analytic`` and ``treeinitializer`` are not listed, and where ``stepdivider``
+#: acts is not shown). ``*-listing`` are the other reading.
+THESIS_READING = "text"
+
 #: The changes to the thesis that make the walk real (issue 4), each switchable by its
 #: parameter; benchmarks/ablation.py measures each (README, "How the results compare").
-#: Forward: the swing height bounded (without it the second swing rises 17 cm, lands late
+#: They were made on the listing's clock (``swing.gz_clock = support_start``), which
+#: ``forward``/``backward`` keep so that they stay the baseline they were.
+#: Forward: the swing height bounded (without it the second swing rises 22 cm, lands late
 #: and the robot falls at 4.4 s) and the sway matched to the mass distribution (9.5 cm:
 #: the legs' 36 kg pull the centre of mass to the swing side; at 7.5 cm the trunk tilts
 #: 2.0 degrees and lands nine times harder). The damped inverse (``swing.damping``) and the
 #: touchdown that waits for a lift-off (``controller.phase.require_liftoff``) are there
 #: but off: they changed no figure of these walks.
-IMPROVED_SWING = {"max_height": 0.04}
+IMPROVED_SWING = {"max_height": 0.04, "gz_clock": "support_start"}
 IMPROVED_REFERENCE = {"sway": 0.095}
 #: Walking backward, the trunk moves towards the heel, which reaches 5 cm behind the foot
 #: centre against 15 cm ahead. The swing foot lands where the centre of mass (about 3 cm
@@ -92,22 +138,64 @@ IMPROVED_REFERENCE = {"sway": 0.095}
 BACKWARD_SWING = {"foot_x_offset": -0.134, "task_space": True}
 BACKWARD_REFERENCE = {"ramp_start": 1.7}
 
+#: Chapter 5's walk (7.2): its trunk reference is "a combination of a ramp with a step
+#: function" in x and a sinusoid "synchronized with the gravity compensation phases of the
+#: swinging leg", with no numbers. Appendix B's (the hybrid walk's) reference does not
+#: walk it: (7.4)'s y gravity pushes the swing foot out, the 7.5 cm sway never crosses the
+#: far foot's inner edge and one support never begins. ``vg-forward`` uses the reference
+#: found by the search of benchmarks/vg_reference.py (README, "The virtual-gravity walk"):
+#: ASSUMED, not the thesis's. ``vg-forward-appendix-b`` keeps Appendix B's reference.
+VG_REFERENCE = {"sway": 0.095}
 
-def _walk(name: str, speed: float, thesis: bool, swing: Any, description: str) -> Scenario:
-    reference = WalkReference(speed=speed)
-    if not thesis:
-        reference = dataclasses.replace(reference, **IMPROVED_REFERENCE)
+
+def reading(name: str, swing: Any, controller: ControllerParams) -> tuple[Any, ControllerParams]:
+    """The swing law and controller parameters with the reading ``name`` of READINGS.
+
+    Keys that a swing law does not have (the virtual-gravity law has no S) are skipped.
+    """
+    if name not in READINGS:
+        raise KeyError(f"no reading '{name}'; readings: {', '.join(READINGS)}")
+    keys = set(parameter_keys(swing, "swing."))
+    tree = _Tree(swing, controller)
+    chosen = {k: v for k, v in READINGS[name].items() if k in keys or k.startswith("controller.")}
+    tree = with_overrides(tree, chosen)
+    return tree.swing, tree.controller
+
+
+@dataclass(frozen=True)
+class _Tree:
+    swing: Any
+    controller: ControllerParams
+
+
+def _walk(
+    name: str,
+    speed: float,
+    swing: Any,
+    description: str,
+    read: str | None = None,
+    improved: bool = False,
+    reference: dict[str, Any] | None = None,
+) -> Scenario:
+    """A walk: the thesis's laws with one reading (``read``) or with the changes."""
+    ref = dataclasses.replace(WalkReference(speed=speed), **(reference or {}))
+    controller = ControllerParams()
+    if read is not None:
+        swing, controller = reading(read, swing, controller)
+    if improved:
+        ref = dataclasses.replace(ref, **IMPROVED_REFERENCE)
         if isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **IMPROVED_SWING)
         if speed < 0 and isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **BACKWARD_SWING)
-            reference = dataclasses.replace(reference, **BACKWARD_REFERENCE)
-    return Scenario(name, description, reference, swing)
+            ref = dataclasses.replace(ref, **BACKWARD_REFERENCE)
+    return Scenario(name, description, ref, swing, controller)
 
 
-SCENARIOS: dict[str, Scenario] = {
-    s.name: s
-    for s in (
+def _scenarios() -> list[Scenario]:
+    fwd, bwd = 0.06, -0.06
+    thesis = THESIS_READING
+    return [
         Scenario(
             "stand-steps",
             "7.1: step references of the trunk pose in double support",
@@ -116,20 +204,59 @@ SCENARIOS: dict[str, Scenario] = {
             ControllerParams(qp=ForceQPParams(min_normal_force=10.0)),
             run=RunParams(duration=18.5),
         ),
-        _walk("vg-forward", 0.06, True, VirtualGravitySwing(), "7.2: virtual gravity swing"),
-        _walk("forward", 0.06, False, HybridSwing(), "7.3: hybrid swing law, forward"),
-        _walk("backward", -0.06, False, HybridSwing(), "7.3: hybrid swing law, backward"),
-        _walk("forward-thesis", 0.06, True, HybridSwing(), "7.3 as written, forward"),
-        _walk("backward-thesis", -0.06, True, HybridSwing(), "7.3 as written, backward"),
+        _walk(
+            "vg-forward",
+            fwd,
+            VirtualGravitySwing(),
+            "7.2: virtual gravity swing, text's reading, ASSUMED reference (VG_REFERENCE)",
+            read=thesis,
+            reference=VG_REFERENCE,
+        ),
+        _walk(
+            "vg-forward-appendix-b",
+            fwd,
+            VirtualGravitySwing(),
+            "7.2: virtual gravity swing, text's reading, Appendix B's reference",
+            read=thesis,
+        ),
+        _walk(
+            "forward",
+            fwd,
+            HybridSwing(),
+            "7.3 hybrid law, forward, with the changes",
+            improved=True,
+        ),
+        _walk(
+            "backward",
+            bwd,
+            HybridSwing(),
+            "7.3 hybrid law, backward, with the changes",
+            improved=True,
+        ),
+        _walk("forward-thesis", fwd, HybridSwing(), f"7.3 as written ({thesis}), forward", thesis),
+        _walk(
+            "backward-thesis", bwd, HybridSwing(), f"7.3 as written ({thesis}), backward", thesis
+        ),
+        _walk("forward-text", fwd, HybridSwing(), "7.3, the text's reading, forward", "text"),
+        _walk("backward-text", bwd, HybridSwing(), "7.3, the text's reading, backward", "text"),
+        _walk(
+            "forward-listing", fwd, HybridSwing(), "7.3, the listings' reading, forward", "listing"
+        ),
+        _walk(
+            "backward-listing",
+            bwd,
+            HybridSwing(),
+            "7.3, the listings' reading, backward",
+            "listing",
+        ),
         _walk(
             "forward-stiff",
-            0.06,
-            False,
+            fwd,
             stiff_swing(damping=0.05),
             "baseline: position-controlled swing (S = I), real gravity compensated",
+            improved=True,
         ),
-    )
-}
+    ]
 
 
 def scenario(name: str) -> Scenario:
@@ -204,3 +331,7 @@ def _parse(text: str, current: Any, hint: Any, key: str) -> Any:
         return type(current)(text)
     except ValueError as exc:
         raise ValueError(f"bad value '{text}' for {key} ({hint}): {exc}") from exc
+
+
+#: Every named scenario (built last: the readings use the dotted-name machinery above).
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in _scenarios()}

@@ -7,8 +7,8 @@ Any object with the :class:`SwingLaw` call signature can be plugged into the con
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Protocol
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 from scipy.linalg.lapack import dgesv, dposv
@@ -23,16 +23,40 @@ _LEVEL = np.eye(3)  # level sole: the reference rotation of (6.1)-(6.2), sole ax
 _ZERO3 = np.zeros(3)
 
 
+#: Readings of t_r, t_l in (7.6) and (7.10) (``gz_clock``). The text: "t_r is the time
+#: when the last right support phase to time ends", so max(t_r, t_l) is the last
+#: touchdown. The listing of Appendix B sets ``rs_time``/``ls_time`` on *entering* right
+#: or left support: the start of the current swing.
+GZ_CLOCKS = ("support_start", "last_touchdown")
+#: Readings of e-dot in (6.7) (``error_rate``): the analytic rate from the sole's twist,
+#: or Appendix D's finite difference (e - e_old) / steptime with e_old stored per foot
+#: and kept across phases (a one-tick kick at each swing start).
+ERROR_RATES = ("analytic", "finite_difference")
+
+
 @dataclass(frozen=True)
 class SwingState:
     """What a swing law is told each tick, beside the updated model."""
 
     side: str  # swinging leg, 'r' or 'l'
     t: float  # [s]
-    swing_start: float  # t_r or t_l of (7.6), (7.10): entry into the current single support [s]
+    swing_start: float  # entry into the current single support (listing's rs/ls_time) [s]
     first_step_done: bool  # rho_1 of (7.3)
     target: TrunkTarget  # trunk reference at t
     direction: float  # +1 walking forward, -1 backward
+    last_touchdown: float = 0.0  # end of the last single support (text's t_r, t_l), 0 before [s]
+    dt: float = 0.0  # time since the controller's previous tick [s] (0 at the first)
+    #: The controller's scratch memory for stateful laws (one dict per controller, so
+    #: runs stay independent): e.g. Appendix D's stored previous error.
+    memory: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def gz_time(self, clock: str) -> float:
+        """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
+        if clock == "support_start":
+            return self.swing_start
+        if clock == "last_touchdown":
+            return self.last_touchdown
+        raise ValueError(f"gz_clock must be one of {GZ_CLOCKS}, got {clock!r}")
 
 
 class SwingLaw(Protocol):
@@ -43,9 +67,12 @@ class SwingLaw(Protocol):
         ...
 
 
-def decaying_gravity(t: float, swing_start: float, g_high: float, hold: float) -> float:
-    """g_z of (7.6) and (7.10): g_high for ``hold`` seconds of swing, then g_high e^-(t - ...)."""
-    elapsed = t - swing_start - hold
+def decaying_gravity(t: float, t_clock: float, g_high: float, hold: float) -> float:
+    """g_z of (7.6), (7.10): g_high until ``hold`` s after max(t_r, t_l) = ``t_clock``, then decays.
+
+    After the hold, g_high e^-(t - t_clock - hold); the reading of t_clock is ``gz_clock``.
+    """
+    elapsed = t - t_clock - hold
     return g_high if elapsed < 0.0 else g_high * math.exp(-elapsed)
 
 
@@ -68,6 +95,11 @@ class VirtualGravitySwing:
     gy_amplitude: float = 0.08  # (7.4) [m/s^2]
     gz_high: float = 12.0  # (7.6) [m/s^2]
     gz_hold: float = 0.3  # (7.6) [s]
+    gz_clock: str = "last_touchdown"  # t_r, t_l of (7.6): the text's reading (GZ_CLOCKS)
+
+    def __post_init__(self) -> None:
+        if self.gz_clock not in GZ_CLOCKS:
+            raise ValueError(f"gz_clock must be one of {GZ_CLOCKS}, got {self.gz_clock!r}")
 
     def gravity(self, state: SwingState) -> np.ndarray:
         """(gamma_x, gamma_y, gamma_z) of (7.2)-(7.6), thesis sign."""
@@ -75,7 +107,7 @@ class VirtualGravitySwing:
         rho_l_minus_rho_r = 1.0 if state.side == "l" else -1.0  # (7.5): the swinging foot's
         t = state.t
         gy = self.gy_amplitude * rho_l_minus_rho_r * np.cos(0.3 * t) * np.exp(-0.15 * t + 0.02)
-        gz = decaying_gravity(t, state.swing_start, self.gz_high, self.gz_hold)
+        gz = decaying_gravity(t, state.gz_time(self.gz_clock), self.gz_high, self.gz_hold)
         return np.array([gx, gy, gz])
 
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
@@ -118,8 +150,14 @@ class HybridSwing:
     Dx: tuple[float, ...] = (80.0, 80.0, 80.0, 4.0, 4.0, 4.0)  # [N s/m], [N m s/rad]
     height_stiffness: float = 100.0  # k [1/s^2]
     height_damping: float = 20.0  # c [1/s]
+    gz_clock: str = "last_touchdown"  # t_r, t_l of (7.10): the text's reading (GZ_CLOCKS)
+    error_rate: str = "analytic"  # reading of e-dot in (6.7): see ERROR_RATES
 
     def __post_init__(self) -> None:
+        if self.gz_clock not in GZ_CLOCKS:
+            raise ValueError(f"gz_clock must be one of {GZ_CLOCKS}, got {self.gz_clock!r}")
+        if self.error_rate not in ERROR_RATES:
+            raise ValueError(f"error_rate must be one of {ERROR_RATES}, got {self.error_rate!r}")
         arrays = {}
         for name in ("selection", "Kp", "Kd", "Kx", "Dx"):
             value = np.asarray(getattr(self, name), dtype=float)
@@ -157,7 +195,10 @@ class HybridSwing:
         error = np.concatenate(
             (p_ref - model.sole_in_world[k], orientation_error(model.sole_rotation[k], _LEVEL))
         )
-        error_rate = np.concatenate((p_ref_dot, _ZERO3)) - twist  # the reference twist is level
+        if self.error_rate == "finite_difference":
+            error_rate = _finite_difference(error, state)
+        else:
+            error_rate = np.concatenate((p_ref_dot, _ZERO3)) - twist  # the reference is level
         S = self._arrays["selection"]
         return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
 
@@ -190,7 +231,7 @@ class HybridSwing:
         g_real = model.robot.gravity
         if self.real_gravity_only:
             return np.array([0.0, 0.0, g_real])
-        gz = decaying_gravity(state.t, state.swing_start, self.gz_high, self.gz_hold)
+        gz = decaying_gravity(state.t, state.gz_time(self.gz_clock), self.gz_high, self.gz_hold)
         if self.max_height is not None:
             k = SIDE_INDEX[state.side]
             z = model.sole_in_world[k, 2]
@@ -209,6 +250,20 @@ class HybridSwing:
             e, e_dot = self.joint_errors(model, state)
             tau = self._arrays["Kp"] * e + self._arrays["Kd"] * e_dot
         return tau + virtual_gravity_torques(model, state.side, g), g
+
+
+def _finite_difference(error: np.ndarray, state: SwingState) -> np.ndarray:
+    """Appendix D's e-dot: (e - e_old) / steptime, e_old stored per foot across phases.
+
+    ``sfl_err_old`` starts at zero and is overwritten only while that foot swings, so the
+    first tick of each swing differences against the last error of the previous one.
+    """
+    key = f"error_old_{state.side}"
+    previous = state.memory.get(key, np.zeros(6))
+    state.memory[key] = error
+    if state.dt <= 0.0:
+        return np.zeros(6)
+    return (error - previous) / state.dt
 
 
 def stiff_swing(height: float = 0.04, duration: float = 0.9, **kwargs: float) -> HybridSwing:

@@ -1,0 +1,107 @@
+"""Search for the trunk reference of chapter 5's walk (7.2): a ramp with a step, a sway.
+
+Section 7.2 gives the virtual-gravity walk's laws (7.2)-(7.6) but not its reference: "a
+combination of a ramp with a step function" in x, a sinusoid in y "synchronized with the
+gravity compensation phases of the swinging leg", with the slope, amplitude and frequency
+"obtained by trial and error". This screens that family on the text's reading
+(``vg-forward-appendix-b`` with its reference changed): the ramp's slope and start, a
+step in x at the end of the first single support (t = T / 2), the sway's amplitude A and
+period T (the phases follow the sway: single support begins when the trunk passes 1 cm
+beyond a foot's inner edge). Each candidate runs ``--screen`` seconds; those that stand
+are run to ``--duration``. Prints the candidates by how long they stood, then clean steps.
+
+    python benchmarks/vg_reference.py [--screen 12] [--duration 40] [--workers 2] [--json P]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import numpy as np  # noqa: E402
+
+from hybrid_walk.metrics import walk_figures  # noqa: E402
+from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
+
+GRID = {
+    "reference.speed": (0.03, 0.06),
+    "reference.sway": (0.085, 0.095, 0.105),
+    "reference.period": (3.0, 4.0),
+    "reference.step": (0.0, 0.03),
+    "reference.ramp_start": (0.0, 2.0),
+}
+
+
+def candidates() -> list[dict[str, str]]:
+    """The grid's product; the step sits at the end of the first single support, T / 2."""
+    rows = []
+    for values in itertools.product(*GRID.values()):
+        c = dict(zip(GRID, values, strict=True))
+        c["reference.step_time"] = c["reference.period"] / 2
+        rows.append({k: str(v) for k, v in c.items()})
+    return rows
+
+
+def measure(job: tuple[dict[str, str], float]) -> dict:
+    """Run vg-forward-appendix-b with the candidate reference for ``duration`` s."""
+    overrides, duration = job
+    s = with_overrides(
+        scenario("vg-forward-appendix-b"), {**overrides, "run.duration": str(duration)}
+    )
+    result = s.execute()
+    f = walk_figures(result.log, s.direction)
+    return {
+        **overrides,
+        "outcome": result.outcome,
+        "stood": f.duration,
+        "touchdowns": f.touchdowns,
+        "clean_steps": f.clean_steps,
+        "alternating": f.alternating,
+        "x_end": float(result.log["q"][-1, 0]),
+        "height_error_max": f.height_error_max,
+        "tilt_max_deg": float(np.degrees(f.tilt_max)),
+        "message": result.message,
+    }
+
+
+def _row(r: dict) -> str:
+    keys = [k for k in GRID] + ["reference.step_time"]
+    ref = " ".join(f"{float(r[k]):6.3f}" for k in keys)
+    return (
+        f"{ref}  {r['outcome']:8s} {r['stood']:5.1f} {r['touchdowns']:3d} {r['clean_steps']:3d} "
+        f"{r['x_end']:6.2f} {100 * r['height_error_max']:5.2f} {r['tilt_max_deg']:5.2f}"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--screen", type=float, default=12.0)
+    parser.add_argument("--duration", type=float, default=40.0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    head = "speed   sway   period step  ramp0  t_step  outcome  stood  TD  clean x_end dz cm tilt"
+    with ProcessPoolExecutor(args.workers) as pool:
+        screened = list(pool.map(measure, [(c, args.screen) for c in candidates()]))
+        print(f"screen, {args.screen} s:\n{head}")
+        order = sorted(screened, key=lambda r: (-r["stood"], -r["clean_steps"]))
+        for r in order:
+            print(_row(r))
+        keys = list(GRID) + ["reference.step_time"]
+        stood = [{k: r[k] for k in keys} for r in order if r["outcome"] == "ok"]
+        final = list(pool.map(measure, [(c, args.duration) for c in stood]))
+    print(f"\nfull, {args.duration} s:\n{head}")
+    for r in sorted(final, key=lambda r: (-r["stood"], -r["clean_steps"])):
+        print(_row(r))
+    if args.json:
+        args.json.write_text(json.dumps({"screen": screened, "full": final}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
