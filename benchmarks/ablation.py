@@ -73,6 +73,24 @@ def reading_variants() -> list[tuple[str, str, dict[str, str]]]:
     return rows
 
 
+#: The listing's readings that the text's forward walk survives one at a time, together;
+#: the same from the listing's side (its three fatal readings taken out), both directions.
+SURVIVABLE = {
+    "swing.selection": READINGS["listing"]["swing.selection"],
+    "controller.model_refresh": READINGS["listing"]["controller.model_refresh"],
+    "controller.phase.after_crossing": READINGS["listing"]["controller.phase.after_crossing"],
+}
+COMBINATIONS = [
+    ("forward-text + S, refresh, hold", "forward-text", SURVIVABLE),
+    (
+        "  + stance friction",
+        "forward-text",
+        {**SURVIVABLE, "controller.bias_friction": "stance"},
+    ),
+    ("backward-text + S, refresh, hold", "backward-text", SURVIVABLE),
+]
+
+
 #: Today's changes on the text's clock: forward-text with each change added alone, and
 #: forward with the text's clock (all changes).
 TEXT_CHANGES = [
@@ -88,7 +106,6 @@ TEXT_CHANGES = [
     ),
     ("backward-text", "backward-text", {}),
     ("backward, text clock", "backward", {"swing.gz_clock": "last_touchdown"}),
-    ("forward-stiff", "forward-stiff", {}),
 ]
 
 #: Variants: (name, scenario, overrides): '-' undoes one change of the preset, '+' adds one
@@ -152,13 +169,17 @@ def _measure(job: tuple[str, str, dict[str, str], float]) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=40.0)
-    parser.add_argument("--only", choices=("readings", "changes", "all"), default="all")
+    parser.add_argument(
+        "--only", choices=("readings", "combinations", "changes", "all"), default="all"
+    )
     parser.add_argument("--workers", type=int, default=1, help="walks run in parallel")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     variants = []
     if args.only in ("readings", "all"):
-        variants += reading_variants()
+        variants += reading_variants() + COMBINATIONS
+    if args.only == "combinations":
+        variants += COMBINATIONS
     if args.only in ("changes", "all"):
         variants += TEXT_CHANGES + VARIANTS
     rows = []
@@ -174,7 +195,7 @@ def main() -> None:
         for (name, _, _), r in zip(variants, results, strict=True):
             _print_row(name, r)
             rows.append(r)
-    if args.only == "readings":
+    if args.only in ("readings", "combinations"):
         _write(args.json, rows, [])
         return
     steps = scenario("stand-steps").execute()

@@ -30,8 +30,8 @@ from hybrid_walk.metrics import walk_figures  # noqa: E402
 from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
 
 GRID = {
-    "reference.speed": (0.03, 0.06),
-    "reference.sway": (0.085, 0.095, 0.105),
+    "reference.speed": (0.02, 0.03, 0.045),
+    "reference.sway": (0.075, 0.085, 0.095),
     "reference.period": (3.0, 4.0),
     "reference.step": (0.0, 0.03),
     "reference.ramp_start": (0.0, 2.0),
