@@ -29,7 +29,12 @@ SAMPLE_KEYS: dict[str, tuple[int, ...]] = {
     "qp_solve_time": (),
     "swing_gravity": (3,),
     "sole_pos": (2, 3),
+    "saturated": (12,),
 }
+
+#: Keys added after the first logs were written: filled with zeros when an older log lacks
+#: them (``saturated``: no clipping was recorded).
+LATER_KEYS: dict[str, type] = {"saturated": int}
 
 
 @dataclass
@@ -83,10 +88,17 @@ class RunLog:
             raise FileNotFoundError(f"log not found: {path}")
         with np.load(path, allow_pickle=False) as data:
             missing = (SAMPLE_KEYS.keys() | {"joint_names", "meta"}) - set(data.files)
+            missing -= LATER_KEYS.keys()
             if missing:
                 raise ValueError(f"{path} is not a hybrid-walk log: no {sorted(missing)}")
             log = cls([str(n) for n in data["joint_names"]], json.loads(str(data["meta"])))
-            log._rows = {key: list(data[key]) for key in SAMPLE_KEYS}
+            n = len(data["t"])
+            log._rows = {
+                key: list(data[key])
+                if key in data.files
+                else list(np.zeros((n, *SAMPLE_KEYS[key]), LATER_KEYS[key]))
+                for key in SAMPLE_KEYS
+            }
         return log
 
 

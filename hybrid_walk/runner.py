@@ -146,6 +146,8 @@ def run(
     steps = int(round(params.duration / plant.dt))
     out: ControlOutput | None = None
     outcome, message = OK, f"ran {params.duration} s"
+    # Steps in which each joint's torque was clipped: since the last sample, and in all.
+    clipped, clipped_all = np.zeros(12, dtype=int), np.zeros(12, dtype=int)
     start = time.perf_counter()
     try:
         for k in range(steps):
@@ -154,8 +156,13 @@ def run(
                 out = controller.compute(t, q, v, sensor(plant.corner_force))
             assert out is not None
             if k % params.log_every == 0:
-                _log_sample(log, plant, out, controller)
+                _log_sample(log, plant, out, controller, clipped)
+                clipped_all += clipped
+                clipped[:] = 0
             plant.step(out.tau)
+            saturated = getattr(plant, "saturated", None)
+            if saturated is not None:
+                np.add(clipped, saturated, out=clipped)
             check_fall(plant.t, plant.q, params)
             if progress is not None and k % 200 == 0:
                 progress(plant.t, out)
@@ -167,14 +174,22 @@ def run(
         outcome = DIVERGED if type(exc).__name__ == "SimulationDiverged" else FAILED
         message = f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
     wall = time.perf_counter() - start
+    clipped_all += clipped
     log.meta.update(outcome=outcome, message=message, wall_time=wall, sim_time=plant.t)
+    log.meta["saturated_steps"] = dict(zip(log.joint_names, clipped_all.tolist(), strict=True))
+    log.meta["plant_steps"] = int(round(plant.t / plant.dt))
     return RunResult(log, outcome, message, wall)
 
 
 def _log_sample(
-    log: RunLog, plant: Plant, out: ControlOutput, controller: WalkingController
+    log: RunLog,
+    plant: Plant,
+    out: ControlOutput,
+    controller: WalkingController,
+    saturated: np.ndarray,
 ) -> None:
     log.append(
+        saturated=saturated,
         t=plant.t,
         q=plant.q,
         v=plant.v,

@@ -5,10 +5,12 @@ with stick/slip anchors on a terrain, a stability advisor for the contact spring
 loud failures. See :mod:`sim.simulator`.
 """
 
-from sim.advisor import ContactAdvice, ContactStabilityWarning, advise
+from sim.advisor import ContactAdvice, ContactStabilityWarning, advise, advise_limits
 from sim.contact import ContactParams, CornerContacts
 from sim.simulator import (
+    LEDGER_TERMS,
     N_CORNERS,
+    EnergyLedger,
     EnergyTerms,
     Push,
     SimParams,
@@ -20,11 +22,13 @@ from sim.simulator import (
 from sim.terrain import Flat, Slope, Step, Terrain
 
 __all__ = [
+    "LEDGER_TERMS",
     "N_CORNERS",
     "ContactAdvice",
     "ContactParams",
     "ContactStabilityWarning",
     "CornerContacts",
+    "EnergyLedger",
     "EnergyTerms",
     "Flat",
     "Push",
@@ -37,4 +41,5 @@ __all__ = [
     "StepReport",
     "Terrain",
     "advise",
+    "advise_limits",
 ]

@@ -15,6 +15,11 @@ so ``h_max = (sqrt(c^2 + 4 k m) - c) / k`` and, at a given h, the lightest stabl
 ``m_min = h (h k + 2 c) / 4``. For c = 0 this is the familiar h < 2 / omega; damping,
 being explicit, lowers the bound. At h = h_max an eigenvalue sits at -1 (a period-two
 oscillation that neither grows nor decays).
+
+The same bound holds for a joint-limit spring (k [N m/rad], c [N m s/rad], both
+explicit, the joint friction D adding to c) on a joint of effective inertia
+I = 1 / (M^-1)_jj [kg m^2], the inertia a torque on that joint alone moves:
+:func:`advise_limits`.
 """
 
 from __future__ import annotations
@@ -27,12 +32,15 @@ from sim.contact import ContactParams
 
 
 class ContactStabilityWarning(UserWarning):
-    """The integration step exceeds the stable step of a contact spring."""
+    """The integration step exceeds the stable step of a contact or joint-limit spring."""
 
 
 @dataclass(frozen=True)
 class ContactAdvice:
-    """Stability figures of one spring-damper (per corner, one direction) at step ``dt``."""
+    """Stability figures of one spring-damper (per corner, one direction) at step ``dt``.
+
+    For a joint-limit spring read N m/rad, N m s/rad and kg m^2 for N/m, N s/m and kg.
+    """
 
     stiffness: float  # k [N/m]
     damping: float  # c [N s/m]
@@ -111,3 +119,39 @@ def advise(
                     stacklevel=2,
                 )
     return normal, tangent
+
+
+def advise_limits(
+    stiffness: float,
+    damping: float,
+    inertias: dict[str, float],
+    dt: float,
+    *,
+    warn: bool = True,
+) -> list[ContactAdvice]:
+    """Advice for a joint-limit spring on each joint, at its effective inertia.
+
+    Args:
+        stiffness: limit spring k [N m/rad].
+        damping: explicit damping at the limit, limit damper plus joint friction
+            [N m s/rad].
+        inertias: effective inertia of each joint by name [kg m^2], 1 / (M^-1)_jj.
+        dt: integration step [s].
+        warn: emit a :class:`ContactStabilityWarning` for each joint where dt exceeds
+            the bound.
+
+    Returns:
+        One advice per joint, in the order of ``inertias``.
+    """
+    found = []
+    for name, inertia in inertias.items():
+        adv = ContactAdvice.of(stiffness, damping, inertia, dt)
+        if warn and not adv.stable:
+            warnings.warn(
+                f"joint limit of {name} unstable at this step: {adv} "
+                "(units: N m/rad, N m s/rad, kg m^2)",
+                ContactStabilityWarning,
+                stacklevel=2,
+            )
+        found.append(adv)
+    return found

@@ -70,8 +70,10 @@ class ContactParams:
             raise ValueError(
                 "ContactParams.tangent_stiffness must be > 0 (the anchor law needs it)"
             )
-        if not self.max_penetration > 0.0:
-            raise ValueError(f"max_penetration must be > 0, got {self.max_penetration}")
+        if not (np.isfinite(self.max_penetration) and self.max_penetration > 0.0):
+            raise ValueError(
+                f"ContactParams.max_penetration must be finite and > 0, got {self.max_penetration}"
+            )
 
     @classmethod
     def appendix_a(cls) -> ContactParams:

@@ -169,7 +169,9 @@ def test_slope_below_friction_angle_holds() -> None:
 
 
 def test_slope_above_friction_angle_slides() -> None:
-    angle = 0.7  # 40 deg > atan(0.7) = 35 deg
+    # 37.8 deg > atan(0.7) = 35 deg. (At 40 deg the stand-up posture would need an ankle
+    # pitch of 1.224 rad, beyond the URDF's 1.2, whose limit spring now holds it.)
+    angle = 0.66
     s, ts, along = slope_run(angle, 0.8)
     # A block sliding down an incline: a = g (sin - mu cos). Fit the CoM's distance along
     # the slope over 0.3 .. 0.8 s (after the landing's rocking has died out).
@@ -343,7 +345,13 @@ def test_advisor_bound_confirmed_by_running_above_and_below() -> None:
     for factor in (0.95, 1.05):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ContactStabilityWarning)
-            s = Simulator(SimParams(dt=factor * h_max, joint_friction=0.0), contact=iso)
+            # The collapsing straight knees reach their 0.05 rad stop in the last 20
+            # steps: a soft stop (100 N m/rad) keeps the joints free, as the linearization
+            # assumes; the stiff default's jolt would swamp the measure.
+            prm = SimParams(
+                dt=factor * h_max, joint_friction=0.0, limit_stiffness=100.0, limit_damping=0.0
+            )
+            s = Simulator(prm, contact=iso)
         s.reset(q0, v0)
         vs = []
         for _ in range(int(0.1 / s.params.dt)):
@@ -381,13 +389,14 @@ def test_bad_torque_raises_and_keeps_state(sim: Simulator, tau: object) -> None:
 
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning")
-def test_state_blowing_up_raises_with_history(sim: Simulator) -> None:
+def test_state_blowing_up_raises_with_history() -> None:
+    sim = Simulator(SimParams(saturate=False))  # saturated, 1e308 N m would be 300
     sim.reset()
     for _ in range(5):
         sim.step(np.zeros(12))
     with pytest.raises(SimulationDiverged) as err:
         for _ in range(100):
-            sim.step(np.full(12, 1e306))
+            sim.step(np.full(12, 1e308))  # M^-1 tau overflows: inf in v
     e = err.value
     assert e.cause == "state" and "not finite" in str(e)
     assert np.all(np.isfinite(e.history.q)) and np.all(np.isfinite(e.history.v))
@@ -427,3 +436,254 @@ def test_flat_is_z0(sim: Simulator) -> None:
     flat = Flat(0.1)
     assert np.all(flat.height(np.zeros(3), np.ones(3)) == 0.1)
     assert np.allclose(flat.normal(0.0, 0.0), [0, 0, 1])
+
+
+# -- URDF limits --------------------------------------------------------------------------
+def test_knee_limit_holds_in_flight() -> None:
+    """+200 N m on r_knee for 1 s in flight: the knee stops at its 0.05 rad limit.
+
+    Bound by energy: in free flight gravity does no work on the relative motion, so the
+    limit spring's energy at the deepest overshoot d is at most the torque's work,
+    k d^2 / 2 <= tau (travel + d), whence d <= (tau + sqrt(tau^2 + 2 k tau travel)) / k
+    (24 mrad for k = 5e4; dampers only lower it). At rest the spring alone holds the
+    torque: d = tau / k (4 mrad).
+    """
+    s = Simulator()
+    knee = s.joint_names.index("r_knee")
+    lower, upper = s.position_lower[knee], s.position_upper[knee]
+    s.reset(s.standing_configuration(clearance=6.0))  # 1 s of fall: 4.9 m
+    tau = np.zeros(12)
+    tau[knee] = 200.0
+    k = s.params.limit_stiffness
+    travel = upper - s.q[7 + knee]
+    tol = (200.0 + math.sqrt(200.0**2 + 2 * k * 200.0 * travel)) / k
+    qs = []
+    for _ in range(int(1.0 / H)):
+        s.step(tau)
+        qs.append(s.q[7 + knee])
+    qs = np.array(qs)
+    assert not s.corner_contact.any()
+    assert qs.max() > upper  # it did reach the limit
+    assert lower - tol <= qs.min() and qs.max() <= upper + tol * 1.01  # 1 %: the O(h) shadow
+    assert qs.max() - upper > 0.5 * tol  # the bound is not loose by more than 2
+    assert s.limit_active[knee] and s.limit_active.sum() == 1
+    assert qs[-1] - upper == pytest.approx(200.0 / k, rel=1e-3)
+    assert not s.saturated.any()  # 200 < 300 N m
+
+
+def test_torque_saturates_at_the_effort_limit() -> None:
+    """3000 N m on r_knee (effort 300) moves the robot exactly as 300 N m does."""
+    runs = {}
+    for value in (3000.0, 300.0, -3000.0, -300.0):
+        s = Simulator()
+        knee = s.joint_names.index("r_knee")
+        assert s.effort_limit[knee] == 300.0
+        s.reset(s.stand_up_configuration(clearance=1.0))
+        tau = np.zeros(12)
+        tau[knee] = value
+        flags = []
+        for _ in range(200):
+            s.step(tau)
+            flags.append(s.saturated.copy())
+        runs[value] = (s.history().q, np.array(flags))
+    for big, limit in ((3000.0, 300.0), (-3000.0, -300.0)):
+        assert np.array_equal(runs[big][0], runs[limit][0])
+        assert runs[big][1][:, knee].all() and runs[big][1].sum() == 200
+        assert not runs[limit][1].any()  # at the limit is not beyond it
+    assert not np.array_equal(runs[300.0][0], runs[-300.0][0])
+    # Unsaturated, the same 3000 N m moves it differently (the clip did act).
+    s = Simulator(SimParams(saturate=False))
+    s.reset(s.stand_up_configuration(clearance=1.0))
+    tau = np.zeros(12)
+    tau[knee] = 3000.0
+    for _ in range(200):
+        s.step(tau)
+    assert not np.allclose(s.history().q, runs[3000.0][0]) and not s.saturated.any()
+
+
+def test_limit_advisor_bound_confirmed_by_running() -> None:
+    """A limit spring on the ankle roll, pressed in flight by a constant torque: just below
+    the advised h_max (at the joint's effective inertia 1 / (M^-1)_jj, damping c + D) it
+    rings down to tau / k; just above, the period-two mode grows."""
+    probe = Simulator()
+    j = probe.joint_names.index("r_ankle_roll")
+    k, c = 5.0e4, 10.0
+    inertia = 1.0 / np.linalg.inv(_mass_matrix(probe, probe.stand_up_configuration()))[6 + j, 6 + j]
+    assert inertia == pytest.approx(probe.joint_inertia[j], rel=1e-12)
+    h_max = ContactAdvice.of(k, c + MARI2.joint_friction, inertia, H).max_dt
+    assert probe.limit_advice[j].max_dt == pytest.approx(h_max, rel=1e-12)
+    assert probe.limit_advice[j].stable  # the defaults at 0.5 ms
+    spread = {}
+    for factor in (0.9, 1.1):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ContactStabilityWarning)
+            s = Simulator(SimParams(dt=factor * h_max, limit_stiffness=k, limit_damping=c))
+        q0 = s.stand_up_configuration(clearance=2.0)
+        q0[7 + j] = s.position_upper[j]  # at the limit
+        s.reset(q0)
+        tau = np.zeros(12)
+        tau[j] = 20.0
+        depth = []
+        for _ in range(int(0.1 / s.params.dt)):
+            s.step(tau)
+            depth.append(s.q[7 + j] - s.position_upper[j])
+        spread[factor] = float(np.ptp(depth[-20:]))
+    assert spread[0.9] < 1e-2 * 20.0 / k
+    assert spread[1.1] > 20.0 / k
+
+
+def _mass_matrix(s: Simulator, q: np.ndarray) -> np.ndarray:
+    M = pin.crba(s.model, s.model.createData(), q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def test_limit_advisor_warns_above_the_bound() -> None:
+    with pytest.warns(ContactStabilityWarning, match="joint limit of .*ankle_roll"):
+        Simulator(SimParams(limit_stiffness=2e5))
+
+
+# -- clear errors -------------------------------------------------------------------------
+def test_huge_torque_is_named_a_velocity_blow_up() -> None:
+    """1e6 N m unsaturated: named as a runaway state with its torque, not as a penetration
+    of 1e17 mm; saturated (the default), the same command is clipped and runs."""
+    s = Simulator(SimParams(saturate=False))
+    with pytest.raises(SimulationDiverged) as err:
+        for _ in range(10):
+            s.step(np.full(12, 1e6))
+    msg = str(err.value)
+    assert err.value.cause == "state" and "velocity blow-up" in msg and "1e+06 N m" in msg
+    assert "penetration" not in msg and "mm deep" not in msg
+    assert err.value.time == pytest.approx(H)  # found at the first step
+    s = Simulator()
+    s.reset(s.stand_up_configuration(clearance=1.0))
+    for _ in range(10):
+        s.step(np.full(12, 1e6))
+    assert s.saturated.all()
+
+
+@pytest.mark.parametrize(
+    "tau,word",
+    [
+        (np.zeros(12, dtype=complex), "complex"),
+        (np.zeros(12) + 1e-3j, "complex"),
+        (np.ones(12, dtype=bool), "boolean"),
+        ([True] * 12, "boolean"),
+        (np.array(["1"] * 12), "not numeric"),
+    ],
+)
+def test_torque_types_are_named(sim: Simulator, tau: object, word: str) -> None:
+    sim.reset()
+    with pytest.raises(SimulationDiverged, match=word) as err:
+        sim.step(tau)  # type: ignore[arg-type]
+    assert err.value.cause == "torque"
+    sim.step(np.zeros(12, dtype=int))  # integers are numbers
+    sim.step(np.zeros(12, dtype=np.float32))
+
+
+def test_urdf_path_errors_name_the_path(tmp_path) -> None:
+    missing = tmp_path / "missing.urdf"
+    with pytest.raises(FileNotFoundError, match="missing.urdf"):
+        Simulator(SimParams(urdf_path=missing))
+    with pytest.raises(IsADirectoryError, match=str(tmp_path)):
+        Simulator(SimParams(urdf_path=tmp_path))
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'></robot>")
+    with pytest.raises(ValueError, match="bad.urdf"):
+        Simulator(SimParams(urdf_path=bad))
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("gravity", math.nan),
+        ("gravity", math.inf),
+        ("dt", math.inf),
+        ("joint_friction", math.nan),
+        ("limit_stiffness", math.nan),
+        ("limit_stiffness", 0.0),
+        ("limit_damping", -1.0),
+        ("max_speed", math.inf),
+        ("advisor_corner_mass", math.nan),
+        ("mass_refresh", 0),
+        ("mass_refresh", 2.5),
+    ],
+)
+def test_non_finite_sim_params_are_refused(field: str, value: float) -> None:
+    with pytest.raises(ValueError, match=field):
+        SimParams(**{field: value})
+
+
+@pytest.mark.parametrize(
+    "field",
+    ["stiffness", "damping", "tangent_stiffness", "tangent_damping", "mu", "max_penetration"],
+)
+def test_non_finite_contact_params_are_refused(field: str) -> None:
+    for value in (math.nan, math.inf):
+        with pytest.raises(ValueError, match=field):
+            ContactParams(**{field: value})
+
+
+# -- energy ledger ------------------------------------------------------------------------
+def ledger_run(dt: float, dampers: bool, duration: float) -> tuple[float, object, float]:
+    """1 cm drop of the stand-up posture held by a PD, knee torques and a push.
+
+    Returns (change of energy().total, ledger, residual)."""
+    if dampers:
+        prm, contact, kd = SimParams(dt=dt, energy_ledger=True), ContactParams(), KD
+    else:
+        prm = SimParams(dt=dt, energy_ledger=True, joint_friction=0.0, limit_damping=0.0)
+        contact, kd = ContactParams(damping=0.0, tangent_damping=0.0), 0.0
+    s = Simulator(prm, contact)
+    q_ref = s.stand_up_configuration(clearance=0.01)
+    s.reset(q_ref)
+    if dampers:
+        s.add_push(Push(force=(0.0, 150.0, 0.0), start=0.3, duration=0.1))
+    knees = [s.joint_names.index(n) for n in ("l_knee", "r_knee")]
+    e0 = s.energy().total
+    for _ in range(int(round(duration / dt))):
+        tau = KP * (q_ref[7:] - s.q[7:]) - kd * s.v[6:]
+        if dampers:  # the knees pumped: work in and out, feet rocking and slipping
+            tau[knees[0]] += 200.0 * math.sin(6 * math.pi * s.t)
+            tau[knees[1]] += 400.0 * math.sin(4 * math.pi * s.t)
+        s.step(tau)
+    ledger = s.ledger()
+    de = s.energy().total - e0
+    return de, ledger, ledger.residual(e0, e0 + de)
+
+
+def test_energy_balance_closes_to_first_order() -> None:
+    """Work of torques and pushes minus each named dissipation is the change of energy().
+
+    The residual is the scheme's own error (forces held over the step, M(q) moving): O(h),
+    so it must at least halve with h, and be small against the energy moved through the
+    ledger (the sum over steps of every term's magnitude). Measured: 5.0e-3 of it at
+    0.5 ms, 1.9e-3 at 0.25 ms."""
+    rel = {}
+    for dt in (H, H / 2):
+        de, ledger, res = ledger_run(dt, dampers=True, duration=1.0)
+        terms = [ledger.torque_work, ledger.push_work, ledger.joint_friction]
+        terms += [ledger.normal_damping, ledger.tangent_damping, ledger.slip]
+        assert all(abs(x) > 0.1 for x in terms)  # each mechanism at work
+        assert ledger.push_work == pytest.approx(-0.98, abs=0.02)  # pushed against its drift
+        assert ledger.joint_friction > 0 and ledger.normal_damping > 0
+        assert ledger.tangent_damping > 0
+        rel[dt] = abs(res) / ledger.throughput
+    assert rel[H] < 1e-2 and rel[H / 2] < 1e-2
+    assert rel[H / 2] / rel[H] < 0.6  # first order (or better) in h
+
+
+def test_drop_without_dampers_loses_what_the_anchors_drop() -> None:
+    """Every damper at zero (contacts, joint friction, limits, no D in the PD), a 1 cm drop
+    of the PD-held robot: about 9 J go in 1 s, all to the tangential springs forgotten at
+    lift-offs and anchor resets (the slip ledger); the rest is the O(h) residual."""
+    res = {}
+    for dt in (H, H / 2):
+        de, ledger, r = ledger_run(dt, dampers=False, duration=1.0)
+        for name in ("normal_damping", "tangent_damping", "joint_friction", "limit_damping"):
+            assert abs(getattr(ledger, name)) < 1e-9  # round-off of spring part vs force
+        assert de < -5.0
+        dropped = ledger.slip + ledger.liftoff
+        assert dropped > 0.8 * -de
+        assert de == pytest.approx(ledger.torque_work - dropped, abs=0.2 * -de)
+        res[dt] = abs(r)
+    assert res[H / 2] / res[H] < 0.6

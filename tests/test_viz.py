@@ -97,6 +97,7 @@ def synthetic_log(duration: float = DURATION, dt: float = DT) -> RunLog:
             qp_solve_time=1e-4 * (1 + k % 5),
             swing_gravity=np.array([0.4, 0.08 * np.cos(0.3 * t), 12.0]) * single,
             sole_pos=np.array([data.oMf[f].translation for f in soles]),
+            saturated=np.zeros(12, dtype=int),
         )
     return log
 
