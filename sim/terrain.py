@@ -124,12 +124,14 @@ class Slope(Terrain):
 
 @dataclass(frozen=True)
 class Step(Terrain):
-    """Flat ground at ``z0`` with a level ``rise`` higher beyond an edge.
+    """Flat ground at ``z0`` with a level ``rise`` higher beyond an edge, and its riser.
 
     The edge is the vertical plane through (edge, 0) facing ``heading`` (0: the step up
-    lies at x >= edge). Its riser is not a contact surface: a corner that reaches past
-    the edge below the top is ``z0 + rise - z`` deep, which trips the simulator's
-    penetration bound if it exceeds it (the foot ran into the step).
+    lies at x >= edge). The riser is a contact surface: a point inside the step's block
+    (beyond the edge, below its top; for a step down, before the edge below the upper
+    level) is as deep as the nearer of the block's two faces, the top (normal +z) or the
+    riser (normal horizontal, facing the lower side). A toe that runs into the riser is
+    pushed back, not up onto the step.
     """
 
     rise: float = 0.05  # step height [m] (negative: a step down)
@@ -139,8 +141,10 @@ class Step(Terrain):
     _dir: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        vals = (self.rise, self.edge, self.heading, self.z0)
+        if not all(map(math.isfinite, vals)):
+            raise ValueError(f"step needs finite rise, edge, heading, z0, got {vals}")
         object.__setattr__(self, "_dir", np.array([math.cos(self.heading), math.sin(self.heading)]))
-        object.__setattr__(self, "constant_normal", _UP.copy())
 
     def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Ground height [m]: z0 before the edge, z0 + rise beyond it."""
@@ -148,11 +152,22 @@ class Step(Terrain):
         return np.where(s >= self.edge, self.z0 + self.rise, self.z0)
 
     def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
-        """Unit normal: +z on both levels."""
+        """Unit normal of the levels: +z (the riser's is in :meth:`penetration`)."""
         shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
         return np.broadcast_to(_UP, shape + (3,)).copy()
 
     def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Depth [m] below the level under each point, and +z."""
-        x, y = points[..., 0], points[..., 1]
-        return self.height(x, y) - points[..., 2], _UP
+        """Depth [m] below the nearest surface (level or riser) and its normal (..., 3)."""
+        x, y, z = points[..., 0], points[..., 1], points[..., 2]
+        s = x * self._dir[0] + y * self._dir[1]
+        side = 1.0 if self.rise >= 0.0 else -1.0  # the block lies at side * (s - edge) >= 0
+        top = self.z0 + max(self.rise, 0.0)  # the block's top
+        floor = self.z0 + min(self.rise, 0.0)  # the level beside it
+        d_side = side * (s - self.edge)  # > 0 inside the block, horizontally
+        in_block = d_side >= 0.0
+        d_top = np.where(in_block, top, floor) - z
+        riser = in_block & (d_side < d_top)
+        depth = np.where(riser, d_side, d_top)
+        n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
+        n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
+        return depth, n

@@ -286,13 +286,47 @@ def test_standing_on_a_step_and_running_into_it() -> None:
         s.step(pd(s, q_ref))
     assert s.corner_force[:, 2].sum() == pytest.approx(s.mass * G, rel=2e-2)
     # Feet straddling the edge, placed at the lower level: the front corners are inside
-    # the riser, 5 cm deep, beyond the 2 cm bound.
+    # the step's block, 5 cm below its top (nearer than the riser, 8 cm behind them),
+    # beyond the 2 cm bound.
     s2 = Simulator(terrain=Step(rise=0.05, edge=0.05))
     q = s2.standing_configuration(clearance=0.0)
     q[2] -= 0.05
     with pytest.raises(SimulationDiverged) as err:
         s2.reset(q)
     assert err.value.cause == "penetration"
+
+
+def test_the_riser_pushes_a_toe_back_not_up() -> None:
+    """The robot moving at 0.5 m/s, 1 cm up, toes 5 mm short of a 5 cm step: the corners
+    that meet the riser feel its normal (-x), with vertical and lateral parts no larger
+    than friction's mu |f_x|, and stay below the step's top (the old law measured them
+    from the top, 4 cm deep, and threw the foot up or ended the run)."""
+    probe = Simulator()
+    q_ref = probe.stand_up_configuration(clearance=0.01)
+    probe.reset(q_ref)
+    edge = probe.corner_position[:, 0].max() + 0.005
+    s = Simulator(terrain=Step(rise=0.05, edge=edge))
+    v0 = np.zeros(18)
+    v0[0] = 0.5
+    s.reset(q_ref, v0)
+    mu, hits, reach = s.contact_params.mu, 0, []
+    for _ in range(int(0.04 / H)):
+        s.step(pd(s, q_ref))
+        reach.append(s.corner_position[:, 0].max() - edge)
+        at_riser = s.corner_contact & (s.corner_position[:, 0] > edge)
+        for f, p in zip(s.corner_force[at_riser], s.corner_position[at_riser], strict=True):
+            hits += f[0] < -1.0
+            assert f[0] <= 0.0  # pushed back (or, leaving, zero: the damper never pulls)
+            assert abs(f[2]) <= mu * abs(f[0]) * (1 + 1e-9) + 1e-9  # friction only
+            assert abs(f[1]) <= mu * abs(f[0]) * (1 + 1e-9) + 1e-9
+            assert p[2] < 0.05  # not on the step
+    assert hits > 10
+    assert 0.0 < max(reach) < 0.005  # into the riser, and held: < 5 mm (the 0.5 m/s foot)
+    depth, n = s.terrain.penetration(np.array([[edge + 0.003, 0.0, 0.02], [edge + 0.03, 0, 0.045]]))
+    assert np.allclose(depth, [0.003, 0.005]) and np.allclose(n, [[-1, 0, 0], [0, 0, 1]])
+    down = Step(rise=-0.05, edge=0.0)  # a step down: its riser faces +x
+    depth, n = down.penetration(np.array([[-0.004, 0.0, -0.02], [0.1, 0.0, -0.06]]))
+    assert np.allclose(depth, [0.004, 0.01]) and np.allclose(n, [[1, 0, 0], [0, 0, 1]])
 
 
 # -- advisor ------------------------------------------------------------------------------
@@ -687,3 +721,46 @@ def test_drop_without_dampers_loses_what_the_anchors_drop() -> None:
         assert de == pytest.approx(ledger.torque_work - dropped, abs=0.2 * -de)
         res[dt] = abs(r)
     assert res[H / 2] / res[H] < 0.6
+
+
+# -- held mass matrix (the thesis's stepdivider) ------------------------------------------
+def test_mass_refresh_one_is_aba_and_refresh_n_holds_h() -> None:
+    """mass_refresh = 1: the CRBA path is ABA to 1e-10 on a standing run with contacts.
+    mass_refresh = 100: H is the CRBA of the last refresh step's q (not of the current
+    one), and each step's acceleration is H_held^-1 (tau - b_held + J^T f) with J^T f
+    of the current state (one RNEA of the model without gravity, external forces only)."""
+    q_ref = Simulator().stand_up_configuration(clearance=0.0)
+    runs = {}
+    for dyn, n in (("aba", 1), ("crba", 1), ("crba", 100)):
+        s = Simulator(SimParams(dynamics=dyn, mass_refresh=n))
+        s.reset(q_ref)
+        for _ in range(150):
+            s.step(pd(s, q_ref))
+        runs[dyn, n] = s
+    aba, crba = runs["aba", 1].history(), runs["crba", 1].history()
+    assert np.allclose(aba.q, crba.q, rtol=0, atol=1e-10)
+    assert np.allclose(aba.v, crba.v, rtol=0, atol=1e-10)
+    held = runs["crba", 100]
+    hist = held.history()
+    q_refresh, v_refresh = hist.q[100], hist.v[100]  # the state at step 100
+    M_refresh = _mass_matrix(held, q_refresh)
+    assert np.allclose(held.mass_matrix, M_refresh, rtol=0, atol=1e-12)
+    assert not np.allclose(held.mass_matrix, _mass_matrix(held, held.q), rtol=0, atol=1e-6)
+    # Replay the last step from the history: q, v before it, tau and the contact wrench.
+    s = Simulator(SimParams(dynamics="crba", mass_refresh=100))
+    s.reset(hist.q[-2], hist.v[-2])  # senses the contacts of that state (fresh anchors)
+    b = pin.nonLinearEffects(s.model, s.model.createData(), q_refresh, v_refresh)
+    model0 = s.model.copy()
+    model0.gravity.linear = np.zeros(3)
+    z = np.zeros(18)
+    ext = pin.rnea(model0, model0.createData(), hist.q[-2], z, z, s._fext)
+    tau = np.zeros(18)
+    tau[6:] = pd(s, q_ref) - s.params.joint_friction * hist.v[-2][6:]
+    a = np.linalg.solve(M_refresh, tau - b - ext)
+    s._n = 149  # not a refresh step: H and b stay those given below
+    s._M_held[:] = M_refresh
+    pin.crba(s.model, s.data, q_refresh)
+    pin.cholesky.decompose(s.model, s.data)
+    s._nle[:] = b
+    s.step(pd(s, q_ref))
+    assert np.allclose((s.v - hist.v[-2]) / H, a, rtol=1e-9, atol=1e-6)
