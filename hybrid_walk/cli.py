@@ -114,6 +114,13 @@ def _write_outputs(result, chosen, out: Path, replay: bool) -> None:  # noqa: AN
     log_path = result.log.save(out / "log.npz")
     figures = walk_figures(result.log, chosen.direction)
     (out / "figures.json").write_text(json.dumps(figures.as_dict(), indent=1, default=_num))
+    if figures.saturated:  # a walk that clips its torques says so
+        clipped = ", ".join(
+            f"{name} {n} ({100 * figures.saturated_fraction[name]:.2f} %)"
+            for name, n in figures.saturated_steps.items()
+            if n
+        )
+        print(f"torques clipped at the effort limits, plant steps: {clipped}", file=sys.stderr)
     write_figures(result.log, out / "figures")
     written = [log_path, out / "figures.json", out / "figures"]
     if replay and len(result.log):

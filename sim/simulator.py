@@ -17,10 +17,9 @@ mass matrix (a particle on springs, a penalty corner alone): there the scheme co
 shadow energy within O(h) of the true one, and it is what keeps the penalty springs
 stable up to the step :mod:`sim.advisor` computes. For the robot, whose M(q) depends on
 the configuration, taking the acceleration from ABA at (q, v) and moving q with v+ is a
-first-order explicit method: not symplectic, momentum and energy drift as O(h) (the free
-flight's linear momentum by 4.4e-4 and kinetic energy by 8.4e-4 relative over 2 s at
-0.5 ms, halving with h). :meth:`Simulator.ledger` accounts for every joule: work in,
-each dissipation by name, and the O(h) residual of the scheme.
+first-order explicit method: not symplectic, and momentum and energy drift as O(h), halving
+with h (``tests/test_sim.py::test_flight_momentum``). :meth:`Simulator.ledger` accounts
+for every joule: work in, each dissipation by name, and the O(h) residual of the scheme.
 
 Limits of the URDF, honoured: torques are clipped at the effort limits
 (``SimParams.saturate``; :attr:`Simulator.saturated` names the clipped joints of the last

@@ -1,0 +1,103 @@
+"""Impact figures and saturation counts of hybrid_walk.metrics against closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hybrid_walk.log import RunLog
+from hybrid_walk.metrics import lowpass, walk_figures
+from hybrid_walk.phase import Phase
+
+DT = 5e-4  # log period [s]
+F0 = 600.0  # settled normal force of the landing foot [N]
+RAMP = 0.005  # its linear rise after contact [s]
+T_CONTACT = 0.5  # first contact of the left foot [s]
+V_SOLE = np.array([0.3, 0.0, -0.2])  # the left sole's velocity before contact [m/s]
+
+
+def landing_log() -> RunLog:
+    """One left swing: single support from 0.1 s, the sole falling at V_SOLE onto the
+    ground at T_CONTACT (first loaded sample), its force rising linearly to F0 in RAMP,
+    double support from 0.6 s. Joint 3 clipped in 7 of the plant steps."""
+    names = [f"j{i}" for i in range(12)]
+    log = RunLog(names, meta={"outcome": "ok", "saturated_steps": {"j3": 7}, "plant_steps": 2000})
+    for k in range(2001):
+        t = k * DT
+        q = np.zeros(19)
+        q[2], q[6] = 0.5, 1.0
+        left = np.array([0.0, 0.1, 0.0]) + V_SOLE * min(t - T_CONTACT, 0.0)
+        if t < 0.1:  # still on the ground before the swing starts
+            left = np.array([0.0, 0.1, 0.0]) + V_SOLE * (0.1 - T_CONTACT)
+            left[2] = 0.0
+        sole = np.array([[0.1, -0.1, 0.0], left])
+        force = np.zeros((8, 3))
+        force[0:4, 2] = 200.0  # the right foot stands
+        if k >= round(T_CONTACT / DT):
+            force[4:8, 2] = F0 / 4 * min((t - T_CONTACT) / RAMP, 1.0) + 1e-9
+        phase = Phase.RIGHT if 0.1 <= t < 0.6 else Phase.DOUBLE
+        log.append(
+            t=t,
+            q=q,
+            v=np.zeros(18),
+            tau=np.zeros(12),
+            trunk_ref=q[0:3],
+            trunk_ref_vel=np.zeros(3),
+            trunk_ref_rpy=np.zeros(3),
+            corner_force=force,
+            corner_contact=force[:, 2] > 0,
+            phase=int(phase),
+            qp_status=0,
+            qp_solve_time=0.0,
+            swing_gravity=np.zeros(3),
+            sole_pos=sole,
+            saturated=np.zeros(12, dtype=int),
+        )
+    return log
+
+
+def test_impact_figures_of_a_known_landing() -> None:
+    f = walk_figures(landing_log())
+    (step,) = [s for s in f.steps if s.side == "l"]
+    assert step.contact == pytest.approx(T_CONTACT)
+    assert step.landing_speed == pytest.approx(-V_SOLE[2], rel=1e-9)
+    assert step.sole_speed == pytest.approx(float(np.linalg.norm(V_SOLE)), rel=1e-9)
+    # Trapezoids are exact on a piecewise-linear force with breaks on the samples.
+    assert step.impulse_10ms == pytest.approx(F0 * (RAMP / 2 + 0.010 - RAMP), rel=1e-6)
+    assert step.impulse_30ms == pytest.approx(F0 * (RAMP / 2 + 0.030 - RAMP), rel=1e-6)
+    assert step.peak_force == pytest.approx(F0, rel=1e-6)
+    # A 50 Hz low-pass of a 5 ms ramp to F0: below F0 at first, then at most the zero-phase
+    # overshoot; within 30 ms it reaches 0.9 F0 (the step response's rise time is ~8 ms).
+    assert 0.9 * F0 < step.peak_force_lp < 1.1 * F0
+    assert f.impacts["impulse_30ms"] == pytest.approx(step.impulse_30ms)
+    assert set(f.as_dict()) >= {"impacts", "saturated_steps", "steps", "touchdowns"}
+
+
+def test_saturation_is_reported() -> None:
+    f = walk_figures(landing_log())
+    assert f.saturated and f.saturated_steps["j3"] == 7 and f.saturated_steps["j0"] == 0
+    assert f.saturated_fraction["j3"] == pytest.approx(7 / 2000)
+
+
+@pytest.mark.parametrize("freq,gain", [(5.0, 1 / (1 + 0.1**4)), (50.0, 0.5), (200.0, None)])
+def test_lowpass_is_a_zero_phase_butterworth(freq: float, gain: float | None) -> None:
+    """Forward and backward through a 2nd-order Butterworth at 50 Hz: the gain is |H|^2,
+    1 / (1 + (f / f_c)^4) for the analogue prototype, exactly 1/2 at the (pre-warped)
+    cut-off, and no phase shift."""
+    t = np.arange(0.0, 2.0, DT)
+    x = np.sin(2 * math.pi * freq * t)
+    y = lowpass(t, x)
+    mid = slice(len(t) // 4, 3 * len(t) // 4)  # away from the ends
+    fit = np.linalg.lstsq(
+        np.c_[np.sin(2 * math.pi * freq * t[mid]), np.cos(2 * math.pi * freq * t[mid])],
+        y[mid],
+        rcond=None,
+    )[0]
+    if gain is None:
+        assert np.hypot(*fit) < 0.01  # 1 / (1 + 4^4) = 0.004 for the prototype
+    else:
+        assert fit[0] == pytest.approx(gain, abs=2e-3 if freq < 50 else 1e-6)
+        assert abs(fit[1]) < 1e-6  # zero phase
+    assert np.isnan(lowpass(t[::4], x[::4])).all()  # 500 Hz logs are refused
