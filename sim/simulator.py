@@ -85,7 +85,7 @@ class SimParams:
     limit_stiffness: float = 5.0e4  # joint position limit spring [N m/rad]
     limit_damping: float = 10.0  # joint position limit damper [N m s/rad]
     max_speed: float = 1.0e3  # any |v| entry beyond: a blow-up [m/s, rad/s] (see above)
-    energy_ledger: bool = False  # keep :meth:`Simulator.ledger` (costs ~10 us a step)
+    energy_ledger: bool = False  # keep :meth:`Simulator.ledger` (about doubles a step)
     history_length: int = 4000  # most recent states kept for SimulationDiverged [steps]
     advisor_corner_mass: float | None = None  # [kg] for the stability warning; None: m / 8
     urdf_path: Path = URDF_PATH

@@ -764,3 +764,26 @@ def test_mass_refresh_one_is_aba_and_refresh_n_holds_h() -> None:
     s._nle[:] = b
     s.step(pd(s, q_ref))
     assert np.allclose((s.v - hist.v[-2]) / H, a, rtol=1e-9, atol=1e-6)
+
+
+def test_energy_balance_at_a_joint_limit() -> None:
+    """No gravity, +200 N m on r_knee for 0.3 s: the knee hits its stop and rings down;
+    the ledger names the limit damper's share and closes to O(h)."""
+    rel = {}
+    for dt in (H, H / 2):
+        s = Simulator(SimParams(dt=dt, gravity=0.0, energy_ledger=True))
+        knee = s.joint_names.index("r_knee")
+        s.reset(s.standing_configuration(clearance=1.0))
+        e0 = s.energy().total
+        tau = np.zeros(12)
+        tau[knee] = 200.0
+        for _ in range(int(round(0.3 / dt))):
+            s.step(tau)
+        ledger, e = s.ledger(), s.energy()
+        assert s.limit_active[knee] and e.limit == pytest.approx(0.5 * 200.0**2 / 5e4, rel=1e-3)
+        assert ledger.limit_damping > 0.1 * ledger.torque_work > 0.0
+        rel[dt] = abs(ledger.residual(e0, e.total)) / ledger.throughput
+    # The stop rings at omega = sqrt(k / I) = 1180 rad/s (straight knee in flight, 0.036 kg
+    # m^2): omega h = 0.59 at 0.5 ms, and the scheme's shadow energy is off by ~omega h / 2
+    # of the ringing's (measured: 1.4e-2 of the throughput at 0.5 ms, 1.0e-3 at 0.25 ms).
+    assert rel[H] < 2e-2 and rel[H / 2] / rel[H] < 0.6
