@@ -290,7 +290,9 @@ class Simulator:
     ``tau`` is the 12 joint torques [N m] in Pinocchio's joint order (:attr:`joint_names`,
     left leg first). Read-only outputs after each step: :attr:`t`, :attr:`q`, :attr:`v`,
     :attr:`corner_force` (8, 3), :attr:`corner_contact` (8,), :attr:`corner_position`,
-    :meth:`energy`, :meth:`report`. Errors raise :class:`SimulationDiverged`; after a
+    :attr:`saturated` (12,), :attr:`limit_active` (12,), :meth:`energy`, :meth:`report`,
+    :meth:`ledger`. The URDF's limits: :attr:`position_lower`, :attr:`position_upper`,
+    :attr:`effort_limit`. Errors raise :class:`SimulationDiverged`; after a
     divergence every further :meth:`step` raises it again until :meth:`reset`.
     """
 
