@@ -20,7 +20,9 @@ give NaN for ``peak_force_lp``. ``benchmarks/`` logs every step.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -139,8 +141,16 @@ class WalkFigures:
         return any(self.saturated_steps.values())
 
     def as_dict(self) -> dict:
-        """Plain dict (for JSON)."""
-        return asdict(self)
+        """Plain dict (for JSON; a figure the log cannot give, NaN here, is None there)."""
+        return _nan_to_none(asdict(self))
+
+
+def _nan_to_none(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _nan_to_none(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_nan_to_none(v) for v in x]
+    return None if isinstance(x, float) and math.isnan(x) else x
 
 
 def _roll_pitch(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

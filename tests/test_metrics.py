@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -101,3 +102,14 @@ def test_lowpass_is_a_zero_phase_butterworth(freq: float, gain: float | None) ->
         assert fit[0] == pytest.approx(gain, abs=2e-3 if freq < 50 else 1e-6)
         assert abs(fit[1]) < 1e-6  # zero phase
     assert np.isnan(lowpass(t[::4], x[::4])).all()  # 500 Hz logs are refused
+
+
+def test_a_coarse_log_has_no_low_passed_peak_and_says_none() -> None:
+    log = landing_log()
+    coarse = RunLog(log.joint_names, dict(log.meta))
+    coarse._rows = {k: rows[::10] for k, rows in log._rows.items()}  # 200 Hz
+    f = walk_figures(coarse)
+    assert math.isnan(f.impacts["peak_force_lp"])
+    d = f.as_dict()
+    assert d["impacts"]["peak_force_lp"] is None and d["steps"][0]["peak_force_lp"] is None
+    json.dumps(d, allow_nan=False)  # strict JSON
