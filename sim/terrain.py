@@ -130,8 +130,9 @@ class Step(Terrain):
     lies at x >= edge). The riser is a contact surface: a point inside the step's block
     (beyond the edge, below its top; for a step down, before the edge below the upper
     level) is as deep as the nearer of the block's two faces, the top (normal +z) or the
-    riser (normal horizontal, facing the lower side). A toe that runs into the riser is
-    pushed back, not up onto the step.
+    riser (normal horizontal, facing the lower side), except below the lower level, where
+    the riser ends and the floor's depth holds (depth stays continuous across the edge).
+    A toe that runs into the riser is pushed back, not up onto the step.
     """
 
     rise: float = 0.05  # step height [m] (negative: a step down)
@@ -164,10 +165,16 @@ class Step(Terrain):
         top = self.z0 + max(self.rise, 0.0)  # the block's top
         floor = self.z0 + min(self.rise, 0.0)  # the level beside it
         d_side = side * (s - self.edge)  # > 0 inside the block, horizontally
+        d_floor = floor - z  # > 0 below the lower level
         in_block = d_side >= 0.0
         d_top = np.where(in_block, top, floor) - z
-        riser = in_block & (d_side < d_top)
-        depth = np.where(riser, d_side, d_top)
+        # Below the lower level the riser is no face (the floor's solid meets the block's):
+        # there the floor's depth holds, so that depth is continuous across the edge.
+        # Near the foot of the riser, max(d_side, d_floor) stands for the distance to the
+        # concave corner, along whichever face is farther.
+        inner = np.maximum(d_side, d_floor)
+        riser = in_block & (inner < d_top) & (d_side >= d_floor)
+        depth = np.where(in_block, np.minimum(d_top, inner), d_top)
         n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
         n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
         return depth, n

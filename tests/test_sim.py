@@ -305,10 +305,11 @@ def test_the_riser_pushes_a_toe_back_not_up() -> None:
     q_ref = probe.stand_up_configuration(clearance=0.01)
     probe.reset(q_ref)
     edge = probe.corner_position[:, 0].max() + 0.005
-    s = Simulator(terrain=Step(rise=0.05, edge=edge))
+    s = Simulator(SimParams(energy_ledger=True), terrain=Step(rise=0.05, edge=edge))
     v0 = np.zeros(18)
     v0[0] = 0.5
     s.reset(q_ref, v0)
+    e0 = s.energy().total
     mu, hits, reach = s.contact_params.mu, 0, []
     for _ in range(int(0.04 / H)):
         s.step(pd(s, q_ref))
@@ -322,6 +323,12 @@ def test_the_riser_pushes_a_toe_back_not_up() -> None:
             assert p[2] < 0.05  # not on the step
     assert hits > 10
     assert 0.0 < max(reach) < 0.005  # into the riser, and held: < 5 mm (the 0.5 m/s foot)
+    ledger = s.ledger()  # the world-frame law's ledger closes too (measured: 8e-4)
+    assert abs(ledger.residual(e0, s.energy().total)) < 5e-3 * ledger.throughput
+    # Depth is continuous across the edge below the lower level (the riser ends there).
+    below = np.array([[edge - 1e-7, 0.0, -5e-4], [edge + 1e-7, 0.0, -5e-4]])
+    depth, n = s.terrain.penetration(below)
+    assert np.allclose(depth, 5e-4) and np.allclose(n, [0.0, 0.0, 1.0])
     depth, n = s.terrain.penetration(np.array([[edge + 0.003, 0.0, 0.02], [edge + 0.03, 0, 0.045]]))
     assert np.allclose(depth, [0.003, 0.005]) and np.allclose(n, [[-1, 0, 0], [0, 0, 1]])
     down = Step(rise=-0.05, edge=0.0)  # a step down: its riser faces +x
