@@ -297,7 +297,7 @@ def test_standing_on_a_step_and_running_into_it() -> None:
 
 
 def test_the_riser_pushes_a_toe_back_not_up() -> None:
-    """The robot moving at 0.5 m/s, 1 cm up, toes 5 mm short of a 5 cm step: the corners
+    """The robot moving at 0.5 m/s, 1 cm up, toes 5 mm short of a 5 cm step, 0.3 s: the corners
     that meet the riser feel its normal (-x), with vertical and lateral parts no larger
     than friction's mu |f_x|, and stay below the step's top (the old law measured them
     from the top, 4 cm deep, and threw the foot up or ended the run)."""
@@ -311,7 +311,7 @@ def test_the_riser_pushes_a_toe_back_not_up() -> None:
     s.reset(q_ref, v0)
     e0 = s.energy().total
     mu, hits, reach = s.contact_params.mu, 0, []
-    for _ in range(int(0.04 / H)):
+    for _ in range(int(0.3 / H)):  # hits the riser in 10 ms, lands, stands
         s.step(pd(s, q_ref))
         reach.append(s.corner_position[:, 0].max() - edge)
         at_riser = s.corner_contact & (s.corner_position[:, 0] > edge)
