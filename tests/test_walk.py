@@ -6,8 +6,10 @@ The short runs are CI-sized; the thesis's 40 s walks are marked slow (``pytest -
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
+from hybrid_walk.mari2 import URDF_PATH
 from hybrid_walk.metrics import step_responses, walk_figures
 from hybrid_walk.references import StepReference
 from hybrid_walk.scenarios import scenario, with_overrides
@@ -61,6 +63,18 @@ def test_thesis_backward_walk_falls_as_the_notes_say() -> None:
     result = with_overrides(scenario("backward-thesis"), {"run.duration": "6"}).execute()
     assert result.outcome == "fell"
     assert "pitch" in result.message
+    # Falling, it asks for more than the knees can give; the log says so. A sample whose
+    # commanded torque exceeds an effort limit starts a clipped step, counted in the next
+    # sample's interval; the meta's totals add the steps after the last sample.
+    log = result.log
+    effort = pin.buildModelFromUrdf(str(URDF_PATH), pin.JointModelFreeFlyer()).effortLimit[6:]
+    over = np.abs(log["tau"][:-1]) > effort
+    counts = log["saturated"]
+    assert over.any() and np.all(counts[1:][over] >= 1)
+    assert np.all(counts <= log.meta["run"]["log_every"])
+    totals = np.array([log.meta["saturated_steps"][n] for n in log.joint_names])
+    assert np.all(totals >= counts.sum(axis=0)) and totals[log.joint_names.index("r_knee")] > 0
+    assert walk_figures(log, -1.0).saturated
 
 
 def test_closed_loop_runs_are_bit_identical() -> None:
