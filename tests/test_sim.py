@@ -715,17 +715,22 @@ def test_energy_balance_closes_to_first_order() -> None:
 
 def test_drop_without_dampers_loses_what_the_anchors_drop() -> None:
     """Every damper at zero (contacts, joint friction, limits, no D in the PD), a 1 cm drop
-    of the PD-held robot: about 9 J go in 1 s, all to the tangential springs forgotten at
-    lift-offs and anchor resets (the slip ledger); the rest is the O(h) residual."""
+    of the PD-held robot: about 9 J go in 1 s, to the tangential springs forgotten at
+    lift-offs and anchor resets (the slip ledger); the rest is the scheme's O(h) residual.
+
+    Undamped, the corners chatter (about 480 lift-offs in the second) and each contact
+    event costs the scheme an O(h) error: measured, the residual is 1.5 J of the 8.1 J
+    lost at 0.5 ms and 0.41 J of 9.0 J at 0.25 ms (the bounds: 25 % and 10 %)."""
     res = {}
-    for dt in (H, H / 2):
+    for dt, bound in ((H, 0.25), (H / 2, 0.10)):
         de, ledger, r = ledger_run(dt, dampers=False, duration=1.0)
         for name in ("normal_damping", "tangent_damping", "joint_friction", "limit_damping"):
             assert abs(getattr(ledger, name)) < 1e-9  # round-off of spring part vs force
         assert de < -5.0
         dropped = ledger.slip + ledger.liftoff
         assert dropped > 0.8 * -de
-        assert de == pytest.approx(ledger.torque_work - dropped, abs=0.2 * -de)
+        assert r == pytest.approx(de - (ledger.torque_work - dropped), abs=1e-9)
+        assert abs(r) < bound * -de
         res[dt] = abs(r)
     assert res[H / 2] / res[H] < 0.6
 
