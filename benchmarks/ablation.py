@@ -50,6 +50,14 @@ AMBIGUITY = {
     "controller.bias_friction": "friction in b",
     "controller.model_refresh": "H, b refresh",
     "controller.phase.after_crossing": "after crossing",
+    "sim.mass_refresh": "plant H, b refresh",
+}
+#: Keys flipped together with another, in an order every intermediate state accepts.
+TOGETHER = {
+    "sim.mass_refresh": {
+        "text": ("sim.mass_refresh", "sim.dynamics"),
+        "listing": ("sim.dynamics", "sim.mass_refresh"),
+    }
 }
 
 
@@ -68,7 +76,10 @@ def reading_variants() -> list[tuple[str, str, dict[str, str]]]:
                         v for v in ("none", "stance", "swing", "both") if v != READINGS[name][key]
                     ]
                 for v in values:
-                    rows.append((f"  {label}: {v}", base, {key: v}))
+                    flip = {key: v}
+                    if key in TOGETHER:
+                        flip = {k: READINGS[other][k] for k in TOGETHER[key][other]}
+                    rows.append((f"  {label}: {v}", base, flip))
             rows.append(("  Appendix A contact", base, APPENDIX_A_CONTACT))
     return rows
 

@@ -83,8 +83,9 @@ class Scenario:
 #:   (``swing.error_rate``).
 #: - b of (3.13) is C v + g, without friction; (3.31) and the listings' b add D q-dot
 #:   (``controller.bias_friction``).
-#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``
-#:   (``controller.model_refresh``).
+#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``, for
+#:   the controller (``controller.model_refresh``) and the plant (``sim.mass_refresh``,
+#:   which holds the plant's H and bias over 100 steps; it implies ``sim.dynamics = crba``).
 #: - Between the trunk crossing back and touchdown Appendix B computes no torque, so
 #:   the last is held; the text's phases keep single-support control to the touchdown
 #:   (``controller.phase.after_crossing``).
@@ -98,6 +99,8 @@ READINGS: dict[str, dict[str, str]] = {
         "controller.bias_friction": "none",
         "controller.model_refresh": "1",
         "controller.phase.after_crossing": "control",
+        "sim.dynamics": "aba",
+        "sim.mass_refresh": "1",
     },
     "listing": {
         "swing.gz_clock": "support_start",
@@ -106,6 +109,8 @@ READINGS: dict[str, dict[str, str]] = {
         "controller.bias_friction": "both",
         "controller.model_refresh": "100",
         "controller.phase.after_crossing": "hold",
+        "sim.dynamics": "crba",
+        "sim.mass_refresh": "100",
     },
 }
 #: ``forward-thesis`` and ``backward-thesis`` are the text's reading: the text states
@@ -148,24 +153,15 @@ BACKWARD_REFERENCE = {"ramp_start": 1.7}
 VG_REFERENCE = {"sway": 0.095}
 
 
-def reading(name: str, swing: Any, controller: ControllerParams) -> tuple[Any, ControllerParams]:
-    """The swing law and controller parameters with the reading ``name`` of READINGS.
+def with_reading(s: Scenario, name: str) -> Scenario:
+    """The scenario with the reading ``name`` of READINGS (keys it does not have skipped).
 
-    Keys that a swing law does not have (the virtual-gravity law has no S) are skipped.
+    The virtual-gravity law has no S, e-dot or hold of its own: those keys are skipped.
     """
     if name not in READINGS:
         raise KeyError(f"no reading '{name}'; readings: {', '.join(READINGS)}")
-    keys = set(parameter_keys(swing, "swing."))
-    tree = _Tree(swing, controller)
-    chosen = {k: v for k, v in READINGS[name].items() if k in keys or k.startswith("controller.")}
-    tree = with_overrides(tree, chosen)
-    return tree.swing, tree.controller
-
-
-@dataclass(frozen=True)
-class _Tree:
-    swing: Any
-    controller: ControllerParams
+    keys = set(parameter_keys(s))
+    return with_overrides(s, {k: v for k, v in READINGS[name].items() if k in keys})
 
 
 def _walk(
@@ -179,9 +175,6 @@ def _walk(
 ) -> Scenario:
     """A walk: the thesis's laws with one reading (``read``) or with the changes."""
     ref = dataclasses.replace(WalkReference(speed=speed), **(reference or {}))
-    controller = ControllerParams()
-    if read is not None:
-        swing, controller = reading(read, swing, controller)
     if improved:
         ref = dataclasses.replace(ref, **IMPROVED_REFERENCE)
         if isinstance(swing, HybridSwing):
@@ -189,7 +182,8 @@ def _walk(
         if speed < 0 and isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **BACKWARD_SWING)
             ref = dataclasses.replace(ref, **BACKWARD_REFERENCE)
-    return Scenario(name, description, ref, swing, controller)
+    walk = Scenario(name, description, ref, swing)
+    return walk if read is None else with_reading(walk, read)
 
 
 def _scenarios() -> list[Scenario]:

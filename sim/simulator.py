@@ -114,6 +114,11 @@ class SimParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"SimParams.{name} must be an integer >= 1, got {value!r}")
+        if self.mass_refresh > 1 and self.dynamics != "crba":
+            raise ValueError(
+                f"SimParams.mass_refresh = {self.mass_refresh} needs dynamics='crba' "
+                f"(ABA has no mass matrix to hold), got dynamics={self.dynamics!r}"
+            )
 
 
 @dataclass(frozen=True)

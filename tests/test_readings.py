@@ -222,3 +222,12 @@ def test_text_reading_forward_walks_forty_seconds() -> None:
     assert f.touchdowns >= 18 and f.alternating and f.clean_steps == f.touchdowns
     assert result.log["q"][-1, 0] == pytest.approx(0.06 * 40.0, abs=0.05)
     assert f.height_error_max < 0.02 and f.tilt_max < np.radians(3.0)
+
+
+def test_plant_refresh_needs_the_crba_path() -> None:
+    """sim.mass_refresh > 1 holds the plant's H: ABA has none, so the pair is refused."""
+    from sim import SimParams
+
+    with pytest.raises(ValueError, match="needs dynamics='crba'"):
+        SimParams(mass_refresh=100)
+    assert scenario("forward-listing").sim == SimParams(dynamics="crba", mass_refresh=100)
