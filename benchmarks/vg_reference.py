@@ -29,22 +29,38 @@ import numpy as np  # noqa: E402
 from hybrid_walk.metrics import walk_figures  # noqa: E402
 from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
 
-GRID = {
-    "reference.speed": (0.02, 0.03, 0.045),
-    "reference.sway": (0.075, 0.085, 0.095),
-    "reference.period": (3.0, 4.0),
-    "reference.step": (0.0, 0.03),
-    "reference.ramp_start": (0.0, 2.0),
+#: The search's grids, by g_z clock: under the text's (the preset's reading), g_z has
+#: decayed below g by the time a swing starts (0.5-0.7 s after the last touchdown, the
+#: hold is 0.3 s), so no foot lifts 1 cm whatever the reference; under the listing's the
+#: hold covers the lift-off.
+GRIDS = {
+    "last_touchdown": {
+        "reference.speed": (0.02, 0.03, 0.045),
+        "reference.sway": (0.075, 0.085, 0.095),
+        "reference.period": (3.0, 4.0),
+        "reference.step": (0.0, 0.03),
+        "reference.ramp_start": (0.0, 2.0),
+    },
+    "support_start": {
+        "reference.speed": (0.02, 0.03, 0.045, 0.06),
+        "reference.sway": (0.085, 0.095, 0.105),
+        "reference.period": (4.0,),
+        "reference.step": (0.0, 0.03),
+        "reference.ramp_start": (0.0, 2.0),
+    },
 }
+GRID = GRIDS["last_touchdown"]  # the columns printed
 
 
-def candidates() -> list[dict[str, str]]:
-    """The grid's product; the step sits at the end of the first single support, T / 2."""
+def candidates(clocks: list[str]) -> list[dict[str, str]]:
+    """Each grid's product; the step sits at the end of the first single support, T / 2."""
     rows = []
-    for values in itertools.product(*GRID.values()):
-        c = dict(zip(GRID, values, strict=True))
-        c["reference.step_time"] = c["reference.period"] / 2
-        rows.append({k: str(v) for k, v in c.items()})
+    for clock in clocks:
+        grid = GRIDS[clock]
+        for values in itertools.product(*grid.values()):
+            c = dict(zip(grid, values, strict=True))
+            c["reference.step_time"] = c["reference.period"] / 2
+            rows.append({"swing.gz_clock": clock, **{k: str(v) for k, v in c.items()}})
     return rows
 
 
@@ -74,7 +90,8 @@ def _row(r: dict) -> str:
     keys = [k for k in GRID] + ["reference.step_time"]
     ref = " ".join(f"{float(r[k]):6.3f}" for k in keys)
     return (
-        f"{ref}  {r['outcome']:8s} {r['stood']:5.1f} {r['touchdowns']:3d} {r['clean_steps']:3d} "
+        f"{r['swing.gz_clock'][:6]} {ref}  {r['outcome']:8s} {r['stood']:5.1f} "
+        f"{r['touchdowns']:3d} {r['clean_steps']:3d} "
         f"{r['x_end']:6.2f} {100 * r['height_error_max']:5.2f} {r['tilt_max_deg']:5.2f}"
     )
 
@@ -84,16 +101,20 @@ def main() -> None:
     parser.add_argument("--screen", type=float, default=12.0)
     parser.add_argument("--duration", type=float, default=40.0)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--clock", action="append", choices=list(GRIDS), help="default: both")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    head = "speed   sway   period step  ramp0  t_step  outcome  stood  TD  clean x_end dz cm tilt"
+    head = "clock  speed   sway   period step  ramp0  t_step  outcome  stood  TD  clean x_end "
+    head += "dz cm tilt"
     with ProcessPoolExecutor(args.workers) as pool:
-        screened = list(pool.map(measure, [(c, args.screen) for c in candidates()]))
+        screened = list(
+            pool.map(measure, [(c, args.screen) for c in candidates(args.clock or list(GRIDS))])
+        )
         print(f"screen, {args.screen} s:\n{head}")
         order = sorted(screened, key=lambda r: (-r["stood"], -r["clean_steps"]))
         for r in order:
             print(_row(r))
-        keys = list(GRID) + ["reference.step_time"]
+        keys = ["swing.gz_clock", *GRID, "reference.step_time"]
         stood = [{k: r[k] for k in keys} for r in order if r["outcome"] == "ok"]
         final = list(pool.map(measure, [(c, args.duration) for c in stood]))
     print(f"\nfull, {args.duration} s:\n{head}")
