@@ -29,6 +29,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="output directory (default runs/SCENARIO)")
     run.add_argument("--solver", help="QP solver (qpsolvers name), default clarabel")
     run.add_argument(
+        "--plant", choices=("sim", "mujoco"), help="plant to run on (default sim; mujoco: extra)"
+    )
+    run.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="set a parameter"
     )
     run.add_argument("--log-every", type=int, help="plant steps per log sample")
@@ -71,6 +74,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, str]:
         overrides["controller.qp.solver"] = args.solver
     if args.log_every is not None:
         overrides["run.log_every"] = str(args.log_every)
+    if args.plant is not None:
+        overrides["plant"] = args.plant
     return overrides
 
 

@@ -1,4 +1,4 @@
-"""Closed loop: a controller against the simulator, with a run log that survives failures.
+"""Closed loop: a controller against a plant, with a run log that survives failures.
 
 The controller sees what a real robot's would: (q, v), the time, and contact only through
 a named sensor model; it runs at its own rate (every ``control_every`` plant steps, torques
@@ -18,27 +18,9 @@ import pinocchio as pin
 
 from hybrid_walk.controller import ControlOutput, WalkingController
 from hybrid_walk.log import RunLog
+from sim.plant import Plant, PlantFailure
 
 OK, FELL, DIVERGED, FAILED, INTERRUPTED = "ok", "fell", "diverged", "failed", "interrupted"
-
-
-class Plant(Protocol):
-    """What the runner needs of a simulator (``sim.Simulator`` is one).
-
-    After each step, ``corner_force`` (8, 3) [N] (world, on the robot) and
-    ``corner_contact`` (8,) describe the new state; ``dt`` is the step [s].
-    """
-
-    t: float
-    q: np.ndarray
-    v: np.ndarray
-    corner_force: np.ndarray
-    corner_contact: np.ndarray
-    dt: float
-
-    def step(self, tau: np.ndarray) -> Any:
-        """Advance one step with joint torques ``tau`` (Pinocchio's joint order)."""
-        ...
 
 
 class ContactSensor(Protocol):
@@ -163,9 +145,10 @@ def run(
         outcome, message = FELL, str(exc)
     except KeyboardInterrupt:  # Ctrl-C keeps what was computed
         outcome, message = INTERRUPTED, f"interrupted at t = {plant.t:.4f} s"
+    except PlantFailure as exc:  # the plant cannot go on
+        outcome, message = DIVERGED, f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
     except Exception as exc:  # noqa: BLE001 - every failure ends the run with its log
-        outcome = DIVERGED if type(exc).__name__ == "SimulationDiverged" else FAILED
-        message = f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
+        outcome, message = FAILED, f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
     wall = time.perf_counter() - start
     log.meta.update(outcome=outcome, message=message, wall_time=wall, sim_time=plant.t)
     return RunResult(log, outcome, message, wall)

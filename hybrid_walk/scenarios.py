@@ -21,7 +21,10 @@ from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import StepReference, WalkReference
 from hybrid_walk.runner import RunParams, RunResult, run
 from hybrid_walk.swing import HybridSwing, VirtualGravitySwing, stiff_swing
-from sim import ContactParams, SimParams, Simulator
+from sim import ContactParams, MujocoParams, Plant, SimParams, Simulator
+
+#: The plants a scenario can run on (``Scenario.plant``, ``hybrid-walk run --plant``).
+PLANTS = ("sim", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -46,28 +49,56 @@ class Scenario:
     sim: SimParams = field(default_factory=SimParams)
     run: RunParams = field(default_factory=RunParams)
     initial: Initial = field(default_factory=Initial)
+    plant: str = "sim"  # which plant: "sim" (sim.Simulator) or "mujoco" (MuJoCo, an extra)
+    mujoco: MujocoParams = field(default_factory=MujocoParams)
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant must be one of {PLANTS}, got {self.plant!r}")
 
     @property
     def direction(self) -> float:
         """+1 forward, -1 backward."""
         return -1.0 if getattr(self.reference, "speed", 0.0) < 0 else 1.0
 
-    def build(self) -> tuple[WalkingController, Simulator]:
-        """A controller (own model and data) and a simulator (own model and data)."""
+    def build(self) -> tuple[WalkingController, Plant]:
+        """A controller (own model and data) and the plant ``plant`` names (its own)."""
         model = RobotModel()
         controller = WalkingController(
             self.reference, self.swing, self.controller, model, self.direction
         )
         q0 = stand_configuration(model, self.initial.height, self.initial.foot_x)
         q0[2] += self.initial.clearance
-        plant = Simulator(self.sim, self.contact, q=q0)
-        return controller, plant
+        return controller, build_plant(self, q0)
 
     def execute(self, **kwargs: Any) -> RunResult:
         """Build and run; keyword arguments go to :func:`hybrid_walk.runner.run`."""
         controller, plant = self.build()
-        meta = {"scenario": self.name, "parameters": dataclasses.asdict(self)}
+        meta = {
+            "scenario": self.name,
+            "parameters": dataclasses.asdict(self),
+            "plant": plant_meta(plant),
+        }
         return run(controller, plant, self.run, meta=meta, **kwargs)
+
+
+def build_plant(s: Scenario, q0: Any) -> Plant:
+    """The plant of scenario ``s`` (``s.plant``) at configuration q0, at rest."""
+    if s.plant == "mujoco":
+        from sim.mujoco_plant import MujocoPlant  # MuJoCo is an optional extra
+
+        return MujocoPlant(s.mujoco, q=q0)
+    return Simulator(s.sim, s.contact, q=q0)
+
+
+def plant_meta(plant: Plant) -> dict[str, Any]:
+    """Which plant ran, its settings and (MuJoCo) its version, for a log's ``meta``."""
+    if isinstance(plant, Simulator):
+        settings = {"sim": dataclasses.asdict(plant.params)}
+        settings["contact"] = dataclasses.asdict(plant.contact_params)
+        return {"name": "sim", "settings": settings, "terrain": repr(plant.terrain)}
+    describe = getattr(plant, "describe", None)
+    return describe() if describe is not None else {"name": type(plant).__name__}
 
 
 #: The changes to the thesis that make the walk real (issue 4), each switchable by its

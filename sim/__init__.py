@@ -1,12 +1,16 @@
-"""The plant: floating-base Mari-2 on penalty foot-corner contacts (issue 3).
+"""The plants: floating-base Mari-2 on penalty foot-corner contacts (issue 3), and MuJoCo.
 
 Semi-implicit Euler at 0.5 ms over Pinocchio's forward dynamics, eight penalty corners
 with stick/slip anchors on a terrain, a stability advisor for the contact springs, and
-loud failures. See :mod:`sim.simulator`.
+loud failures. See :mod:`sim.simulator`. :mod:`sim.plant` says what a plant is;
+:mod:`sim.mujoco_plant` (the optional extra ``mujoco``, not imported here) is the second
+one, its model written by :mod:`sim.mjcf`.
 """
 
 from sim.advisor import ContactAdvice, ContactStabilityWarning, advise
 from sim.contact import ContactParams, CornerContacts
+from sim.mjcf import MujocoParams, mjcf_from_pinocchio
+from sim.plant import Plant, PlantFailure
 from sim.simulator import (
     N_CORNERS,
     EnergyTerms,
@@ -27,6 +31,9 @@ __all__ = [
     "CornerContacts",
     "EnergyTerms",
     "Flat",
+    "MujocoParams",
+    "Plant",
+    "PlantFailure",
     "Push",
     "SimParams",
     "SimulationDiverged",
@@ -37,4 +44,5 @@ __all__ = [
     "StepReport",
     "Terrain",
     "advise",
+    "mjcf_from_pinocchio",
 ]

@@ -36,6 +36,7 @@ from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames, joint_name
 from hybrid_walk.posture import stand_pose
 from sim.advisor import ContactAdvice, advise
 from sim.contact import ContactParams, CornerContacts
+from sim.plant import PlantFailure
 from sim.terrain import Flat, Terrain
 
 #: Number of foot corners: right 1..4, then left 1..4.
@@ -94,7 +95,7 @@ class StateHistory:
         return len(self.t)
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(PlantFailure):
     """The plant cannot go on: bad torque, non-finite state, or too deep a penetration.
 
     Attributes:
