@@ -40,6 +40,14 @@ class MujocoParams:
     ``"state"`` (the :class:`sim.plant.Plant` meaning) evaluates them at the new state,
     with the last torque held, by one more constraint solve per step; ``"step"`` reports
     those of the step just taken (what ``mj_step`` leaves in ``mjData``), one step older.
+
+    Joint position limits are MuJoCo soft constraints too, made stiffer than MuJoCo's
+    default (0.02 s, impedance 0.9..0.95), with which a joint pushed by a constant torque
+    rests ``(1 - d_max) a0 tc^2`` beyond its limit (a0 the unconstrained acceleration:
+    0.11 rad for 200 N m on a knee in flight): time constant 2 ms (4 steps of 0.5 ms;
+    MuJoCo needs >= 2 timesteps) and impedance up to 0.99 leave 2e-4 rad at rest and
+    stop a joint hitting its limit at speed w within about ``w tc / e`` (critically
+    damped).
     """
 
     dt: float = 5e-4  # plant step [s] (the thesis's 0.5 ms)
@@ -48,8 +56,8 @@ class MujocoParams:
     cone: str = "pyramidal"  # friction cone: "pyramidal" or "elliptic"
     solref: tuple[float, float] = (0.02, 1.0)  # contact (time constant [s], damping ratio)
     solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)  # contact
-    limit_solref: tuple[float, float] = (0.02, 1.0)  # joint position limits, as solref
-    limit_solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
+    limit_solref: tuple[float, float] = (0.002, 1.0)  # joint position limits (see above)
+    limit_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     noslip: int = 0  # noslip solver iterations (0: off)
     impratio: float = 1.0  # ratio of frictional to normal impedance (elliptic cones)
     solver: str = "Newton"  # constraint solver: "Newton", "CG" or "PGS"
@@ -98,6 +106,10 @@ class MujocoParams:
             value = tuple(getattr(self, name))
             if len(value) not in sizes or not all(math.isfinite(x) for x in value):
                 raise bad(name, f"must hold {' or '.join(map(str, sizes))} finite numbers")
+        for name in ("solref", "limit_solref"):
+            tc = getattr(self, name)[0]
+            if 0 < tc < 2 * self.timestep:  # MuJoCo would silently raise it to 2 timesteps
+                raise bad(name, f"time constant must be >= 2 timesteps ({2 * self.timestep} s)")
         for name in ("solimp", "limit_solimp"):
             d0, dmax = getattr(self, name)[:2]
             if not (0 < d0 < 1 and 0 < dmax < 1):

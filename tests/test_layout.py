@@ -14,6 +14,8 @@ CASES = [
     ("sim", ["hybrid_walk.model", "hybrid_walk.controller", "viz"]),
     ("viz", ["sim", "hybrid_walk.controller"]),
     ("hybrid_walk.reference_dynamics", ["pinocchio"]),
+    # MuJoCo is an optional extra: only sim.mujoco_plant imports it.
+    ("hybrid_walk.scenarios", ["mujoco", "sim.mujoco_plant"]),
 ]
 
 
