@@ -1,13 +1,15 @@
 """Plant step rate: hybrid-walk's sim against MuJoCo on the same robot, side by side.
 
-    python benchmarks/sim.py [--repeats 15] [--steps 1000] [--json PATH]
+    python benchmarks/plant_step.py [--repeats 15] [--steps 1000] [--json PATH]
 
 Cases: standing on all 8 corners (stand-up posture, settled under a joint PD, then timed
 with the settled torque held constant) and flight (5 m up, random joint velocities). Both
 engines at h = 0.5 ms with the same masses, inertias, joint damping (5 N m s/rad) and
-friction (0.7); MuJoCo's robot is built from the same URDF through Pinocchio (hinges,
-the free trunk, box feet with a small sphere at each corner, a plane). MuJoCo is an
-optional extra (``pip install .[bench]``). Figures are medians over repeats.
+friction (0.7); MuJoCo's robot is :mod:`sim.mjcf`'s, built from the same URDF through
+Pinocchio (hinges, the free trunk, a small sphere at each foot corner, a plane), stepped
+here by ``mj_step`` alone (the plant of :mod:`sim.mujoco_plant` adds its readout: see
+benchmarks/plants.py). MuJoCo is an optional extra (``pip install .[bench]``). Figures
+are medians over repeats.
 
 Also: ABA against CRBA + Cholesky for the plant's forward dynamics, and how close the two
 engines' standing corner normal forces are (statics fixes only their sum; the split
@@ -19,81 +21,16 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import sys
 import time
 from pathlib import Path
 
-# This file is called sim.py: keep its folder off the path so that `sim` is the package.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
+import pinocchio as pin
 
-import numpy as np  # noqa: E402
-import pinocchio as pin  # noqa: E402
-
-from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames  # noqa: E402
-from sim import SimParams, Simulator  # noqa: E402
+from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames
+from sim import MujocoParams, SimParams, Simulator, mjcf_from_pinocchio
 
 KP, KD = 5000.0, 30.0
-SPHERE = 0.005  # corner sphere radius [m]
-
-
-def _f(*xs: object) -> str:
-    return " ".join(f"{float(x):.17g}" for x in np.ravel(np.array(xs, dtype=object).tolist()))
-
-
-def mjcf_from_pinocchio(model: pin.Model, dt: float) -> str:
-    """MJCF of a Pinocchio free-flyer tree of z-hinges, corner spheres on the feet."""
-    children: dict[int, list[int]] = {}
-    for j in range(2, model.njoints):
-        children.setdefault(model.parents[j], []).append(j)
-    corners: dict[int, list[tuple[str, np.ndarray]]] = {}
-    for side in SIDES:
-        for name in corner_frames(side):
-            fr = model.frames[model.getFrameId(name)]
-            corners.setdefault(fr.parentJoint, []).append((name, fr.placement.translation))
-
-    def inertial(j: int) -> str:
-        y = model.inertias[j]
-        i = y.inertia
-        return (
-            f'<inertial pos="{_f(*y.lever)}" mass="{_f(y.mass)}" '
-            f'fullinertia="{_f(i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])}"/>'
-        )
-
-    def body(j: int, indent: str) -> str:
-        placement = model.jointPlacements[j]
-        quat = pin.Quaternion(placement.rotation)
-        out = [
-            f'{indent}<body name="{model.names[j]}_body" pos="{_f(*placement.translation)}" '
-            f'quat="{_f(quat.w, quat.x, quat.y, quat.z)}">',
-            f'{indent}  <joint name="{model.names[j]}" type="hinge" axis="0 0 1" '
-            f'damping="{MARI2.joint_friction}"/>',
-            f"{indent}  {inertial(j)}",
-        ]
-        for name, r in corners.get(j, []):
-            c = r + np.array([-SPHERE, 0.0, 0.0])  # foot frame x points down
-            out.append(
-                f'{indent}  <geom name="{name}" type="sphere" size="{SPHERE}" '
-                f'pos="{_f(*c)}" contype="2" conaffinity="1" friction="0.7 0.005 0.0001"/>'
-            )
-        for k in children.get(j, []):
-            out.append(body(k, indent + "  "))
-        out.append(f"{indent}</body>")
-        return "\n".join(out)
-
-    trunk = "\n".join(body(k, "      ") for k in children.get(1, []))
-    return f"""<mujoco model="mari2">
-  <option timestep="{dt}" gravity="0 0 {-MARI2.gravity}" integrator="Euler"/>
-  <worldbody>
-    <geom name="floor" type="plane" size="10 10 0.1" contype="1" conaffinity="2"
-          friction="0.7 0.005 0.0001"/>
-    <body name="trunk" pos="0 0 1">
-      <freejoint name="root"/>
-      {inertial(1)}
-{trunk}
-    </body>
-  </worldbody>
-</mujoco>
-"""
 
 
 def median_us(fn: object, steps: int, repeats: int) -> tuple[float, float]:
@@ -165,13 +102,13 @@ def main() -> None:
     f_mj = None
     if mujoco is not None:
         model = pin.buildModelFromUrdf(str(URDF_PATH), pin.JointModelFreeFlyer())
-        m = mujoco.MjModel.from_xml_string(mjcf_from_pinocchio(model, 5e-4))
+        m = mujoco.MjModel.from_xml_string(mjcf_from_pinocchio(model, MujocoParams(dt=5e-4)))
         d = mujoco.MjData(m)
         names = [model.names[j] for j in range(2, model.njoints)]
         qadr = np.array([m.joint(n).qposadr[0] for n in names])
         vadr = np.array([m.joint(n).dofadr[0] for n in names])
         q_ref = sim.stand_up_configuration(clearance=0.02)
-        d.qpos[0:3] = q_ref[0:3] + [0, 0, SPHERE * 0]  # spheres' bottoms at the corners
+        d.qpos[0:3] = q_ref[0:3]  # spheres' bottoms at the corners
         d.qpos[3:7] = [q_ref[6], q_ref[3], q_ref[4], q_ref[5]]
         d.qpos[qadr] = q_ref[7:]
         mujoco.mj_forward(m, d)
