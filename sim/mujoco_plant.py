@@ -135,7 +135,10 @@ class MujocoPlant:
         self._incidence = (onehot[None, :, :] - onehot[:, None, :]).reshape(-1, N_CORNERS)
         self._pair = np.array([m.ngeom, 1])
         self._trunk = m.body(TRUNK_BODY).id
-        self._warn = np.array([int(w) for w in _STATE_WARNINGS])
+        first, last = int(_STATE_WARNINGS[0]), int(_STATE_WARNINGS[-1])
+        assert last - first == len(_STATE_WARNINGS) - 1, "MuJoCo's warning codes moved"
+        self._at_state = params.forces_at == "state"
+        self._max_depth = params.max_penetration
         self._split = params.integrator != "RK4"  # mj_step1/mj_step2 exclude RK4
         mu = params.friction  # every contact's (both geoms have it)
         if m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL:  # 4 pyramid edges -> (n, t1, t2)
@@ -145,8 +148,8 @@ class MujocoPlant:
             self._rows, self._decode = np.arange(3), np.eye(3)
         self._R = np.zeros(9)
         # Outputs at the current state.
-        self._q = np.zeros(model.nq)
-        self._v = np.zeros(model.nv)
+        self._q, self._q_last = np.zeros(model.nq), np.zeros(model.nq)
+        self._v, self._v_last = np.zeros(model.nv), np.zeros(model.nv)
         self._force = np.zeros((N_CORNERS, 3))
         self._contact = np.zeros(N_CORNERS, dtype=bool)
         self._depth = np.zeros(N_CORNERS)
@@ -231,7 +234,9 @@ class MujocoPlant:
             raise ValueError(f"base quaternion q[3:7] must be unit, |q[3:7]| = {nquat}")
         q[3:7] /= nquat
         m, d = self.mj_model, self.mj_data
-        mujoco.mj_resetData(m, d)
+        first_warning, last_warning = int(_STATE_WARNINGS[0]), int(_STATE_WARNINGS[-1])
+        mujoco.mj_resetData(m, d)  # also clears MuJoCo's warning counts
+        self._warnings = d.warning.number[first_warning : last_warning + 1]  # a view
         d.qpos[:], d.qvel[:] = self.to_mujoco(q, v)
         self._n = 0
         self._failed: MujocoDiverged | None = None
@@ -296,36 +301,40 @@ class MujocoPlant:
         d.ctrl[self._act] = self._tau
         if self.pushes or self._pushed:
             self._apply_pushes(self._n * p.dt)
-        warned = int(d.warning.number[self._warn].sum())
+        at_state = self._at_state
         if self._split:
             for i in range(p.substeps):
                 if i:
                     mujoco.mj_step1(m, d)
                 mujoco.mj_step2(m, d)
-            if p.forces_at == "step":
+            if not at_state:
                 self._read_contacts()
             mujoco.mj_step1(m, d)
-            if p.forces_at == "state":
+            if at_state:
                 mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 1)
                 self._read_contacts()
         else:
             for _ in range(p.substeps):
-                if p.forces_at == "step":
+                if not at_state:
                     mujoco.mj_forward(m, d)
                     self._read_contacts()
                 mujoco.mj_step(m, d)
             mujoco.mj_forward(m, d)
-            if p.forces_at == "state":
+            if at_state:
                 self._read_contacts()
         self._n += 1
         d.time = self._n * p.dt
-        q_last, v_last = self._q.copy(), self._v.copy()
+        np.copyto(self._q_last, self._q)
+        np.copyto(self._v_last, self._v)
         self._read_state(d.qpos, d.qvel, self._q, self._v)
-        bad = int(d.warning.number[self._warn].sum()) > warned
+        # MuJoCo resets the data when it finds a bad state (and counts a warning); a reset
+        # of the plant clears the counts, and the first one ends the run.
+        bad = self._warnings.any()
         if bad or not (math.isfinite(self._q @ self._q) and math.isfinite(self._v @ self._v)):
             names = [w.name for w in _STATE_WARNINGS if d.warning[w].number > 0]
-            self._diverge_state(names if bad else [], q_last, v_last)
-        self._check_depth()
+            self._diverge_state(names, self._q_last.copy(), self._v_last.copy())
+        if self._depth.max() > self._max_depth:
+            self._check_depth()
 
     def _read_contacts(self) -> None:
         """Corner forces on the robot (world), contacts and depths from mjData's contacts.
@@ -404,7 +413,7 @@ class MujocoPlant:
         d.time = self.t
         mujoco.mj_forward(self.mj_model, d)
         self._read_contacts()
-        what = f"MuJoCo warned {warnings}" if warnings else "not finite"
+        what = f"MuJoCo found it bad ({', '.join(warnings)})" if warnings else "not finite"
         self._fail(
             "state",
             f"state {what} after the step (|v|_max of the last good state "

@@ -280,6 +280,20 @@ def test_too_deep_a_corner_ends_the_run(q_stand: np.ndarray) -> None:
     p.step(np.zeros(12))
 
 
+def test_a_state_mujoco_finds_bad_rolls_back_and_ends_the_run() -> None:
+    """A 1e300 N push: MuJoCo finds the acceleration bad (and would reset its data)."""
+    p = MujocoPlant()
+    q0 = p.q
+    p.add_push(Push(force=(1e300, 0.0, 0.0), start=0.0, duration=1.0))
+    with pytest.raises(MujocoDiverged, match="BADQACC") as err:
+        p.step(np.zeros(12))
+    assert err.value.cause == "state" and err.value.time == p.dt
+    np.testing.assert_array_equal(p.q, q0)  # back at the last good state, t = 0
+    assert p.t == 0.0
+    with pytest.raises(MujocoDiverged):
+        p.step(np.zeros(12))
+
+
 # -- terrain and pushes -------------------------------------------------------------------
 @pytest.mark.parametrize(
     "terrain",
