@@ -130,18 +130,43 @@ def test_model_carries_the_urdf(plant: MujocoPlant) -> None:
 
 
 # -- contact forces -----------------------------------------------------------------------
-def test_standing_forces_sum_to_mg(q_stand: np.ndarray) -> None:
-    p = MujocoPlant(q=q_stand)
-    for _ in range(4000):  # 2 s under a joint PD
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {},
+        {"cone": "elliptic", "impratio": 10.0},
+        {"integrator": "RK4"},
+        {"integrator": "implicitfast", "substeps": 2},
+        {"noslip": 10, "forces_at": "step"},
+    ],
+    ids=["defaults", "elliptic", "rk4", "implicitfast-2", "noslip-step"],
+)
+def test_standing_forces_sum_to_mg(q_stand: np.ndarray, settings: dict) -> None:
+    p = MujocoPlant(MujocoParams(**settings), q=q_stand)
+    model = p.pin_model
+    data = model.createData()
+
+    def v_com() -> np.ndarray:
+        pin.centerOfMass(model, data, p.q, p.v)
+        return data.vcom[0].copy()
+
+    for _ in range(3600):  # 1.8 s under a joint PD
         p.step(pd_hold(p, q_stand))
+    v0, mean = v_com(), np.zeros(3)
+    for _ in range(400):  # then 0.2 s measured
+        mean += p.corner_force.sum(axis=0) / 400
+        p.step(pd_hold(p, q_stand))
+    a_com = (v_com() - v0) / (400 * p.dt)
     f = p.corner_force
     mg = p.mass * G
     assert p.corner_contact.all()
-    # The robot is (nearly) at rest: the vertical sum is m g to the residual acceleration
-    # of its centre of mass (m |a| < 0.1 % of m g after 2 s), the horizontal sum near zero.
-    assert f[:, 2].sum() == pytest.approx(mg, rel=1e-3)
-    assert np.abs(f[:, :2].sum(axis=0)).max() < 5e-3 * mg
+    # Newton over the last 0.2 s: the forces carry the weight and the (small, the robot
+    # settles) acceleration of the centre of mass; the weight alone to 1 %.
+    np.testing.assert_allclose(mean, p.mass * a_com + [0, 0, mg], rtol=0, atol=2e-4 * mg)
+    assert f[:, 2].sum() == pytest.approx(mg, rel=1e-2)
     # The decoded corner forces are MuJoCo's own (mj_contactForce, contact frame).
+    if p.params.forces_at == "step":
+        return  # mjData holds the next state's contacts, the plant the last step's
     m, d = p.mj_model, p.mj_data
     ref, buf = np.zeros((8, 3)), np.zeros(6)
     for i in range(d.ncon):
