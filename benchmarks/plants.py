@@ -247,7 +247,9 @@ def table(results: dict, gaps: dict) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="cap on each walk [s]")
-    ap.add_argument("--walks", default=",".join(WALKS), help="comma-separated scenario names")
+    ap.add_argument(
+        "--walks", default=",".join(WALKS), help="comma-separated scenarios ('': step cost only)"
+    )
     ap.add_argument("--steps", type=int, default=1000, help="steps per step-cost sample")
     ap.add_argument("--repeats", type=int, default=15, help="step-cost samples")
     ap.add_argument("--json", type=Path, default=None)
@@ -259,7 +261,7 @@ def main() -> None:
     model = pin.buildModelFromUrdf(str(URDF_PATH), pin.JointModelFreeFlyer())
     results: dict[str, dict[str, dict]] = {}
     gaps: dict[str, float] = {}
-    for name in args.walks.split(","):
+    for name in filter(None, args.walks.split(",")):
         paths = {}
         results[name] = {}
         for plant in PLANTS:
@@ -269,9 +271,9 @@ def main() -> None:
             print(f"{name:16s} {plant:7s} {row['outcome']:8s} {row['end']:6.2f} s "
                   f"(wall {row['wall']:.0f} s)", flush=True)  # fmt: skip
         gaps[name] = path_gap(paths["sim"], paths["mujoco"])
-    print()
-    print(f"Both plants at 0.5 ms, logged every step; MuJoCo {mujoco.__version__}, defaults")
-    print(table(results, gaps))
+    if results:
+        print(f"\nBoth plants at 0.5 ms, logged every step; MuJoCo {mujoco.__version__}, defaults")
+        print(table(results, gaps))
     if "stand-steps" in results:
         for plant in PLANTS:
             settle = results["stand-steps"][plant].get("settling", [])

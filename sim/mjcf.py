@@ -41,6 +41,10 @@ class MujocoParams:
     with the last torque held, by one more constraint solve per step; ``"step"`` reports
     those of the step just taken (what ``mj_step`` leaves in ``mjData``), one step older.
 
+    ``max_penetration`` is larger than sim's 2 cm: MuJoCo's default contacts (time
+    constant 20 ms) let a corner that lands at w sink about ``w tc`` (2 cm at 1 m/s, a
+    foot slammed down in a fall) without anything having diverged; the walks sink 5 to 8 mm.
+
     Joint position limits are MuJoCo soft constraints too, made stiffer than MuJoCo's
     default (0.02 s, impedance 0.9..0.95), with which a joint pushed by a constant torque
     rests ``(1 - d_max) a0 tc^2`` beyond its limit (a0 the unconstrained acceleration:
@@ -67,7 +71,7 @@ class MujocoParams:
     gravity: float = MARI2.gravity  # [m/s^2], along -z
     joint_damping: float = MARI2.joint_friction  # viscous, every joint [N m s/rad]
     sphere_radius: float = 0.005  # corner spheres [m]
-    max_penetration: float = 0.02  # deepest corner the plant accepts [m]
+    max_penetration: float = 0.05  # deepest corner the plant accepts [m] (see above)
     forces_at: str = "state"  # "state" or "step" (see above)
     urdf_path: Path = URDF_PATH
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -103,8 +104,10 @@ class MujocoPlant:
     ) -> None:
         self.params = params = params if params is not None else MujocoParams()
         self.terrain = terrain if terrain is not None else Flat()
-        if not params.urdf_path.is_file():
-            raise FileNotFoundError(f"URDF file not found: {params.urdf_path}")
+        path = Path(params.urdf_path)
+        if not path.is_file():
+            what = "is a directory, not a URDF file" if path.is_dir() else "not found"
+            raise FileNotFoundError(f"MujocoParams.urdf_path {what}: {path}")
         model = pin.buildModelFromUrdf(str(params.urdf_path), pin.JointModelFreeFlyer())
         model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
         self.pin_model = model

@@ -319,6 +319,13 @@ def test_a_state_mujoco_finds_bad_rolls_back_and_ends_the_run() -> None:
         p.step(np.zeros(12))
 
 
+def test_a_urdf_path_that_is_no_file_is_named(tmp_path) -> None:  # noqa: ANN001
+    with pytest.raises(FileNotFoundError, match="is a directory"):
+        MujocoPlant(MujocoParams(urdf_path=tmp_path))
+    with pytest.raises(FileNotFoundError, match="not found"):
+        MujocoPlant(MujocoParams(urdf_path=tmp_path / "none.urdf"))
+
+
 # -- terrain and pushes -------------------------------------------------------------------
 @pytest.mark.parametrize(
     "terrain",
