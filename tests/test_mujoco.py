@@ -305,8 +305,9 @@ def test_too_deep_a_corner_ends_the_run(q_stand: np.ndarray) -> None:
     p.step(np.zeros(12))
 
 
-def test_a_state_mujoco_finds_bad_rolls_back_and_ends_the_run() -> None:
+def test_a_state_mujoco_finds_bad_rolls_back_and_ends_the_run(monkeypatch, tmp_path) -> None:  # noqa: ANN001
     """A 1e300 N push: MuJoCo finds the acceleration bad (and would reset its data)."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to ./MUJOCO_LOG.TXT
     p = MujocoPlant()
     q0 = p.q
     p.add_push(Push(force=(1e300, 0.0, 0.0), start=0.0, duration=1.0))
