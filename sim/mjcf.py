@@ -34,7 +34,7 @@ ROOT_JOINT = "root"
 
 @dataclass(frozen=True)
 class MujocoParams:
-    """Settings of the MuJoCo plant (``--set mujoco.NAME=VALUE``); MuJoCo's defaults.
+    """Settings of the MuJoCo plant (``--set mujoco.NAME=VALUE``); contacts as MuJoCo's defaults.
 
     ``forces_at`` says at which instant ``corner_force`` and ``corner_contact`` hold:
     ``"state"`` (the :class:`sim.plant.Plant` meaning) evaluates them at the new state,
@@ -49,9 +49,9 @@ class MujocoParams:
     default (0.02 s, impedance 0.9..0.95), with which a joint pushed by a constant torque
     rests ``(1 - d_max) a0 tc^2`` beyond its limit (a0 the unconstrained acceleration:
     0.11 rad for 200 N m on a knee in flight): time constant 2 ms (4 steps of 0.5 ms;
-    MuJoCo needs >= 2 timesteps) and impedance up to 0.99 leave 2e-4 rad at rest and
-    stop a joint hitting its limit at speed w within about ``w tc / e`` (critically
-    damped).
+    MuJoCo needs >= 2 timesteps) and impedance 0.95..0.99 leave that knee 6e-4 rad beyond
+    at rest and stop a joint hitting its limit at speed w within about ``w tc / e``
+    (critically damped: 0.013 rad for that knee).
     """
 
     dt: float = 5e-4  # plant step [s] (the thesis's 0.5 ms)
