@@ -7,12 +7,14 @@ loud failures. See :mod:`sim.simulator`. :mod:`sim.plant` says what a plant is;
 one, its model written by :mod:`sim.mjcf`.
 """
 
-from sim.advisor import ContactAdvice, ContactStabilityWarning, advise
+from sim.advisor import ContactAdvice, ContactStabilityWarning, advise, advise_limits
 from sim.contact import ContactParams, CornerContacts
 from sim.mjcf import MujocoParams, mjcf_from_pinocchio
 from sim.plant import Plant, PlantFailure
 from sim.simulator import (
+    LEDGER_TERMS,
     N_CORNERS,
+    EnergyLedger,
     EnergyTerms,
     Push,
     SimParams,
@@ -24,11 +26,13 @@ from sim.simulator import (
 from sim.terrain import Flat, Slope, Step, Terrain
 
 __all__ = [
+    "LEDGER_TERMS",
     "N_CORNERS",
     "ContactAdvice",
     "ContactParams",
     "ContactStabilityWarning",
     "CornerContacts",
+    "EnergyLedger",
     "EnergyTerms",
     "Flat",
     "MujocoParams",
@@ -44,5 +48,6 @@ __all__ = [
     "StepReport",
     "Terrain",
     "advise",
+    "advise_limits",
     "mjcf_from_pinocchio",
 ]
