@@ -5,10 +5,10 @@
 Runs each walk (``stand-steps``, ``forward``, ``backward``, ``forward-stiff``, the thesis
 presets, ``vg-forward``) on ``sim`` and on MuJoCo (:mod:`sim.mujoco_plant`, its default
 contact settings), logged every plant step, and prints one table: outcome and end time,
-touchdowns (clean), height error, tilt, trunk x / y RMS (:func:`hybrid_walk.metrics.
-walk_figures`), the impact figures of :class:`hybrid_walk.metrics.Step` (each one's largest
-value over the landings; every float figure of a step other than its times and places is
-taken, so figures added there appear here), stance-foot drift (largest horizontal travel
+touchdowns (clean), height error, tilt, trunk x / y RMS, saturated steps, and the impact
+figures (means over the touchdowns, :func:`hybrid_walk.metrics.walk_figures`: the sole's
+landing speed, the normal-force impulse over 10 and 30 ms, the 50 Hz low-passed peak, the
+raw peak; the JSON has all of ``IMPACT_FIGURES``), stance-foot drift (largest horizontal travel
 of the supporting sole over one single support), the deepest corner (corner frames below
 the ground, from the logged q), and for the MuJoCo row the largest distance between the
 two plants' trunk paths over their common time. Then each plant's step cost, measured
@@ -21,7 +21,6 @@ caps every walk's length (the presets: 18.5 s for stand-steps, 40 s for the walk
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import platform
 import time
@@ -32,7 +31,7 @@ import pinocchio as pin
 
 from hybrid_walk.log import RunLog
 from hybrid_walk.mari2 import SIDES, corner_frames
-from hybrid_walk.metrics import Step, step_responses, walk_figures
+from hybrid_walk.metrics import IMPACT_FIGURES, step_responses, walk_figures
 from hybrid_walk.phase import Phase
 from hybrid_walk.references import StepReference
 from hybrid_walk.scenarios import scenario, with_overrides
@@ -47,9 +46,14 @@ WALKS = (
     "vg-forward",
 )
 PLANTS = ("sim", "mujoco")
-#: Fields of a Step that are times and places, not impact figures.
-_NOT_IMPACT = {"side", "start", "touchdown", "apex", "lift_x", "land_x", "other_x", "contact"}
-IMPACT = [f.name for f in dataclasses.fields(Step) if f.name not in _NOT_IMPACT]
+#: The impact figures in the table (units), means over the touchdowns.
+IMPACT = {
+    "landing_speed": "m/s",
+    "impulse_10ms": "N s",
+    "impulse_30ms": "N s",
+    "peak_force_lp": "N",
+    "peak_force": "N",
+}
 
 
 def stance_drift(log: RunLog) -> float:
@@ -93,7 +97,6 @@ def walk(
     result = s.execute()
     log = result.log
     f = walk_figures(log, s.direction)
-    landed = [st for st in f.steps if st.touchdown is not None]
     row = {
         "outcome": result.outcome,
         "end": float(log["t"][-1]) if len(log) else 0.0,
@@ -108,7 +111,8 @@ def walk(
         "y_rms": f.y_rms,
         "stance_drift": stance_drift(log),
         "corner_depth": corner_depth(log, model),
-        "impact": {k: max((float(getattr(st, k)) for st in landed), default=0.0) for k in IMPACT},
+        "saturated_steps": int(sum(f.saturated_steps.values())),
+        "impact": {k: f.impacts.get(k, float("nan")) for k in IMPACT_FIGURES},
         "plant_meta": log.meta.get("plant", {}),
     }
     if name == "stand-steps" and result.ok and s.run.duration >= scenario(name).run.duration:
@@ -219,7 +223,8 @@ def table(results: dict, gaps: dict) -> str:
         "height err mm",
         "tilt deg",
         "x / y RMS mm",
-        *[f"max {k}" for k in IMPACT],
+        "saturated steps",
+        *[f"{k} {unit}" for k, unit in IMPACT.items()],
         "stance drift mm",
         "corner depth mm",
         "path gap mm",
@@ -235,6 +240,7 @@ def table(results: dict, gaps: dict) -> str:
                 _cell(r, "height_error_max", 1e3),
                 _cell(r, "tilt_max", 180 / np.pi, ".2f"),
                 f"{r['x_rms'] * 1e3:.1f} / {r['y_rms'] * 1e3:.1f}",
+                str(r["saturated_steps"]),
                 *[f"{r['impact'][k]:.3g}" for k in IMPACT],
                 _cell(r, "stance_drift", 1e3, ".2f"),
                 _cell(r, "corner_depth", 1e3, ".2f"),
