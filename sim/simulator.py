@@ -50,6 +50,7 @@ from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames, joint_name
 from hybrid_walk.posture import stand_pose
 from sim.advisor import ContactAdvice, advise, advise_limits
 from sim.contact import ContactParams, CornerContacts
+from sim.plant import PlantFailure
 from sim.terrain import Flat, Terrain
 
 #: Number of foot corners: right 1..4, then left 1..4.
@@ -150,7 +151,7 @@ class StateHistory:
         return len(self.t)
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(PlantFailure):
     """The plant cannot go on: bad torque, non-finite state, or too deep a penetration.
 
     Attributes:
