@@ -21,18 +21,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from hybrid_walk.metrics import step_responses, walk_figures  # noqa: E402
-from hybrid_walk.references import StepReference  # noqa: E402
-from hybrid_walk.scenarios import READINGS, scenario, with_overrides  # noqa: E402
+from hybrid_walk.metrics import step_responses, walk_figures
+from hybrid_walk.references import StepReference
+from hybrid_walk.scenarios import READINGS, scenario, with_overrides
 
 #: Appendix A's plain contact values (``sim.ContactParams.appendix_a``) as overrides.
 APPENDIX_A_CONTACT = {

@@ -16,22 +16,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from hybrid_walk.metrics import (  # noqa: E402
+from hybrid_walk.metrics import (
     IMPACT_FIGURES,
     IMPULSE_WINDOWS,
     foot_normal_force,
     lowpass,
     walk_figures,
 )
-from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
+from hybrid_walk.scenarios import scenario, with_overrides
 
 WALKS = ("forward", "backward", "forward-stiff")
 STEPS = (5e-4, 2.5e-4, 1.25e-4)  # plant steps [s]

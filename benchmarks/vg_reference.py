@@ -18,16 +18,13 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from hybrid_walk.metrics import walk_figures  # noqa: E402
-from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
+from hybrid_walk.metrics import walk_figures
+from hybrid_walk.scenarios import scenario, with_overrides
 
 #: The search's grids, by g_z clock: under the text's (the preset's reading), g_z has
 #: decayed below g by the time a swing starts (0.5-0.7 s after the last touchdown, the

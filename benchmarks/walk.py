@@ -16,18 +16,14 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import sys
 import time
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
+import qpsolvers
 
-import numpy as np  # noqa: E402
-import qpsolvers  # noqa: E402
-
-from hybrid_walk.runner import check_fall  # noqa: E402
-from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
+from hybrid_walk.runner import check_fall
+from hybrid_walk.scenarios import scenario, with_overrides
 
 PARTS = ("model", "qp_build", "qp_solve", "swing", "controller_rest", "plant", "tick")
 CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "ecos", "scs")
