@@ -46,14 +46,22 @@ GRIDS = {
         "reference.ramp_start": (0.0, 2.0),
     },
 }
+#: The second round, around the first round's best (listing's clock, 9.5 cm, slowest ramp).
+REFINED = {
+    "reference.speed": (0.01, 0.015, 0.02),
+    "reference.sway": (0.09, 0.095, 0.1),
+    "reference.period": (3.5, 4.0, 4.5),
+    "reference.step": (0.0, 0.03),
+    "reference.ramp_start": (0.0,),
+}
 GRID = GRIDS["last_touchdown"]  # the columns printed
 
 
-def candidates(clocks: list[str]) -> list[dict[str, str]]:
+def candidates(clocks: list[str], refined: bool = False) -> list[dict[str, str]]:
     """Each grid's product; the step sits at the end of the first single support, T / 2."""
     rows = []
     for clock in clocks:
-        grid = GRIDS[clock]
+        grid = REFINED if refined and clock == "support_start" else GRIDS[clock]
         for values in itertools.product(*grid.values()):
             c = dict(zip(grid, values, strict=True))
             c["reference.step_time"] = c["reference.period"] / 2
@@ -99,13 +107,17 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=40.0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--clock", action="append", choices=list(GRIDS), help="default: both")
+    parser.add_argument("--refined", action="store_true", help="the second round's grid")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     head = "clock  speed   sway   period step  ramp0  t_step  outcome  stood  TD  clean x_end "
     head += "dz cm tilt"
     with ProcessPoolExecutor(args.workers) as pool:
         screened = list(
-            pool.map(measure, [(c, args.screen) for c in candidates(args.clock or list(GRIDS))])
+            pool.map(
+                measure,
+                [(c, args.screen) for c in candidates(args.clock or list(GRIDS), args.refined)],
+            )
         )
         print(f"screen, {args.screen} s:\n{head}")
         order = sorted(screened, key=lambda r: (-r["stood"], -r["clean_steps"]))
