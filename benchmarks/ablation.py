@@ -81,8 +81,7 @@ def reading_variants() -> list[tuple[str, str, dict[str, str]]]:
 
 
 #: The listing's readings that the text's forward walk survives one at a time, together:
-#: all but its g_z clock and the friction in b, then with the stance part of that friction;
-#: and the listing's preset with its clock alone put back to the text's.
+#: all but its g_z clock and the friction in b, then with the stance part of that friction.
 SURVIVABLE = {
     "swing.selection": READINGS["listing"]["swing.selection"],
     "swing.error_rate": READINGS["listing"]["swing.error_rate"],
@@ -96,6 +95,77 @@ COMBINATIONS = [
     ("  + stance friction", "forward-text", {**SURVIVABLE, "controller.bias_friction": "stance"}),
     ("backward-text + the same", "backward-text", SURVIVABLE),
 ]
+
+
+#: Today's changes on the text's clock: forward-text with each change added alone, and
+#: forward with the text's clock (all changes).
+TEXT_CHANGES = [
+    ("forward-text", "forward-text", {}),
+    ("  + sway 9.5 cm", "forward-text", {"reference.sway": "0.095"}),
+    ("  + height bound", "forward-text", {"swing.max_height": "0.04"}),
+    ("forward, text clock", "forward", {"swing.gz_clock": "last_touchdown"}),
+    ("  - sway 9.5 cm", "forward", {"swing.gz_clock": "last_touchdown", "reference.sway": "0.075"}),
+    (
+        "  - height bound",
+        "forward",
+        {"swing.gz_clock": "last_touchdown", "swing.max_height": "none"},
+    ),
+    ("backward-text", "backward-text", {}),
+    ("backward, text clock", "backward", {"swing.gz_clock": "last_touchdown"}),
+]
+
+#: Variants: (name, scenario, overrides): '-' undoes one change of the preset, '+' adds one
+#: that the preset leaves off.
+VARIANTS = [
+    ("forward", "forward", {}),
+    ("  - sway 9.5 cm", "forward", {"reference.sway": "0.075"}),
+    ("  - height bound", "forward", {"swing.max_height": "none"}),
+    ("  + damped inverse", "forward", {"swing.damping": "0.05"}),
+    ("  + wait for lift-off", "forward", {"controller.phase.require_liftoff": "true"}),
+    ("  + swing reaction", "forward", {"controller.swing_reaction": "true"}),
+    ("  + stance feedforward", "forward", {"controller.stance_feedforward": "true"}),
+    ("forward-thesis", "forward-thesis", {}),
+    ("forward-stiff", "forward-stiff", {}),
+    ("backward", "backward", {}),
+    ("  - task-space PD", "backward", {"swing.task_space": "false"}),
+    ("  - sole-centred feet", "backward", {"swing.foot_x_offset": "-0.05"}),
+    ("  - late ramp", "backward", {"reference.ramp_start": "0"}),
+    ("  - height bound", "backward", {"swing.max_height": "none"}),
+    ("  - sway 9.5 cm", "backward", {"reference.sway": "0.075"}),
+    ("  + swing reaction", "backward", {"controller.swing_reaction": "true"}),
+    ("  + stance feedforward", "backward", {"controller.stance_feedforward": "true"}),
+    ("backward-thesis", "backward-thesis", {}),
+    ("vg-forward", "vg-forward", {}),
+]
+
+
+def measure(name: str, base: str, overrides: dict[str, str], duration: float) -> dict:
+    """Run one variant (every step logged, for the impacts) and measure it."""
+    s = with_overrides(scenario(base), {**overrides, "run.duration": str(duration)})
+    s = dataclasses.replace(s, run=dataclasses.replace(s.run, log_every=1))
+    result = s.execute()
+    f = walk_figures(result.log, s.direction)
+    landed = [st for st in f.steps if st.contact is not None and st.touchdown is not None]
+    return {
+        "variant": name.strip(),
+        "scenario": base,
+        "overrides": overrides,
+        "outcome": result.outcome,
+        "message": result.message,
+        "stood": f.duration,
+        "touchdowns": f.touchdowns,
+        "clean_steps": f.clean_steps,
+        "height_error_max": f.height_error_max,
+        "tilt_max_deg": float(np.degrees(f.tilt_max)),
+        "x_rms": f.x_rms,
+        "y_rms": f.y_rms,
+        "apex_mean": float(np.mean([st.apex for st in landed])) if landed else 0.0,
+        "impact_peak_mean": float(np.mean([st.peak_force for st in landed])) if landed else 0.0,
+        "impact_rate_mean": float(np.mean([st.peak_rate for st in landed])) if landed else 0.0,
+        "landing_speed_mean": float(np.mean([st.landing_speed for st in landed]))
+        if landed
+        else 0.0,
+    }
 
 
 def _measure(job: tuple[str, str, dict[str, str], float]) -> dict:
