@@ -135,11 +135,16 @@ class Mari2:
     stand_height: float = 0.27 + 0.22 + 0.087 - 0.05
     #: Foot centre behind the body origin in the stand-up posture [m] (TRight, TLeft).
     stand_foot_x: float = -0.05
+    #: A load fixed to the trunk (none on Mari-2): a homogeneous block of this mass [kg],
+    #: centred at ``payload_position`` in the body frame [m], ``payload_size`` (L, W, H) [m].
+    payload_mass: float = 0.0
+    payload_position: tuple[float, float, float] = (-0.05, 0.0, 0.25)
+    payload_size: tuple[float, float, float] = (0.1, 0.1, 0.1)
 
     @property
     def total_mass(self) -> float:
         """Total mass [kg]."""
-        return self.trunk_mass + 2 * sum(link.mass for link in self.leg)
+        return self.trunk_mass + self.payload_mass + 2 * sum(link.mass for link in self.leg)
 
     @property
     def leg_length(self) -> float:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any, Protocol
@@ -85,10 +86,22 @@ class RunParams:
     log_every: int = 10  # plant steps per log sample
     min_trunk_height: float = 0.30  # below this the robot has fallen [m]
     max_tilt: float = 0.6  # trunk roll or pitch beyond which it has fallen [rad]
+    #: Latency of the torques [s], a whole number of plant steps: the plant receives at
+    #: step k the torque commanded at step k - delay / dt (the first one before that).
+    delay: float = 0.0
 
     def __post_init__(self) -> None:
         if self.duration <= 0 or self.control_every < 1 or self.log_every < 1:
             raise ValueError(f"invalid run parameters: {self}")
+        if not (math.isfinite(self.delay) and self.delay >= 0.0):
+            raise ValueError(f"run.delay must be >= 0 s, got {self.delay}")
+
+    def delay_steps(self, dt: float) -> int:
+        """The delay in plant steps of ``dt`` [s]; raises unless it is a whole number."""
+        n = round(self.delay / dt)
+        if abs(n * dt - self.delay) > 1e-9 * max(1.0, self.delay):
+            raise ValueError(f"run.delay = {self.delay} s is not a multiple of the step {dt} s")
+        return n
 
 
 class RobotFell(RuntimeError):
@@ -144,6 +157,9 @@ def run(
     log.meta.update(meta or {})
     log.meta["run"] = asdict(params)
     steps = int(round(params.duration / plant.dt))
+    delay = params.delay_steps(plant.dt)
+    #: Torques on their way to the plant, oldest first (run.delay); None: no latency.
+    fifo: deque[np.ndarray] | None = deque(maxlen=delay + 1) if delay else None
     out: ControlOutput | None = None
     outcome, message = OK, f"ran {params.duration} s"
     start = time.perf_counter()
@@ -155,7 +171,13 @@ def run(
             assert out is not None
             if k % params.log_every == 0:
                 _log_sample(log, plant, out, controller)
-            plant.step(out.tau)
+            if fifo is None:
+                plant.step(out.tau)
+            else:
+                if not fifo:
+                    fifo.extend([out.tau] * delay)
+                fifo.append(out.tau)
+                plant.step(fifo[0])
             check_fall(plant.t, plant.q, params)
             if progress is not None and k % 200 == 0:
                 progress(plant.t, out)

@@ -9,18 +9,41 @@ them that knows both the controller and ``sim``. Every parameter has a dotted na
 from __future__ import annotations
 
 import dataclasses
+import json
+import math
 import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+import pinocchio as pin
+
+import sim
 from hybrid_walk.controller import ControllerParams, WalkingController
 from hybrid_walk.force_distribution import ForceQPParams
-from hybrid_walk.mari2 import MARI2
+from hybrid_walk.mari2 import MARI2, SIDES, Mari2, corner_frames
 from hybrid_walk.model import RobotModel
-from hybrid_walk.posture import stand_configuration
+from hybrid_walk.perturbations import (
+    Mismatch,
+    Push,
+    SensorParams,
+    TerrainParams,
+    mismatched_robot,
+    support_middle,
+)
+from hybrid_walk.posture import stand_pose
 from hybrid_walk.references import StepReference, WalkReference
-from hybrid_walk.runner import RunParams, RunResult, run
+from hybrid_walk.runner import (
+    ContactSensor,
+    IdealForceSensor,
+    NoisyForceSensor,
+    Plant,
+    RunParams,
+    RunResult,
+    run,
+)
 from hybrid_walk.swing import HybridSwing, VirtualGravitySwing, stiff_swing
+from hybrid_walk.urdf import urdf_file
 from sim import ContactParams, SimParams, Simulator
 
 
@@ -35,7 +58,12 @@ class Initial:
 
 @dataclass(frozen=True)
 class Scenario:
-    """Everything one run needs, by value."""
+    """Everything one run needs, by value.
+
+    Perturbations are parameter groups too: ``push`` (one push by dotted names; more in
+    ``pushes``, Python API only), ``terrain``, ``mismatch`` (the plant's robot against the
+    controller's model), ``sensor`` (the contact sensor) and ``run.delay``.
+    """
 
     name: str
     description: str
@@ -46,28 +74,188 @@ class Scenario:
     sim: SimParams = field(default_factory=SimParams)
     run: RunParams = field(default_factory=RunParams)
     initial: Initial = field(default_factory=Initial)
+    push: Push = field(default_factory=Push)
+    #: Further pushes (not settable by dotted name).
+    pushes: tuple[Push, ...] = field(default=(), metadata={"dotted": False})
+    terrain: TerrainParams = field(default_factory=TerrainParams)
+    mismatch: Mismatch = field(default_factory=Mismatch)
+    sensor: SensorParams = field(default_factory=SensorParams)
 
     @property
     def direction(self) -> float:
         """+1 forward, -1 backward."""
         return -1.0 if getattr(self.reference, "speed", 0.0) < 0 else 1.0
 
-    def build(self) -> tuple[WalkingController, Simulator]:
-        """A controller (own model and data) and a simulator (own model and data)."""
-        model = RobotModel()
-        controller = WalkingController(
-            self.reference, self.swing, self.controller, model, self.direction
-        )
-        q0 = stand_configuration(model, self.initial.height, self.initial.foot_x)
-        q0[2] += self.initial.clearance
-        plant = Simulator(self.sim, self.contact, q=q0)
+    @property
+    def active_pushes(self) -> tuple[Push, ...]:
+        """``push`` and ``pushes``, those with an impulse."""
+        return tuple(p for p in (self.push, *self.pushes) if p.active)
+
+    def resolved(self) -> Scenario:
+        """This scenario with every push by phase given its start time instead.
+
+        A push by phase is centred on the middle of its support (start = middle -
+        duration / 2, rounded to the plant step), the support found in the log of the
+        same scenario run without pushes (every other perturbation kept), long enough to
+        complete it. Those runs are deterministic and cached per process.
+
+        Raises:
+            ValueError: the walk without pushes ends (falls) before that support.
+        """
+        pushes = (self.push, *self.pushes)
+        if not any(p.active and p.phase for p in pushes):
+            return self
+        dt = self.sim.dt
+        timed = []
+        for p in pushes:
+            if p.active and p.phase:
+                middle = _support_middle(self, p)
+                p = p.at(round((middle - 0.5 * p.duration) / dt) * dt)
+            timed.append(p)
+        return dataclasses.replace(self, push=timed[0], pushes=tuple(timed[1:]))
+
+    def build(self, robot: Mari2 = MARI2) -> tuple[WalkingController, Plant]:
+        """A controller (own model and data) and a plant (own model and data).
+
+        ``robot`` is the nominal description: the controller's model, and the plant's
+        robot unless ``mismatch`` changes it (``mismatch.controller_knows``: the
+        controller's model is the changed one too). The start posture stands on the
+        terrain (soles tilted with a slope).
+        """
+        s = self.resolved()
+        plant_robot = mismatched_robot(robot, s.mismatch)
+        model_robot = plant_robot if s.mismatch.controller_knows else robot
+        with urdf_file(model_robot) as path:
+            model = RobotModel(path, model_robot)
+        terrain = make_terrain(s.terrain)
+        q0 = start_configuration(model.model, s.initial, s.terrain, terrain)
+        reference = _reference_on(s.reference, terrain, s.initial, robot)
+        controller = WalkingController(reference, s.swing, s.controller, model, s.direction)
+        plant = make_plant(s, plant_robot, terrain, s.active_pushes, q0)
         return controller, plant
 
-    def execute(self, **kwargs: Any) -> RunResult:
-        """Build and run; keyword arguments go to :func:`hybrid_walk.runner.run`."""
-        controller, plant = self.build()
-        meta = {"scenario": self.name, "parameters": dataclasses.asdict(self)}
-        return run(controller, plant, self.run, meta=meta, **kwargs)
+    def contact_sensor(self) -> ContactSensor:
+        """The controller's contact sensor: exact, or ``sensor``'s noise and dead band."""
+        if self.sensor.ideal:
+            return IdealForceSensor()
+        return NoisyForceSensor(self.sensor.noise, self.sensor.dead_band, self.sensor.seed)
+
+    def execute(self, robot: Mari2 = MARI2, **kwargs: Any) -> RunResult:
+        """Build and run; keyword arguments go to :func:`hybrid_walk.runner.run`.
+
+        The log's ``meta`` holds every parameter, and under ``pushes`` the pushes with
+        their start times resolved.
+        """
+        s = self.resolved()
+        controller, plant = s.build(robot)
+        meta: dict[str, Any] = {"scenario": self.name, "parameters": dataclasses.asdict(self)}
+        meta["pushes"] = [dataclasses.asdict(p) for p in s.active_pushes]
+        if robot != MARI2:
+            meta["robot"] = dataclasses.asdict(robot)
+        kwargs.setdefault("sensor", s.contact_sensor())
+        return run(controller, plant, s.run, meta=meta, **kwargs)
+
+
+def make_terrain(params: TerrainParams) -> sim.Terrain:
+    """The simulator's terrain for ``terrain.*`` (slopes and stairs rise along +x)."""
+    if params.kind == "slope":
+        return sim.Slope(angle=math.radians(params.angle))
+    if params.kind == "step":
+        return sim.Step(rise=params.height, edge=params.edge)
+    if params.kind == "stairs":
+        return sim.Stairs(
+            rise=params.height, tread=params.tread, count=params.count, edge=params.edge
+        )
+    return sim.Flat()
+
+
+def make_plant(
+    scenario: Scenario,
+    robot: Mari2,
+    terrain: sim.Terrain,
+    pushes: tuple[Push, ...],
+    q0: np.ndarray,
+) -> Plant:
+    """The plant of ``scenario``: ``robot`` (possibly mismatched) on ``terrain``, pushed.
+
+    ``pushes`` must have their times (:meth:`Scenario.resolved`).
+    """
+    params = scenario.sim
+    with urdf_file(robot) as path:
+        if robot != MARI2:
+            params = dataclasses.replace(params, urdf_path=path)
+        plant = Simulator(params, scenario.contact, terrain, q=q0)
+    for p in pushes:
+        if p.time is None:
+            raise ValueError(f"push without a time (resolve its phase first): {p}")
+        plant.add_push(sim.Push(p.force, p.point, p.time, p.duration))
+    return plant
+
+
+def start_configuration(
+    model: pin.Model, initial: Initial, params: TerrainParams, terrain: sim.Terrain
+) -> np.ndarray:
+    """The stand-up posture on the terrain, lowest corner ``initial.clearance`` above it.
+
+    On a slope the soles are turned with it (about y); on flat ground the posture is the
+    thesis's, soles on z = 0.
+    """
+    pitch = -math.radians(params.angle) if params.kind == "slope" else 0.0
+    q = stand_pose(model, initial.height, initial.foot_x, sole_pitch=pitch)
+    if params.kind == "flat":
+        q[2] += initial.clearance
+        return q
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    ids = [model.getFrameId(n) for side in SIDES for n in corner_frames(side)]
+    corners = np.array([data.oMf[i].translation for i in ids])
+    ground = terrain.height(corners[:, 0], corners[:, 1])
+    q[2] += float(np.max(ground - corners[:, 2])) + initial.clearance
+    return q
+
+
+def _reference_on(
+    reference: WalkReference | StepReference, terrain: sim.Terrain, initial: Initial, robot: Mari2
+) -> WalkReference | StepReference:
+    """The trunk height reference raised by the ground's height under the starting soles."""
+    ys = [robot.hip_offset[side][1] for side in SIDES]
+    z = float(np.mean(terrain.height(np.full(2, initial.foot_x), np.array(ys))))
+    if z == 0.0:
+        return reference
+    if isinstance(reference, WalkReference):
+        return dataclasses.replace(reference, height=reference.height + z)
+    x, y, h = reference.origin
+    return dataclasses.replace(reference, origin=(x, y, h + z))
+
+
+#: Support logs of walks without pushes, by their parameters: (t, phase) per process.
+_SUPPORT_LOGS: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _support_middle(scenario: Scenario, push: Push) -> float:
+    """Middle [s] of the support ``push`` names, in ``scenario`` run without pushes."""
+    base = dataclasses.replace(scenario, push=Push(), pushes=())
+    key = json.dumps(dataclasses.asdict(base), sort_keys=True, default=str)
+    t, phase = _SUPPORT_LOGS.get(key, (np.zeros(0), np.zeros(0)))
+    middle = support_middle(push, t, phase)
+    duration = 4.0 * push.step + 2.0  # a sway period (4 s) holds two single supports
+    while middle is None:
+        if len(t) and t[-1] >= duration:
+            duration = 2.0 * duration
+            continue
+        result = dataclasses.replace(base, run=dataclasses.replace(base.run, duration=duration))
+        result = result.execute()
+        t, phase = result.log["t"], result.log["phase"]
+        _SUPPORT_LOGS[key] = (t, phase)
+        middle = support_middle(push, t, phase)
+        if middle is None and not result.ok:
+            raise ValueError(
+                f"no {push.phase} support number {push.step} {push.stance} to push in: "
+                f"the walk without pushes ended first ({result.message})"
+            )
+        if duration > 400.0:
+            raise ValueError(f"no {push.phase} support number {push.step} in 400 s of walk")
+    return middle
 
 
 #: The changes to the thesis that make the walk real (issue 4), each switchable by its
@@ -143,7 +331,7 @@ def parameter_keys(obj: Any, prefix: str = "") -> list[str]:
     """Dotted names of every settable parameter of a dataclass tree."""
     keys: list[str] = []
     for f in dataclasses.fields(obj):
-        if f.name.startswith("_") or not f.init:
+        if not _dotted(f):
             continue
         value = getattr(obj, f.name)
         key = prefix + f.name
@@ -154,36 +342,54 @@ def parameter_keys(obj: Any, prefix: str = "") -> list[str]:
     return keys
 
 
+def _dotted(f: dataclasses.Field) -> bool:
+    """True for a field settable by dotted name."""
+    return f.init and not f.name.startswith("_") and f.metadata.get("dotted", True)
+
+
 def with_overrides(obj: Any, overrides: dict[str, str]) -> Any:
     """Copy of a dataclass tree with dotted-name parameters set from strings.
+
+    The parameters of one group are set together (``push.impulse`` with ``push.phase``),
+    so that a group's checks see all of its new values at once.
 
     Raises:
         KeyError: an unknown key, with the list of valid ones.
         ValueError: a value that does not parse as the parameter's type.
     """
+    changes: dict[str, dict[str, str]] = {}
     for key, text in overrides.items():
-        obj = _set(obj, key.split("."), text, key, obj)
-    return obj
+        head, _, rest = key.partition(".")
+        changes.setdefault(head, {})[rest] = text
+    return _set(obj, changes, "", obj)
 
 
-def _set(obj: Any, path: list[str], text: str, key: str, root: Any) -> Any:
-    names = {f.name for f in dataclasses.fields(obj) if f.init and not f.name.startswith("_")}
-    if path[0] not in names:
-        raise KeyError(f"unknown parameter '{key}'; valid: {', '.join(parameter_keys(root))}")
-    value = getattr(obj, path[0])
-    if len(path) > 1:
+def _set(obj: Any, changes: dict[str, dict[str, str]], prefix: str, root: Any) -> Any:
+    """``obj`` with ``changes`` (field -> {rest of the key: text}, "" for the field itself)."""
+    names = {f.name for f in dataclasses.fields(obj) if _dotted(f)}
+    new: dict[str, Any] = {}
+    for name, inner in changes.items():
+        key = prefix + name + (f".{next(iter(inner))}" if next(iter(inner)) else "")
+        if name not in names:
+            raise KeyError(f"unknown parameter '{key}'; valid: {', '.join(parameter_keys(root))}")
+        value = getattr(obj, name)
+        if "" in inner:
+            if dataclasses.is_dataclass(value):
+                raise KeyError(
+                    f"'{prefix + name}' is a group; set one of its parameters: "
+                    f"{', '.join(parameter_keys(value, prefix + name + '.'))}"
+                )
+            hint = typing.get_type_hints(type(obj)).get(name, type(value))
+            new[name] = _parse(inner[""], value, hint, prefix + name)
+            continue
         if not dataclasses.is_dataclass(value):
             raise KeyError(f"unknown parameter '{key}'; valid: {', '.join(parameter_keys(root))}")
-        new = _set(value, path[1:], text, key, root)
-    else:
-        if dataclasses.is_dataclass(value):
-            raise KeyError(
-                f"'{key}' is a group; set one of its parameters: "
-                f"{', '.join(parameter_keys(value, key + '.'))}"
-            )
-        hint = typing.get_type_hints(type(obj)).get(path[0], type(value))
-        new = _parse(text, value, hint, key)
-    return dataclasses.replace(obj, **{path[0]: new})
+        sub: dict[str, dict[str, str]] = {}
+        for rest, text in inner.items():
+            head, _, tail = rest.partition(".")
+            sub.setdefault(head, {})[tail] = text
+        new[name] = _set(value, sub, prefix + name + ".", root)
+    return dataclasses.replace(obj, **new)
 
 
 def _parse(text: str, current: Any, hint: Any, key: str) -> Any:

@@ -17,7 +17,7 @@ from sim.simulator import (
     StateHistory,
     StepReport,
 )
-from sim.terrain import Flat, Slope, Step, Terrain
+from sim.terrain import Flat, Slope, Stairs, Step, Terrain
 
 __all__ = [
     "N_CORNERS",
@@ -32,6 +32,7 @@ __all__ = [
     "SimulationDiverged",
     "Simulator",
     "Slope",
+    "Stairs",
     "StateHistory",
     "Step",
     "StepReport",

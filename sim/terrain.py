@@ -156,3 +156,44 @@ class Step(Terrain):
         """Depth [m] below the level under each point, and +z."""
         x, y = points[..., 0], points[..., 1]
         return self.height(x, y) - points[..., 2], _UP
+
+
+@dataclass(frozen=True)
+class Stairs(Terrain):
+    """``count`` steps of ``rise`` each, ``tread`` long, the first edge at ``edge``.
+
+    Along the horizontal ``heading`` (0: up along +x) the ground is at ``z0`` before
+    ``edge``, at ``z0 + k rise`` on the k-th tread (k = 1..count) and stays at the top
+    level after the last one. Like :class:`Step`, levels only: the risers are not contact
+    surfaces, a corner that reaches past an edge below its level is that much deep.
+    """
+
+    rise: float = 0.05  # height of each step [m] (negative: stairs down)
+    tread: float = 0.3  # length of each tread [m]
+    count: int = 3  # number of steps
+    edge: float = 0.5  # distance of the first edge from the origin along the heading [m]
+    heading: float = 0.0  # direction in which the stairs go [rad]
+    z0: float = 0.0  # ground height before the first edge [m]
+    _dir: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not (self.tread > 0.0 and self.count >= 1):
+            raise ValueError(f"stairs need tread > 0 and count >= 1, got {self}")
+        object.__setattr__(self, "_dir", np.array([math.cos(self.heading), math.sin(self.heading)]))
+        object.__setattr__(self, "constant_normal", _UP.copy())
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Ground height [m]: z0 plus the rise of every edge passed."""
+        s = np.asarray(x) * self._dir[0] + np.asarray(y) * self._dir[1]
+        k = np.clip(np.floor((s - self.edge) / self.tread) + 1.0, 0.0, self.count)
+        return self.z0 + self.rise * k
+
+    def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Unit normal: +z on every level."""
+        shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
+        return np.broadcast_to(_UP, shape + (3,)).copy()
+
+    def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Depth [m] below the level under each point, and +z."""
+        x, y = points[..., 0], points[..., 1]
+        return self.height(x, y) - points[..., 2], _UP
