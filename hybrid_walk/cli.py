@@ -1,4 +1,4 @@
-"""Command line: ``hybrid-walk run | replay | plot``.
+"""Command line: ``hybrid-walk run | replay | plot | sweep | survival``.
 
 Exit codes: 0 the run reached its duration; 1 bad usage or input; 3 the robot fell;
 4 the simulation diverged; 5 the controller failed; 130 interrupted (Ctrl-C). A run that
@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from hybrid_walk import study_cli
 
 EXIT = {"ok": 0, "usage": 1, "fell": 3, "diverged": 4, "failed": 5, "interrupted": 130}
 
@@ -40,6 +42,7 @@ def _parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="write the figures of a log")
     plot.add_argument("log", type=Path)
     plot.add_argument("--out", type=Path, required=True)
+    study_cli.add_commands(sub)
     return parser
 
 
@@ -51,6 +54,10 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "replay":
             return _replay(args)
+        if args.command == "sweep":
+            return study_cli.run_sweep(args)
+        if args.command == "survival":
+            return study_cli.run_survival(args)
         return _plot(args)
     except (KeyError, ValueError, FileNotFoundError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc

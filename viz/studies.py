@@ -1,0 +1,125 @@
+"""Figures of studies, from their CSV rows: survival polar plots and 2-D outcome maps.
+
+The rows are plain dicts (as :mod:`csv` reads ``survival.csv`` and ``results.csv``), so
+that these figures need neither the simulator nor the controller.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+PHASE_COLORS = {"single": "tab:orange", "double": "tab:blue"}
+
+
+def _number(x: Any) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def survival_figure(rows: Sequence[dict[str, Any]], title: str = "") -> Figure:
+    """Polar plot: survived impulse [N s] against push direction, one closed line per phase.
+
+    The shaded band of each phase reaches the smallest impulse that felled it (the
+    bisection's interval); a direction whose largest tried push was survived has none.
+    """
+    fig = Figure(figsize=(5.5, 5.5))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="polar")
+    for phase in dict.fromkeys(str(r["phase"]) for r in rows):
+        mine = sorted(
+            (r for r in rows if str(r["phase"]) == phase), key=lambda r: float(r["direction_deg"])
+        )
+        angle = np.radians([float(r["direction_deg"]) for r in mine])
+        survived = np.array([_number(r["survived_impulse"]) for r in mine])
+        fell = np.array([_number(r["fell_impulse"]) for r in mine])
+        fell = np.where(np.isnan(fell), survived, fell)
+        closed = np.r_[angle, angle[:1] + 2 * np.pi]
+        color = PHASE_COLORS.get(phase, None)
+        ax.plot(closed, np.r_[survived, survived[:1]], "o-", color=color, label=f"{phase} support")
+        ax.fill_between(closed, np.r_[survived, survived[:1]], np.r_[fell, fell[:1]],
+                        color=color, alpha=0.2, linewidth=0)  # fmt: skip
+    ax.set_theta_zero_location("E")  # 0 deg = +x (forward) to the right, 90 deg = +y up
+    ax.set_xlabel("push direction (0 = +x forward, 90 = +y left)")
+    ax.set_title(title or "largest survived push impulse [N s]")
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12), fontsize="small")
+    fig.tight_layout()
+    return fig
+
+
+def write_survival(rows: Sequence[dict[str, Any]], path: str | Path, title: str = "") -> Path:
+    """Write :func:`survival_figure` as PNG; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    survival_figure(rows, title).savefig(path, dpi=110)
+    return path
+
+
+def outcome_map(rows: Sequence[dict[str, Any]], x_key: str, y_key: str, title: str = "") -> Figure:
+    """Share of runs that reached their duration over a 2-D grid of two swept keys.
+
+    Each cell is coloured by the share of its runs (all other swept keys) with outcome
+    ``ok`` (green 1, red 0) and labelled with it, or with the earliest fall time.
+    """
+    for key in (x_key, y_key):
+        if rows and key not in rows[0]:
+            raise ValueError(f"--map key {key!r} is not a column of the results")
+    xs = _levels([r[x_key] for r in rows])
+    ys = _levels([r[y_key] for r in rows])
+    share = np.full((len(ys), len(xs)), np.nan)
+    label = np.full((len(ys), len(xs)), "", dtype=object)
+    for j, y in enumerate(ys):
+        for i, x in enumerate(xs):
+            cell = [r for r in rows if r[x_key] == x and r[y_key] == y]
+            if not cell:
+                continue
+            ok = [r["outcome"] == "ok" for r in cell]
+            share[j, i] = np.mean(ok)
+            if all(ok):
+                label[j, i] = "ok"
+            else:
+                ends = [_number(r["end_time"]) for r in cell if r["outcome"] != "ok"]
+                first = np.nanmin(ends) if not np.all(np.isnan(ends)) else math.nan
+                text = "error" if math.isnan(first) else f"{first:.1f} s"
+                label[j, i] = text if len(cell) == 1 else f"{share[j, i]:.0%}\n{text}"
+    fig = Figure(figsize=(1.1 * len(xs) + 2.5, 0.7 * len(ys) + 2.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    image = ax.imshow(share, cmap="RdYlGn", vmin=0.0, vmax=1.0, origin="lower", aspect="auto")
+    for j in range(len(ys)):
+        for i in range(len(xs)):
+            ax.text(i, j, label[j, i], ha="center", va="center", fontsize="small")
+    ax.set_xticks(range(len(xs)), xs)
+    ax.set_yticks(range(len(ys)), ys)
+    ax.set_xlabel(x_key)
+    ax.set_ylabel(y_key)
+    ax.set_title(title or "outcome (share of runs that reached their duration)")
+    fig.colorbar(image, ax=ax, label="share ok")
+    fig.tight_layout()
+    return fig
+
+
+def write_map(
+    rows: Sequence[dict[str, Any]], x_key: str, y_key: str, path: str | Path, title: str = ""
+) -> Path:
+    """Write :func:`outcome_map` as PNG; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    outcome_map(rows, x_key, y_key, title).savefig(path, dpi=110)
+    return path
+
+
+def _levels(values: Sequence[Any]) -> list[Any]:
+    """Distinct values, numerically sorted where they are numbers."""
+    distinct = list(dict.fromkeys(values))
+    if all(not math.isnan(_number(v)) for v in distinct):
+        return sorted(distinct, key=_number)
+    return distinct
