@@ -360,3 +360,41 @@ def test_browser_plays_the_log_in_time(log: RunLog, tmp_path: Path) -> None:
     result = json.loads(found.group(1))
     assert result["duration"] == pytest.approx(DURATION)
     np.testing.assert_allclose(result["position"], expected, atol=1e-9)
+
+
+def test_page_is_written_without_a_server(log: RunLog, tmp_path: Path, monkeypatch) -> None:
+    import meshcat.visualizer
+
+    def no_server(*args, **kwargs):
+        raise AssertionError("write_html started a meshcat server")
+
+    monkeypatch.setattr(meshcat.visualizer, "start_zmq_server_as_subprocess", no_server)
+    assert write_html(log, tmp_path / "page.html").stat().st_size > 100_000
+
+
+def test_page_arrows_and_blocks_follow_the_log(log: RunLog, tmp_path: Path) -> None:
+    """The vectorized keyframes against arrow_placement and Pinocchio, sample by sample."""
+    from viz.replay import FORCES, arrow_placement
+
+    html = write_html(log, tmp_path / "replay.html").read_text(encoding="utf-8")
+    (animation,) = [c for c in embedded_commands(html) if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in animation["animations"]}
+    samples = frame_samples(log["t"], clips[next(iter(clips))]["fps"])
+    model = pin.buildModelFromUrdf(str(URDF_PATH), pin.JointModelFreeFlyer())
+    data = model.createData()
+    corner = model.getFrameId("l_corner_2")
+    tracks = {t["name"]: t["keys"] for t in clips[f"/meshcat/{FORCES}/l_corner_2"]["tracks"]}
+    for i, k in enumerate(samples):
+        pin.framesForwardKinematics(model, data, log["q"][k])
+        pose, scale = arrow_placement(data.oMf[corner].translation, log["corner_force"][k, 7], 1e-3)
+        x, y, z, w = tracks[".quaternion"][i]["value"]
+        rotation = pin.Quaternion(w, x, y, z).toRotationMatrix()
+        np.testing.assert_allclose(tracks[".position"][i]["value"], pose[:3, 3], atol=1e-12)
+        np.testing.assert_allclose(rotation @ [0, 1, 0], pose[:3, 1], atol=1e-12)
+        np.testing.assert_allclose(tracks[".scale"][i]["value"], scale, atol=1e-12)
+    node, _ = trunk_block_positions(log, samples)
+    tracks = {t["name"]: t["keys"] for t in clips[node]["tracks"]}
+    for i, k in enumerate(samples):
+        x, y, z, w = tracks[".quaternion"][i]["value"]
+        trunk = pin.Quaternion(log["q"][k][3:7]).toRotationMatrix()  # (x, y, z, w)
+        np.testing.assert_allclose(pin.Quaternion(w, x, y, z).toRotationMatrix(), trunk, atol=1e-12)
