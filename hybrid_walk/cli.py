@@ -93,8 +93,12 @@ def _run(args: argparse.Namespace) -> int:
     chosen = with_overrides(scenario(args.scenario), _overrides(args))
     out = args.out or Path("runs") / chosen.name
     out.mkdir(parents=True, exist_ok=True)
-    result = chosen.execute(progress=None if args.quiet else _progress(chosen.run.duration))
-    _write_outputs(result, chosen, out, replay=not args.no_replay)
+    figures = _FigureWriter()
+    try:
+        result = chosen.execute(progress=None if args.quiet else _progress(chosen.run.duration))
+        _write_outputs(result, chosen, out, not args.no_replay, figures)
+    finally:
+        figures.close()
     summary = f"{result.outcome}: {result.message} (wall {result.wall_time:.1f} s)"
     print(summary, file=sys.stderr if result.outcome != "ok" else sys.stdout)
     return EXIT.get(result.outcome, EXIT["failed"])
@@ -114,17 +118,65 @@ def _progress(duration: float):  # noqa: ANN202 - a closure over tqdm
     return update
 
 
-def _write_outputs(result, chosen, out: Path, replay: bool) -> None:  # noqa: ANN001
+class _FigureWriter:
+    """The figures, drawn in a second process (in this one if none starts).
+
+    Started before the run, so that its imports (matplotlib) overlap the loop and its
+    drawing the rest of the outputs (log, replay page).
+    """
+
+    def __init__(self) -> None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        try:
+            context = multiprocessing.get_context("forkserver")
+            self._pool: Any = ProcessPoolExecutor(1, context, initializer=_import_figures)
+            self._pool.submit(int)  # start it now
+        except (OSError, ValueError, RuntimeError):
+            self._pool = None
+
+    def write(self, log_path: Path, out: Path) -> Any:
+        """Start writing the figures of the log at ``log_path`` into ``out``."""
+        if self._pool is not None:
+            return self._pool.submit(_write_figures, log_path, out)
+        from concurrent.futures import Future
+
+        done: Future = Future()
+        done.set_result(_write_figures(log_path, out))
+        return done
+
+    def close(self) -> None:
+        """Stop the second process."""
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+
+
+def _import_figures() -> None:
+    import viz.plots  # noqa: F401 - imported while the run goes on
+
+
+def _write_figures(log_path: Path, out: Path) -> Path:
+    from hybrid_walk.log import RunLog
+    from viz.plots import write_figures
+
+    write_figures(RunLog.load(log_path), out)
+    return out
+
+
+def _write_outputs(result, chosen, out: Path, replay: bool, figures: _FigureWriter) -> None:  # noqa: ANN001
     from hybrid_walk.metrics import walk_figures
-    from viz import write_figures, write_html
 
     log_path = result.log.save(out / "log.npz")
-    figures = walk_figures(result.log, chosen.direction)
-    (out / "figures.json").write_text(json.dumps(figures.as_dict(), indent=1, default=_num))
-    write_figures(result.log, out / "figures")
-    written = [log_path, out / "figures.json", out / "figures"]
+    drawn = figures.write(log_path, out / "figures")
+    measured = walk_figures(result.log, chosen.direction)
+    (out / "figures.json").write_text(json.dumps(measured.as_dict(), indent=1, default=_num))
+    written = [log_path, out / "figures.json"]
     if replay and len(result.log):
+        from viz.replay import write_html
+
         written.append(write_html(result.log, out / "replay.html"))
+    written.append(drawn.result())
     for path in written:
         print(f"wrote {path}")
 

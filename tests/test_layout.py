@@ -13,6 +13,10 @@ CASES = [
     ("hybrid_walk.controller", ["sim", "viz"]),
     ("sim", ["hybrid_walk.model", "hybrid_walk.controller", "viz"]),
     ("viz", ["sim", "hybrid_walk.controller"]),
+    ("viz.studies", ["sim", "hybrid_walk.controller", "meshcat"]),
+    ("viz.plots", ["meshcat"]),
+    ("hybrid_walk.perturbations", ["sim", "viz", "hybrid_walk.controller"]),
+    ("hybrid_walk.cli", ["sim", "viz", "hybrid_walk.controller", "matplotlib"]),
     ("hybrid_walk.reference_dynamics", ["pinocchio"]),
 ]
 

@@ -231,19 +231,40 @@ def _draw_panel(ax: Axes, data: FigureData, panel: Panel) -> None:
     ax.margins(x=0)
 
 
+#: Fixed margins of a figure [in]: drawn once, without a layout engine's extra draw.
+MARGINS = {"left": 0.85, "right": 0.25, "twin_right": 1.0, "bottom": 0.5, "top": 0.85}
+PANEL_GAP = (0.45, 1.0)  # between rows (a panel's legend) and columns (labels) [in]
+
+
 def draw(data: FigureData) -> Figure:
-    """Draw ``data`` on a new figure (Agg canvas, no pyplot state)."""
+    """Draw ``data`` on a new figure (Agg canvas, no pyplot state, a fixed layout)."""
     rows = -(-len(data.panels) // data.columns)
-    fig = Figure(figsize=(7.0 * data.columns, 1.1 + 2.0 * rows), layout="constrained")
+    width, height = 7.0 * data.columns, 1.1 + 2.0 * rows
+    fig = Figure(figsize=(width, height))
     FigureCanvasAgg(fig)
+    twin = any(s.twin for p in data.panels for s in p.series)
+    m, (gap_h, gap_w) = MARGINS, PANEL_GAP
+    right = m["twin_right"] if twin else m["right"]
+    panel_h = (height - m["top"] - m["bottom"] - gap_h * (rows - 1)) / rows
+    panel_w = (width - m["left"] - right - gap_w * (data.columns - 1)) / data.columns
+    fig.subplots_adjust(
+        left=m["left"] / width,
+        right=1.0 - right / width,
+        bottom=m["bottom"] / height,
+        top=1.0 - m["top"] / height,
+        hspace=gap_h / panel_h,
+        wspace=gap_w / panel_w,
+    )
     axes = fig.subplots(rows, data.columns, sharex=True, squeeze=False)
     for ax, panel in zip(axes.flat, data.panels, strict=True):
         _draw_panel(ax, data, panel)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     shades = [Patch(color=c, label=label) for c, label in PHASE_SHADES.values()]
-    fig.legend(handles=shades, loc="outside upper right", ncols=2, fontsize="small")
-    fig.suptitle(data.title, x=0.02, ha="left")
+    fig.legend(
+        handles=shades, loc="upper right", bbox_to_anchor=(1.0, 1.0), ncols=2, fontsize="small"
+    )
+    fig.suptitle(data.title, x=0.02, y=1.0 - 0.12 / height, ha="left", va="top")
     return fig
 
 
