@@ -1,0 +1,100 @@
+"""Speed of a study: one sweep on 1 and 2 local worker processes and a local Dask cluster.
+
+The same 8 runs (``forward`` pushed in 8 directions, a few seconds each) through
+:func:`hybrid_walk.studies.sweep` on each executor, side by side in one run (the rounds
+alternate the executors, so that the machine's load hits all alike). Each executor is
+started and warmed first (its workers have imported the package); the sweep's wall time
+then excludes start-up, which is printed apart. The rows must be identical.
+
+    python benchmarks/sweep.py [--runs 8] [--duration 3] [--rounds 1] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# benchmarks/sim.py would shadow the sim package: drop this script's folder from the path.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from hybrid_walk import studies  # noqa: E402
+
+
+def _rows(path: Path) -> list[dict]:
+    import csv
+
+    with path.open(newline="") as f:
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=8)
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated per run [s]")
+    parser.add_argument("--rounds", type=int, default=1)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    from distributed import LocalCluster
+
+    grid = {"push.direction": [360.0 * k / args.runs for k in range(args.runs)]}
+    fixed = {"push.impulse": 15.0, "push.time": 1.0, "run.duration": args.duration}
+    start = time.perf_counter()
+    cluster = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    makers = {
+        "1 local worker": lambda: studies.LocalExecutor(1),
+        "2 local workers": lambda: studies.LocalExecutor(2),
+        "Dask, 2 workers": lambda: studies.executor(scheduler=cluster.scheduler_address),
+    }
+    dask_start = time.perf_counter() - start
+    times: dict[str, list[float]] = {name: [] for name in makers}
+    startup: dict[str, list[float]] = {name: [] for name in makers}
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.rounds):
+            for name, make in makers.items():
+                t0 = time.perf_counter()
+                pool = make()
+                warm = {"run.duration": 0.05}
+                studies.sweep(
+                    "forward", Path(tmp) / f"warm-{r}-{name}", {"sensor.seed": [0, 1]},
+                    fixed=warm, pool=pool, progress=False,
+                )  # fmt: skip
+                t1 = time.perf_counter()
+                out = Path(tmp) / f"{r}-{name}"
+                studies.sweep("forward", out, grid, fixed=fixed, pool=pool, progress=False)
+                t2 = time.perf_counter()
+                pool.close()
+                startup[name].append(t1 - t0)
+                times[name].append(t2 - t1)
+                rows[name] = _rows(out / "results.csv")
+    cluster.close()
+    one = statistics.median(times["1 local worker"])
+    two = statistics.median(times["2 local workers"])
+    dask = statistics.median(times["Dask, 2 workers"])
+    same = rows["2 local workers"] == rows["1 local worker"] == rows["Dask, 2 workers"]
+    print(
+        f"sweep of {args.runs} runs of {args.duration:g} s (forward, pushed), "
+        f"{args.rounds} round(s)"
+    )
+    print(f"{'executor':18s} {'sweep [s]':>10s} {'start-up [s]':>13s} {'speed-up':>9s}")
+    for name in makers:
+        t = statistics.median(times[name])
+        s = statistics.median(startup[name])
+        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f}")
+    print(f"2 workers / 1 worker: {one / two:.2f} x; Dask / local (2 workers): {dask / two:.3f}")
+    print(f"(Dask cluster start-up {dask_start:.2f} s; rows identical on all three: {same})")
+    if args.json:
+        figures = {"times": times, "startup": startup, "speedup": one / two,
+                   "dask_over_local": dask / two, "identical": same}  # fmt: skip
+        args.json.write_text(json.dumps(figures, indent=1))
+
+
+if __name__ == "__main__":
+    main()
