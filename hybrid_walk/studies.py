@@ -36,6 +36,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from hybrid_walk.mari2 import URDF_PATH
 from hybrid_walk.metrics import WalkFigures, walk_figures
 from hybrid_walk.scenarios import Scenario, scenario, with_overrides
 
@@ -76,8 +77,13 @@ class RunSpec:
 
 
 def run_key(s: Scenario) -> str:
-    """Hash of a run's full parameters (every field of the scenario, its name included)."""
+    """Hash of a run's full parameters (every field of the scenario, its name included).
+
+    The committed URDF's path counts by its name in the repository, not where this
+    checkout is, so that keys are the same on every machine.
+    """
     text = json.dumps(dataclasses.asdict(s), sort_keys=True, default=str)
+    text = text.replace(json.dumps(str(URDF_PATH))[1:-1], "robots/mari2.urdf")
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -466,7 +472,7 @@ def survival(
     out: Path,
     directions: Sequence[float] = (0.0, 90.0, 180.0, 270.0),
     phases: Sequence[str] = ("single", "double"),
-    max_impulse: float = 60.0,
+    max_impulse: float = 80.0,
     tolerance: float = 2.5,
     horizon: float = 4.0,
     stance: str = "left",

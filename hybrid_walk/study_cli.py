@@ -45,7 +45,7 @@ def add_commands(sub: Any) -> None:
     surv.add_argument("scenario", help="scenario name")
     surv.add_argument("--directions", type=int, default=4, help="directions from 0 deg (4)")
     surv.add_argument("--phases", default="single,double", help="single,double")
-    surv.add_argument("--max-impulse", type=float, default=60.0, help="[N s] (60)")
+    surv.add_argument("--max-impulse", type=float, default=80.0, help="[N s] (80)")
     surv.add_argument("--tolerance", type=float, default=2.5, help="bisection's end [N s]")
     surv.add_argument(
         "--horizon", type=float, default=4.0, help="walk this long after the push [s] (4)"

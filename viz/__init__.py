@@ -4,41 +4,24 @@
   self-contained page written without a server).
 - :func:`write_figures`, :func:`make_figure`, :func:`figure_data`: the thesis's chapter 7
   figures as PNG files.
-- :mod:`viz.studies`: survival polar plots and outcome maps of studies.
-
-Public names are imported on first use (PEP 562): the figures do not bring in meshcat,
-nor the replay matplotlib.
+- :mod:`viz.studies`: survival polar plots and outcome maps of studies (CSV rows).
 """
 
-from __future__ import annotations
+from viz.plots import FIGURES, FigureData, Panel, Series, figure_data, make_figure, write_figures
+from viz.replay import DEFAULT_FPS, Replay, ReplayStyle, frame_samples, replay, write_html
 
-import importlib
-from typing import Any
-
-_EXPORTS: dict[str, str] = {
-    "FIGURES": "plots",
-    "FigureData": "plots",
-    "Panel": "plots",
-    "Series": "plots",
-    "figure_data": "plots",
-    "make_figure": "plots",
-    "write_figures": "plots",
-    "DEFAULT_FPS": "replay",
-    "Replay": "replay",
-    "ReplayStyle": "replay",
-    "frame_samples": "replay",
-    "replay": "replay",
-    "write_html": "replay",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str) -> Any:
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'viz' has no attribute '{name}'")
-    return getattr(importlib.import_module(f"viz.{_EXPORTS[name]}"), name)
-
-
-def __dir__() -> list[str]:
-    return __all__
+__all__ = [
+    "DEFAULT_FPS",
+    "FIGURES",
+    "FigureData",
+    "Panel",
+    "Replay",
+    "ReplayStyle",
+    "Series",
+    "figure_data",
+    "frame_samples",
+    "make_figure",
+    "replay",
+    "write_figures",
+    "write_html",
+]
