@@ -216,3 +216,24 @@ def test_outcome_map_and_survival_plot_show_the_rows() -> None:
     (line,) = survival_figure(survival).axes[0].lines
     np.testing.assert_allclose(line.get_ydata(), [20.0, 15.0, 35.0, 17.5, 20.0])
     np.testing.assert_allclose(line.get_xdata()[:4], np.radians([0, 90, 180, 270]))
+
+
+def test_study_file_and_options_make_the_same_sweep(tmp_path: Path) -> None:
+    from hybrid_walk.cli import EXIT, main
+
+    study = tmp_path / "study.toml"
+    study.write_text(
+        'scenario = "forward"\nduration = 0.2\nworkers = 0\nmap = ["push.impulse", "sensor.seed"]\n'
+        '[grid]\n"push.impulse" = [0, 20]\n"sensor.seed" = [1]\n[set]\n"push.time" = 0.1\n'
+    )
+    assert main(["sweep", "--study", str(study), "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    argv = ["sweep", "forward", "--grid", "push.impulse=0,20", "--grid", "sensor.seed=1"]
+    argv += ["--set", "push.time=0.1", "--duration", "0.2", "--workers", "0", "--quiet"]
+    assert main([*argv, "--out", str(tmp_path / "b")]) == 0
+    a = rows_without_wall_time(tmp_path / "a" / "results.csv")
+    assert a == rows_without_wall_time(tmp_path / "b" / "results.csv") and len(a) == 2
+    assert (tmp_path / "a" / "map.png").is_file()
+    bad = ["sweep", "forward", "--out", str(tmp_path / "c"), "--workers", "0"]
+    assert main([*bad, "--range", "mismatch.trunk_mass=0.8:1.2"]) == EXIT["usage"]
+    assert main([*bad, "--grid", "push.impulse=1,2", "--map", "push.impulse,x"]) == EXIT["usage"]
+    assert main([*bad, "--grid", "push.nope=1"]) == EXIT["usage"]
