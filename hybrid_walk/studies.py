@@ -303,15 +303,24 @@ def run_all(
     store: ResultStore,
     progress: bool = True,
     label: str = "runs",
+    bar: Any = None,
 ) -> list[dict[str, Any]]:
-    """Run the specs not in ``store`` yet (by key) on ``pool``; rows in the specs' order."""
+    """Run the specs not in ``store`` yet (by key) on ``pool``; rows in the specs' order.
+
+    ``bar``: a progress bar (tqdm) to go on with, else one of this call's own.
+    """
     keys = [run_key(spec.build()) for spec in specs]
     todo: dict[str, RunSpec] = {}
     for key, spec in zip(keys, specs, strict=True):
         if key not in store.rows and key not in todo:
             todo[key] = spec
     failed = sum(store.rows[k]["outcome"] == ERROR for k in set(keys) if k in store.rows)
-    bar = _bar(len(set(keys)), len(set(keys)) - len(todo), label, progress)
+    own_bar = bar is None
+    if bar is None:
+        bar = _bar(len(set(keys)), len(set(keys)) - len(todo), label, progress)
+    else:
+        bar.update(len(set(keys)) - len(todo))
+        failed += getattr(bar, "failed", 0)
     bar.set_postfix_str(f"failed {failed}")
     items = list(todo.items())
     for i, row, exc in map_unordered(pool, run_one, [spec for _, spec in items]):
@@ -324,7 +333,10 @@ def run_all(
         failed += row["outcome"] == ERROR
         bar.update(1)
         bar.set_postfix_str(f"failed {failed}")
-    bar.close()
+    if own_bar:
+        bar.close()
+    else:
+        bar.failed = failed
     return [store.rows[k] for k in keys]
 
 
@@ -517,6 +529,8 @@ def survival(
             starts[phases[i]] = start
         duration = float(with_overrides(scenario(name), fixed).push.duration)
         states = [_Bisection(d, p, starts[p]) for p in phases for d in directions]
+        rounds = 1 + max(0, math.ceil(math.log2(max_impulse / tolerance)))
+        bar = _bar(len(states) * rounds, 0, "survival runs (at most)", progress)
         first = True
         while True:
             active = [b for b in states if first or b.hi - b.lo > tolerance]
@@ -532,16 +546,18 @@ def survival(
                     "run.duration": repr(b.start + duration + horizon),
                 }
                 specs.append((b, impulse, RunSpec(name, tuple({**fixed, **run}.items()))))
-            rows = run_all([s for *_, s in specs], pool, store, progress, label="survival")
+            rows = run_all([s for *_, s in specs], pool, store, progress, bar=bar)
             for (b, impulse, _), row in zip(specs, rows, strict=True):
                 b.runs += 1
                 if row["outcome"] == "ok":
                     b.lo = impulse
                     if first:
                         b.hi = b.lo  # the largest tried was survived: done
+                        bar.total -= rounds - 1
                 else:
                     b.hi = impulse
             first = False
+        bar.close()
     finally:
         if own:
             pool.close()
