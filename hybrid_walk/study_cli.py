@@ -172,6 +172,8 @@ def run_survival(args: argparse.Namespace) -> int:
     for row in rows:
         writer.writerow([row[c] for c in studies.SURVIVAL_COLUMNS])
     title = f"{args.scenario}: largest survived {fixed.get('push.duration', 0.1)} s push [N s]"
+    if "single" in phases:
+        title += f", single support: {args.stance} stance"
     print(f"wrote {Path(args.out) / 'survival.csv'}")
     print(f"wrote {write_survival(rows, Path(args.out) / 'survival.png', title)}")
     return 0

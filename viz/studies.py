@@ -48,8 +48,10 @@ def survival_figure(rows: Sequence[dict[str, Any]], title: str = "") -> Figure:
         ax.fill_between(closed, np.r_[survived, survived[:1]], np.r_[fell, fell[:1]],
                         color=color, alpha=0.2, linewidth=0)  # fmt: skip
     ax.set_theta_zero_location("E")  # 0 deg = +x (forward) to the right, 90 deg = +y up
-    ax.set_xlabel("push direction (0 = +x forward, 90 = +y left)")
-    ax.set_title(title or "largest survived push impulse [N s]")
+    heading = title or "largest survived push impulse [N s]"
+    ax.set_title(
+        f"{heading}\npush direction: 0° = +x (forward), 90° = +y (left)", fontsize="medium"
+    )
     ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12), fontsize="small")
     fig.tight_layout()
     return fig
