@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
@@ -137,14 +138,27 @@ class _FigureWriter:
             self._pool = None
 
     def write(self, log_path: Path, out: Path) -> Any:
-        """Start writing the figures of the log at ``log_path`` into ``out``."""
-        if self._pool is not None:
-            return self._pool.submit(_write_figures, log_path, out)
-        from concurrent.futures import Future
+        """Start writing the figures of the log at ``log_path`` into ``out``.
 
-        done: Future = Future()
-        done.set_result(_write_figures(log_path, out))
-        return done
+        Returns a callable that waits for them; it draws them in this process if the
+        second one failed (a figure that cannot be drawn raises here as it would there).
+        """
+        future = None
+        if self._pool is not None:
+            try:
+                future = self._pool.submit(_write_figures, log_path, out)
+            except RuntimeError:  # a broken or shut-down pool
+                future = None
+
+        def wait() -> Path:
+            if future is not None:
+                try:
+                    return future.result()
+                except BrokenProcessPool:
+                    pass
+            return _write_figures(log_path, out)
+
+        return wait
 
     def close(self) -> None:
         """Stop the second process."""
@@ -153,6 +167,9 @@ class _FigureWriter:
 
 
 def _import_figures() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the run, not its figures
     import viz.plots  # noqa: F401 - imported while the run goes on
 
 
@@ -176,7 +193,7 @@ def _write_outputs(result, chosen, out: Path, replay: bool, figures: _FigureWrit
         from viz.replay import write_html
 
         written.append(write_html(result.log, out / "replay.html"))
-    written.append(drawn.result())
+    written.append(drawn())
     for path in written:
         print(f"wrote {path}")
 
