@@ -188,6 +188,13 @@ def _write_outputs(result, chosen, out: Path, replay: bool, figures: _FigureWrit
     drawn = figures.write(log_path, out / "figures")
     measured = walk_figures(result.log, chosen.direction)
     (out / "figures.json").write_text(json.dumps(measured.as_dict(), indent=1, default=_num))
+    if measured.saturated:  # a walk that clips its torques says so
+        clipped = ", ".join(
+            f"{name} {n} ({100 * measured.saturated_fraction[name]:.2f} %)"
+            for name, n in measured.saturated_steps.items()
+            if n
+        )
+        print(f"torques clipped at the effort limits, plant steps: {clipped}", file=sys.stderr)
     written = [log_path, out / "figures.json"]
     if replay and len(result.log):
         from viz.replay import write_html

@@ -124,12 +124,15 @@ class Slope(Terrain):
 
 @dataclass(frozen=True)
 class Step(Terrain):
-    """Flat ground at ``z0`` with a level ``rise`` higher beyond an edge.
+    """Flat ground at ``z0`` with a level ``rise`` higher beyond an edge, and its riser.
 
     The edge is the vertical plane through (edge, 0) facing ``heading`` (0: the step up
-    lies at x >= edge). Its riser is not a contact surface: a corner that reaches past
-    the edge below the top is ``z0 + rise - z`` deep, which trips the simulator's
-    penetration bound if it exceeds it (the foot ran into the step).
+    lies at x >= edge). The riser is a contact surface: a point inside the step's block
+    (beyond the edge, below its top; for a step down, before the edge below the upper
+    level) is as deep as the nearer of the block's two faces, the top (normal +z) or the
+    riser (normal horizontal, facing the lower side), except below the lower level, where
+    the riser ends and the floor's depth holds (depth stays continuous across the edge).
+    A toe that runs into the riser is pushed back, not up onto the step.
     """
 
     rise: float = 0.05  # step height [m] (negative: a step down)
@@ -139,8 +142,10 @@ class Step(Terrain):
     _dir: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        vals = (self.rise, self.edge, self.heading, self.z0)
+        if not all(map(math.isfinite, vals)):
+            raise ValueError(f"step needs finite rise, edge, heading, z0, got {vals}")
         object.__setattr__(self, "_dir", np.array([math.cos(self.heading), math.sin(self.heading)]))
-        object.__setattr__(self, "constant_normal", _UP.copy())
 
     def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Ground height [m]: z0 before the edge, z0 + rise beyond it."""
@@ -148,14 +153,31 @@ class Step(Terrain):
         return np.where(s >= self.edge, self.z0 + self.rise, self.z0)
 
     def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
-        """Unit normal: +z on both levels."""
+        """Unit normal of the levels: +z (the riser's is in :meth:`penetration`)."""
         shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
         return np.broadcast_to(_UP, shape + (3,)).copy()
 
     def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Depth [m] below the level under each point, and +z."""
-        x, y = points[..., 0], points[..., 1]
-        return self.height(x, y) - points[..., 2], _UP
+        """Depth [m] below the nearest surface (level or riser) and its normal (..., 3)."""
+        x, y, z = points[..., 0], points[..., 1], points[..., 2]
+        s = x * self._dir[0] + y * self._dir[1]
+        side = 1.0 if self.rise >= 0.0 else -1.0  # the block lies at side * (s - edge) >= 0
+        top = self.z0 + max(self.rise, 0.0)  # the block's top
+        floor = self.z0 + min(self.rise, 0.0)  # the level beside it
+        d_side = side * (s - self.edge)  # > 0 inside the block, horizontally
+        d_floor = floor - z  # > 0 below the lower level
+        in_block = d_side >= 0.0
+        d_top = np.where(in_block, top, floor) - z
+        # Below the lower level the riser is no face (the floor's solid meets the block's):
+        # there the floor's depth holds, so that depth is continuous across the edge.
+        # Near the foot of the riser, max(d_side, d_floor) stands for the distance to the
+        # concave corner, along whichever face is farther.
+        inner = np.maximum(d_side, d_floor)
+        riser = in_block & (inner < d_top) & (d_side >= d_floor)
+        depth = np.where(in_block, np.minimum(d_top, inner), d_top)
+        n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
+        n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
+        return depth, n
 
 
 @dataclass(frozen=True)
@@ -164,8 +186,10 @@ class Stairs(Terrain):
 
     Along the horizontal ``heading`` (0: up along +x) the ground is at ``z0`` before
     ``edge``, at ``z0 + k rise`` on the k-th tread (k = 1..count) and stays at the top
-    level after the last one. Like :class:`Step`, levels only: the risers are not contact
-    surfaces, a corner that reaches past an edge below its level is that much deep.
+    level after the last one. The risers are contact surfaces as :class:`Step`'s: a point
+    below its tread's level is as deep as the nearer of that tread's top and the riser
+    it rose over (going up: the edge behind; going down: the edge ahead), except below
+    the lower level, where that level's depth holds.
     """
 
     rise: float = 0.05  # height of each step [m] (negative: stairs down)
@@ -180,13 +204,15 @@ class Stairs(Terrain):
         if not (self.tread > 0.0 and self.count >= 1):
             raise ValueError(f"stairs need tread > 0 and count >= 1, got {self}")
         object.__setattr__(self, "_dir", np.array([math.cos(self.heading), math.sin(self.heading)]))
-        object.__setattr__(self, "constant_normal", _UP.copy())
+
+    def _tread(self, s: np.ndarray) -> np.ndarray:
+        """Index of the tread at distance s along the heading (0 before the first edge)."""
+        return np.clip(np.floor((s - self.edge) / self.tread) + 1.0, 0.0, self.count)
 
     def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Ground height [m]: z0 plus the rise of every edge passed."""
         s = np.asarray(x) * self._dir[0] + np.asarray(y) * self._dir[1]
-        k = np.clip(np.floor((s - self.edge) / self.tread) + 1.0, 0.0, self.count)
-        return self.z0 + self.rise * k
+        return self.z0 + self.rise * self._tread(s)
 
     def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Unit normal: +z on every level."""
@@ -194,6 +220,27 @@ class Stairs(Terrain):
         return np.broadcast_to(_UP, shape + (3,)).copy()
 
     def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Depth [m] below the level under each point, and +z."""
-        x, y = points[..., 0], points[..., 1]
-        return self.height(x, y) - points[..., 2], _UP
+        """Depth [m] below the nearest surface (tread or riser) and its normal (..., 3).
+
+        :class:`Step`'s law at each point's own edge: the riser between its tread and
+        the lower neighbour.
+        """
+        x, y, z = points[..., 0], points[..., 1], points[..., 2]
+        s = x * self._dir[0] + y * self._dir[1]
+        k = self._tread(s)
+        up = self.rise >= 0.0
+        side = 1.0 if up else -1.0
+        j = k if up else k + 1.0  # the edge of the riser: behind (up) or ahead (down)
+        has_riser = (j >= 1.0) & (j <= self.count)
+        edge = self.edge + (j - 1.0) * self.tread
+        top = self.z0 + self.rise * (j if up else j - 1.0)  # this tread's level
+        floor = top - abs(self.rise)  # the lower neighbour's
+        d_side = side * (s - edge)  # >= 0: into this tread's block, from its riser
+        d_floor = floor - z
+        d_top = self.z0 + self.rise * k - z
+        inner = np.maximum(d_side, d_floor)
+        riser = has_riser & (inner < d_top) & (d_side >= d_floor)
+        depth = np.where(has_riser, np.minimum(d_top, inner), d_top)
+        n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
+        n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
+        return depth, n
