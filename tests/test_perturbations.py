@@ -242,3 +242,29 @@ def test_delay_gives_the_plant_the_torque_of_delay_over_dt_steps_earlier(
         np.testing.assert_array_equal(tau, held[max(k - n, 0)])
     with pytest.raises(ValueError, match="multiple of the step"):
         run(controller, plant, dataclasses.replace(s.run, delay=0.0012))
+
+
+@pytest.mark.parametrize("rise", [0.05, -0.04])
+def test_one_stair_is_a_step(rise: float) -> None:
+    """Stairs of one step against sim's Step (its own riser law), at random points."""
+    from sim import Step
+
+    rng = np.random.default_rng(4)
+    points = rng.uniform([-0.2, -0.1, -0.08], [0.6, 0.1, 0.08], size=(5000, 3))
+    stairs = Stairs(rise=rise, tread=0.3, count=1, edge=0.2)
+    depth, n = stairs.penetration(points)
+    depth_step, n_step = Step(rise=rise, edge=0.2).penetration(points)
+    np.testing.assert_array_equal(depth, depth_step)
+    np.testing.assert_array_equal(n, n_step)
+
+
+def test_stair_risers_push_back() -> None:
+    stairs = Stairs(rise=0.04, tread=0.25, count=3, edge=0.5)
+    # On the second tread (0.75 .. 1.0, level 0.08), 1 cm past its edge and 2 cm below its
+    # level (above the first tread's 0.04): the riser behind is nearer, normal -x.
+    depth, n = stairs.penetration(np.array([[0.76, 0.0, 0.06]]))
+    assert depth[0] == pytest.approx(0.01) and n[0].tolist() == [-1.0, 0.0, 0.0]
+    # Going down, the riser of the tread ahead faces +x.
+    down = Stairs(rise=-0.04, tread=0.25, count=3, edge=0.5)
+    depth, n = down.penetration(np.array([[0.74, 0.0, -0.06]]))  # tread 1 at -0.04
+    assert depth[0] == pytest.approx(0.01) and n[0].tolist() == [1.0, 0.0, 0.0]
