@@ -27,6 +27,7 @@ import multiprocessing
 import os
 import sys
 import time
+import typing
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import as_completed as _futures_completed
@@ -36,30 +37,32 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from hybrid_walk import metrics
 from hybrid_walk.mari2 import URDF_PATH
 from hybrid_walk.metrics import WalkFigures, walk_figures
 from hybrid_walk.scenarios import Scenario, scenario, with_overrides
 
 #: The columns every row has after the swept keys; then the walk figures, then wall_time.
 OUTCOME_COLUMNS = ("outcome", "end_time", "reason")
-#: Impact figures over the landed steps (rates mean much only with ``run.log_every=1``).
-IMPACT_COLUMNS = (
-    "impact_force_mean",
-    "impact_force_max",
-    "impact_rate_mean",
-    "impact_rate_max",
-    "landing_speed_mean",
-    "landing_speed_max",
-)
+#: The per-touchdown impact figures, as mean and max over the landed steps (the rates and
+#: the low-passed peak mean much only with ``run.log_every=1``).
+IMPACTS = getattr(metrics, "IMPACT_FIGURES", ("peak_force", "peak_rate", "landing_speed"))
+IMPACT_COLUMNS = tuple(f"impact_{name}_{k}" for name in IMPACTS for k in ("mean", "max"))
+#: Torque saturation: plant steps with a joint clipped (summed), the largest joint's share.
+SATURATION_COLUMNS = ("saturated_steps", "saturated_fraction_max")
 ERROR = "error"  # outcome of a run that raised
 SURVIVAL_COLUMNS = ("direction_deg", "phase", "survived_impulse", "fell_impulse")
 
 
 def figure_columns() -> tuple[str, ...]:
-    """The scalar figures of :class:`~hybrid_walk.metrics.WalkFigures`, then the impacts."""
-    skip = {"outcome", "duration", "steps"}
-    scalars = tuple(f.name for f in dataclasses.fields(WalkFigures) if f.name not in skip)
-    return scalars + IMPACT_COLUMNS
+    """The scalar figures of :class:`~hybrid_walk.metrics.WalkFigures`, impacts, saturation."""
+    hints = typing.get_type_hints(WalkFigures)
+    scalars = tuple(
+        f.name
+        for f in dataclasses.fields(WalkFigures)
+        if hints[f.name] in (int, float, bool) and f.name != "duration"
+    )
+    return scalars + IMPACT_COLUMNS + SATURATION_COLUMNS
 
 
 # -- one run -------------------------------------------------------------------------------
@@ -114,16 +117,17 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 
 def _figures_row(f: WalkFigures) -> dict[str, Any]:
-    row = {name: getattr(f, name) for name in figure_columns() if hasattr(f, name)}
+    row: dict[str, Any] = {name: getattr(f, name) for name in figure_columns() if hasattr(f, name)}
     landed = [s for s in f.steps if s.touchdown is not None and s.contact is not None]
-    for name, attr in (
-        ("impact_force", "peak_force"),
-        ("impact_rate", "peak_rate"),
-        ("landing_speed", "landing_speed"),
-    ):
-        values = [getattr(s, attr) for s in landed]
-        row[f"{name}_mean"] = float(np.mean(values)) if values else ""
-        row[f"{name}_max"] = float(np.max(values)) if values else ""
+    for name in IMPACTS:
+        values = [v for v in (getattr(s, name, None) for s in landed) if v is not None]
+        values = [v for v in values if math.isfinite(v)]
+        row[f"impact_{name}_mean"] = float(np.mean(values)) if values else ""
+        row[f"impact_{name}_max"] = float(np.max(values)) if values else ""
+    clipped = getattr(f, "saturated_steps", {}) or {}
+    share = getattr(f, "saturated_fraction", {}) or {}
+    row["saturated_steps"] = int(sum(clipped.values()))
+    row["saturated_fraction_max"] = float(max(share.values(), default=0.0))
     return {k: _plain(v) for k, v in row.items()}
 
 
