@@ -120,11 +120,13 @@ def _progress(duration: float):  # noqa: ANN202 - a closure over tqdm
 
 
 class _FigureWriter:
-    """The figures, drawn in a second process (in this one if none starts).
+    """The figures, drawn in two more processes (in this one if none starts).
 
-    Started before the run, so that its imports (matplotlib) overlap the loop and its
-    drawing the rest of the outputs (log, replay page).
+    Started before the run, so that their imports (matplotlib) overlap the loop, and
+    their drawing (half of the figures each) the rest of the outputs (log, replay page).
     """
+
+    parts = 2
 
     def __init__(self) -> None:
         import multiprocessing
@@ -132,8 +134,9 @@ class _FigureWriter:
 
         try:
             context = multiprocessing.get_context("forkserver")
-            self._pool: Any = ProcessPoolExecutor(1, context, initializer=_import_figures)
-            self._pool.submit(int)  # start it now
+            self._pool: Any = ProcessPoolExecutor(self.parts, context, initializer=_import_figures)
+            for _ in range(self.parts):
+                self._pool.submit(int)  # start them now
         except (OSError, ValueError, RuntimeError):
             self._pool = None
 
@@ -141,27 +144,32 @@ class _FigureWriter:
         """Start writing the figures of the log at ``log_path`` into ``out``.
 
         Returns a callable that waits for them; it draws them in this process if the
-        second one failed (a figure that cannot be drawn raises here as it would there).
+        others failed (a figure that cannot be drawn raises here as it would there).
         """
-        future = None
+        futures = []
         if self._pool is not None:
             try:
-                future = self._pool.submit(_write_figures, log_path, out)
+                futures = [
+                    self._pool.submit(_write_figures, log_path, out, k, self.parts)
+                    for k in range(self.parts)
+                ]
             except RuntimeError:  # a broken or shut-down pool
-                future = None
+                futures = []
 
         def wait() -> Path:
-            if future is not None:
-                try:
-                    return future.result()
-                except BrokenProcessPool:
-                    pass
+            try:
+                if futures:
+                    for future in futures:
+                        future.result()
+                    return out
+            except BrokenProcessPool:
+                pass
             return _write_figures(log_path, out)
 
         return wait
 
     def close(self) -> None:
-        """Stop the second process."""
+        """Stop the other processes."""
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
 
@@ -173,11 +181,12 @@ def _import_figures() -> None:
     import viz.plots  # noqa: F401 - imported while the run goes on
 
 
-def _write_figures(log_path: Path, out: Path) -> Path:
+def _write_figures(log_path: Path, out: Path, part: int = 0, parts: int = 1) -> Path:
+    """Figures ``part``, ``part + parts`` ... of :data:`viz.plots.FIGURES` of a saved log."""
     from hybrid_walk.log import RunLog
-    from viz.plots import write_figures
+    from viz.plots import FIGURES, write_figures
 
-    write_figures(RunLog.load(log_path), out)
+    write_figures(RunLog.load(log_path), out, list(FIGURES)[part::parts])
     return out
 
 

@@ -14,6 +14,7 @@ CASES = [
     ("sim", ["hybrid_walk.model", "hybrid_walk.controller", "viz"]),
     ("viz", ["sim", "hybrid_walk.controller"]),
     ("viz.studies", ["sim", "hybrid_walk.controller"]),
+    ("viz.replay", ["matplotlib"]),
     ("hybrid_walk.perturbations", ["sim", "viz", "hybrid_walk.controller"]),
     ("hybrid_walk.cli", ["sim", "viz", "hybrid_walk.controller", "matplotlib"]),
     ("hybrid_walk.reference_dynamics", ["pinocchio"]),

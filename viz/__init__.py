@@ -7,8 +7,15 @@
 - :mod:`viz.studies`: survival polar plots and outcome maps of studies (CSV rows).
 """
 
-from viz.plots import FIGURES, FigureData, Panel, Series, figure_data, make_figure, write_figures
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from viz.replay import DEFAULT_FPS, Replay, ReplayStyle, frame_samples, replay, write_html
+
+#: Names of :mod:`viz.plots`, imported on first use (PEP 562): a replay needs no matplotlib.
+_PLOTS = ("FIGURES", "FigureData", "Panel", "Series", "figure_data", "make_figure", "write_figures")
 
 __all__ = [
     "DEFAULT_FPS",
@@ -25,3 +32,9 @@ __all__ = [
     "write_figures",
     "write_html",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _PLOTS:
+        raise AttributeError(f"module 'viz' has no attribute '{name}'")
+    return getattr(importlib.import_module("viz.plots"), name)
