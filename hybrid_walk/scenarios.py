@@ -37,14 +37,16 @@ from hybrid_walk.runner import (
     ContactSensor,
     IdealForceSensor,
     NoisyForceSensor,
-    Plant,
     RunParams,
     RunResult,
     run,
 )
 from hybrid_walk.swing import HybridSwing, VirtualGravitySwing, stiff_swing
 from hybrid_walk.urdf import urdf_file
-from sim import ContactParams, SimParams, Simulator
+from sim import ContactParams, MujocoParams, Plant, SimParams, Simulator
+
+#: The plants a scenario can run on (``Scenario.plant``, ``hybrid-walk run --plant``).
+PLANTS = ("sim", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -74,12 +76,18 @@ class Scenario:
     sim: SimParams = field(default_factory=SimParams)
     run: RunParams = field(default_factory=RunParams)
     initial: Initial = field(default_factory=Initial)
+    plant: str = "sim"  # which plant: "sim" (sim.Simulator) or "mujoco" (MuJoCo, an extra)
+    mujoco: MujocoParams = field(default_factory=MujocoParams)
     push: Push = field(default_factory=Push)
     #: Further pushes (not settable by dotted name).
     pushes: tuple[Push, ...] = field(default=(), metadata={"dotted": False})
     terrain: TerrainParams = field(default_factory=TerrainParams)
     mismatch: Mismatch = field(default_factory=Mismatch)
     sensor: SensorParams = field(default_factory=SensorParams)
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant must be one of {PLANTS}, got {self.plant!r}")
 
     @property
     def direction(self) -> float:
@@ -150,6 +158,7 @@ class Scenario:
         controller, plant = s.build(robot)
         meta: dict[str, Any] = {"scenario": self.name, "parameters": dataclasses.asdict(self)}
         meta["pushes"] = [dataclasses.asdict(p) for p in s.active_pushes]
+        meta["plant"] = plant_meta(plant)
         if robot != MARI2:
             meta["robot"] = dataclasses.asdict(robot)
         kwargs.setdefault("sensor", s.contact_sensor())
@@ -176,20 +185,36 @@ def make_plant(
     pushes: tuple[Push, ...],
     q0: np.ndarray,
 ) -> Plant:
-    """The plant of ``scenario``: ``robot`` (possibly mismatched) on ``terrain``, pushed.
+    """The plant ``scenario.plant`` names: ``robot`` (possibly mismatched) on ``terrain``.
 
-    ``pushes`` must have their times (:meth:`Scenario.resolved`).
+    ``pushes`` must have their times (:meth:`Scenario.resolved`). A robot other than the
+    committed Mari-2 is loaded from its generated URDF (a temporary file).
     """
-    params = scenario.sim
     with urdf_file(robot) as path:
-        if robot != MARI2:
-            params = dataclasses.replace(params, urdf_path=path)
-        plant = Simulator(params, scenario.contact, terrain, q=q0)
+        if scenario.plant == "mujoco":
+            from sim.mujoco_plant import MujocoPlant  # MuJoCo is an optional extra
+
+            params = scenario.mujoco
+            if robot != MARI2:
+                params = dataclasses.replace(params, urdf_path=path)
+            plant: Plant = MujocoPlant(params, q=q0, terrain=terrain)
+        else:
+            params = scenario.sim
+            if robot != MARI2:
+                params = dataclasses.replace(params, urdf_path=path)
+            plant = Simulator(params, scenario.contact, terrain, q=q0)
     for p in pushes:
         if p.time is None:
             raise ValueError(f"push without a time (resolve its phase first): {p}")
         plant.add_push(sim.Push(p.force, p.point, p.time, p.duration))
     return plant
+
+
+def build_plant(s: Scenario, q0: Any) -> Plant:
+    """The plant of scenario ``s`` at configuration q0: its robot, terrain and pushes."""
+    s = s.resolved()
+    return make_plant(s, mismatched_robot(MARI2, s.mismatch), make_terrain(s.terrain),
+                      s.active_pushes, q0)  # fmt: skip
 
 
 def start_configuration(
@@ -258,6 +283,16 @@ def _support_middle(scenario: Scenario, push: Push) -> float:
     return middle
 
 
+def plant_meta(plant: Plant) -> dict[str, Any]:
+    """Which plant ran, its settings and (MuJoCo) its version, for a log's ``meta``."""
+    if isinstance(plant, Simulator):
+        settings = {"sim": dataclasses.asdict(plant.params)}
+        settings["contact"] = dataclasses.asdict(plant.contact_params)
+        return {"name": "sim", "settings": settings, "terrain": repr(plant.terrain)}
+    describe = getattr(plant, "describe", None)
+    return describe() if describe is not None else {"name": type(plant).__name__}
+
+
 #: The two coherent readings of the thesis's ambiguous passages (README, "Reading the
 #: thesis"), as dotted parameter names. "text": the equations and definitions of
 #: chapters 3-7; "listing": Appendices A-D's MATLAB code where it says otherwise.
@@ -271,8 +306,9 @@ def _support_middle(scenario: Scenario, push: Push) -> float:
 #:   (``swing.error_rate``).
 #: - b of (3.13) is C v + g, without friction; (3.31) and the listings' b add D q-dot
 #:   (``controller.bias_friction``).
-#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``
-#:   (``controller.model_refresh``).
+#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``, for
+#:   the controller (``controller.model_refresh``) and the plant (``sim.mass_refresh``,
+#:   which holds the plant's H and bias over 100 steps; it implies ``sim.dynamics = crba``).
 #: - Between the trunk crossing back and touchdown Appendix B computes no torque, so
 #:   the last is held; the text's phases keep single-support control to the touchdown
 #:   (``controller.phase.after_crossing``).
@@ -286,6 +322,8 @@ READINGS: dict[str, dict[str, str]] = {
         "controller.bias_friction": "none",
         "controller.model_refresh": "1",
         "controller.phase.after_crossing": "control",
+        "sim.dynamics": "aba",
+        "sim.mass_refresh": "1",
     },
     "listing": {
         "swing.gz_clock": "support_start",
@@ -294,6 +332,8 @@ READINGS: dict[str, dict[str, str]] = {
         "controller.bias_friction": "both",
         "controller.model_refresh": "100",
         "controller.phase.after_crossing": "hold",
+        "sim.dynamics": "crba",
+        "sim.mass_refresh": "100",
     },
 }
 #: ``forward-thesis`` and ``backward-thesis`` are the text's reading: the text states
@@ -336,24 +376,15 @@ BACKWARD_REFERENCE = {"ramp_start": 1.7}
 VG_REFERENCE = {"sway": 0.095}
 
 
-def reading(name: str, swing: Any, controller: ControllerParams) -> tuple[Any, ControllerParams]:
-    """The swing law and controller parameters with the reading ``name`` of READINGS.
+def with_reading(s: Scenario, name: str) -> Scenario:
+    """The scenario with the reading ``name`` of READINGS (keys it does not have skipped).
 
-    Keys that a swing law does not have (the virtual-gravity law has no S) are skipped.
+    The virtual-gravity law has no S, e-dot or hold of its own: those keys are skipped.
     """
     if name not in READINGS:
         raise KeyError(f"no reading '{name}'; readings: {', '.join(READINGS)}")
-    keys = set(parameter_keys(swing, "swing."))
-    tree = _Tree(swing, controller)
-    chosen = {k: v for k, v in READINGS[name].items() if k in keys or k.startswith("controller.")}
-    tree = with_overrides(tree, chosen)
-    return tree.swing, tree.controller
-
-
-@dataclass(frozen=True)
-class _Tree:
-    swing: Any
-    controller: ControllerParams
+    keys = set(parameter_keys(s))
+    return with_overrides(s, {k: v for k, v in READINGS[name].items() if k in keys})
 
 
 def _walk(
@@ -367,9 +398,6 @@ def _walk(
 ) -> Scenario:
     """A walk: the thesis's laws with one reading (``read``) or with the changes."""
     ref = dataclasses.replace(WalkReference(speed=speed), **(reference or {}))
-    controller = ControllerParams()
-    if read is not None:
-        swing, controller = reading(read, swing, controller)
     if improved:
         ref = dataclasses.replace(ref, **IMPROVED_REFERENCE)
         if isinstance(swing, HybridSwing):
@@ -377,7 +405,8 @@ def _walk(
         if speed < 0 and isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **BACKWARD_SWING)
             ref = dataclasses.replace(ref, **BACKWARD_REFERENCE)
-    return Scenario(name, description, ref, swing, controller)
+    walk = Scenario(name, description, ref, swing)
+    return walk if read is None else with_reading(walk, read)
 
 
 def _scenarios() -> list[Scenario]:

@@ -50,6 +50,7 @@ from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames, joint_name
 from hybrid_walk.posture import stand_pose
 from sim.advisor import ContactAdvice, advise, advise_limits
 from sim.contact import ContactParams, CornerContacts
+from sim.plant import PlantFailure
 from sim.terrain import Flat, Terrain
 
 #: Number of foot corners: right 1..4, then left 1..4.
@@ -114,6 +115,11 @@ class SimParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"SimParams.{name} must be an integer >= 1, got {value!r}")
+        if self.mass_refresh > 1 and self.dynamics != "crba":
+            raise ValueError(
+                f"SimParams.mass_refresh = {self.mass_refresh} needs dynamics='crba' "
+                f"(ABA has no mass matrix to hold), got dynamics={self.dynamics!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -145,7 +151,7 @@ class StateHistory:
         return len(self.t)
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(PlantFailure):
     """The plant cannot go on: bad torque, non-finite state, or too deep a penetration.
 
     Attributes:

@@ -18,6 +18,8 @@ CASES = [
     ("hybrid_walk.perturbations", ["sim", "viz", "hybrid_walk.controller"]),
     ("hybrid_walk.cli", ["sim", "viz", "hybrid_walk.controller", "matplotlib"]),
     ("hybrid_walk.reference_dynamics", ["pinocchio"]),
+    # MuJoCo is an optional extra: only sim.mujoco_plant imports it.
+    ("hybrid_walk.scenarios", ["mujoco", "sim.mujoco_plant"]),
 ]
 
 
