@@ -125,21 +125,28 @@ def _progress(duration: float):  # noqa: ANN202 - a closure over tqdm
 
 
 class _FigureWriter:
-    """The figures, drawn in two more processes (in this one if none starts).
+    """The figures, drawn by two more processes on a machine with spare cores, else here.
 
-    Started before the run, so that their imports (matplotlib) overlap the loop, and
-    their drawing (half of the figures each) the rest of the outputs (log, replay page).
+    With four cores or more, two processes start before the run, so that their imports
+    (matplotlib, meshcat) overlap the loop and their drawing (half of the figures each)
+    the rest of the outputs (log, replay page). On fewer cores they would take their
+    imports' CPU time from the loop itself: the figures are drawn in this process after it.
     """
 
     parts = 2
+    min_cores = 4
 
     def __init__(self) -> None:
         import multiprocessing
+        import os
         from concurrent.futures import ProcessPoolExecutor
 
+        self._pool: Any = None
+        if (os.cpu_count() or 1) < self.min_cores:
+            return
         try:
             context = multiprocessing.get_context("forkserver")
-            self._pool: Any = ProcessPoolExecutor(self.parts, context, initializer=_import_figures)
+            self._pool = ProcessPoolExecutor(self.parts, context, initializer=_import_figures)
             for _ in range(self.parts):
                 self._pool.submit(int)  # start them now
         except (OSError, ValueError, RuntimeError):
