@@ -1,4 +1,4 @@
-"""Command line: ``hybrid-walk run | replay | plot``.
+"""Command line: ``hybrid-walk run | replay | plot | sweep | survival``.
 
 Exit codes: 0 the run reached its duration; 1 bad usage or input; 3 the robot fell;
 4 the simulation diverged; 5 the controller failed; 130 interrupted (Ctrl-C). A run that
@@ -11,10 +11,13 @@ import argparse
 import json
 import sys
 import time
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from hybrid_walk import study_cli
 
 EXIT = {"ok": 0, "usage": 1, "fell": 3, "diverged": 4, "failed": 5, "interrupted": 130}
 
@@ -43,6 +46,7 @@ def _parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="write the figures of a log")
     plot.add_argument("log", type=Path)
     plot.add_argument("--out", type=Path, required=True)
+    study_cli.add_commands(sub)
     return parser
 
 
@@ -54,6 +58,10 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "replay":
             return _replay(args)
+        if args.command == "sweep":
+            return study_cli.run_sweep(args)
+        if args.command == "survival":
+            return study_cli.run_survival(args)
         return _plot(args)
     except (KeyError, ValueError, FileNotFoundError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
@@ -91,8 +99,12 @@ def _run(args: argparse.Namespace) -> int:
     chosen = with_overrides(scenario(args.scenario), _overrides(args))
     out = args.out or Path("runs") / chosen.name
     out.mkdir(parents=True, exist_ok=True)
-    result = chosen.execute(progress=None if args.quiet else _progress(chosen.run.duration))
-    _write_outputs(result, chosen, out, replay=not args.no_replay)
+    figures = _FigureWriter()
+    try:
+        result = chosen.execute(progress=None if args.quiet else _progress(chosen.run.duration))
+        _write_outputs(result, chosen, out, not args.no_replay, figures)
+    finally:
+        figures.close()
     summary = f"{result.outcome}: {result.message} (wall {result.wall_time:.1f} s)"
     print(summary, file=sys.stderr if result.outcome != "ok" else sys.stdout)
     return EXIT.get(result.outcome, EXIT["failed"])
@@ -112,24 +124,104 @@ def _progress(duration: float):  # noqa: ANN202 - a closure over tqdm
     return update
 
 
-def _write_outputs(result, chosen, out: Path, replay: bool) -> None:  # noqa: ANN001
+class _FigureWriter:
+    """The figures, drawn by two more processes on a machine with spare cores, else here.
+
+    With four cores or more, two processes start before the run, so that their imports
+    (matplotlib, meshcat) overlap the loop and their drawing (half of the figures each)
+    the rest of the outputs (log, replay page). On fewer cores they would take their
+    imports' CPU time from the loop itself: the figures are drawn in this process after it.
+    """
+
+    parts = 2
+    min_cores = 4
+
+    def __init__(self) -> None:
+        import multiprocessing
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._pool: Any = None
+        if (os.cpu_count() or 1) < self.min_cores:
+            return
+        try:
+            context = multiprocessing.get_context("forkserver")
+            self._pool = ProcessPoolExecutor(self.parts, context, initializer=_import_figures)
+            for _ in range(self.parts):
+                self._pool.submit(int)  # start them now
+        except (OSError, ValueError, RuntimeError):
+            self._pool = None
+
+    def write(self, log_path: Path, out: Path) -> Any:
+        """Start writing the figures of the log at ``log_path`` into ``out``.
+
+        Returns a callable that waits for them; it draws them in this process if the
+        others failed (a figure that cannot be drawn raises here as it would there).
+        """
+        futures = []
+        if self._pool is not None:
+            try:
+                futures = [
+                    self._pool.submit(_write_figures, log_path, out, k, self.parts)
+                    for k in range(self.parts)
+                ]
+            except RuntimeError:  # a broken or shut-down pool
+                futures = []
+
+        def wait() -> Path:
+            try:
+                if futures:
+                    for future in futures:
+                        future.result()
+                    return out
+            except BrokenProcessPool:
+                pass
+            return _write_figures(log_path, out)
+
+        return wait
+
+    def close(self) -> None:
+        """Stop the other processes."""
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+
+
+def _import_figures() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the run, not its figures
+    import viz.plots  # noqa: F401 - imported while the run goes on
+
+
+def _write_figures(log_path: Path, out: Path, part: int = 0, parts: int = 1) -> Path:
+    """Figures ``part``, ``part + parts`` ... of :data:`viz.plots.FIGURES` of a saved log."""
+    from hybrid_walk.log import RunLog
+    from viz.plots import FIGURES, write_figures
+
+    write_figures(RunLog.load(log_path), out, list(FIGURES)[part::parts])
+    return out
+
+
+def _write_outputs(result, chosen, out: Path, replay: bool, figures: _FigureWriter) -> None:  # noqa: ANN001
     from hybrid_walk.metrics import walk_figures
-    from viz import write_figures, write_html
 
     log_path = result.log.save(out / "log.npz")
-    figures = walk_figures(result.log, chosen.direction)
-    (out / "figures.json").write_text(json.dumps(figures.as_dict(), indent=1, default=_num))
-    if figures.saturated:  # a walk that clips its torques says so
+    drawn = figures.write(log_path, out / "figures")
+    measured = walk_figures(result.log, chosen.direction)
+    (out / "figures.json").write_text(json.dumps(measured.as_dict(), indent=1, default=_num))
+    if measured.saturated:  # a walk that clips its torques says so
         clipped = ", ".join(
-            f"{name} {n} ({100 * figures.saturated_fraction[name]:.2f} %)"
-            for name, n in figures.saturated_steps.items()
+            f"{name} {n} ({100 * measured.saturated_fraction[name]:.2f} %)"
+            for name, n in measured.saturated_steps.items()
             if n
         )
         print(f"torques clipped at the effort limits, plant steps: {clipped}", file=sys.stderr)
-    write_figures(result.log, out / "figures")
-    written = [log_path, out / "figures.json", out / "figures"]
+    written = [log_path, out / "figures.json"]
     if replay and len(result.log):
+        from viz.replay import write_html
+
         written.append(write_html(result.log, out / "replay.html"))
+    written.append(drawn())
     for path in written:
         print(f"wrote {path}")
 

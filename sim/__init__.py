@@ -23,7 +23,7 @@ from sim.simulator import (
     StateHistory,
     StepReport,
 )
-from sim.terrain import Flat, Slope, Step, Terrain
+from sim.terrain import Flat, Slope, Stairs, Step, Terrain
 
 __all__ = [
     "LEDGER_TERMS",
@@ -43,6 +43,7 @@ __all__ = [
     "SimulationDiverged",
     "Simulator",
     "Slope",
+    "Stairs",
     "StateHistory",
     "Step",
     "StepReport",

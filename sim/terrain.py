@@ -178,3 +178,69 @@ class Step(Terrain):
         n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
         n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
         return depth, n
+
+
+@dataclass(frozen=True)
+class Stairs(Terrain):
+    """``count`` steps of ``rise`` each, ``tread`` long, the first edge at ``edge``.
+
+    Along the horizontal ``heading`` (0: up along +x) the ground is at ``z0`` before
+    ``edge``, at ``z0 + k rise`` on the k-th tread (k = 1..count) and stays at the top
+    level after the last one. The risers are contact surfaces as :class:`Step`'s: a point
+    below its tread's level is as deep as the nearer of that tread's top and the riser
+    it rose over (going up: the edge behind; going down: the edge ahead), except below
+    the lower level, where that level's depth holds.
+    """
+
+    rise: float = 0.05  # height of each step [m] (negative: stairs down)
+    tread: float = 0.3  # length of each tread [m]
+    count: int = 3  # number of steps
+    edge: float = 0.5  # distance of the first edge from the origin along the heading [m]
+    heading: float = 0.0  # direction in which the stairs go [rad]
+    z0: float = 0.0  # ground height before the first edge [m]
+    _dir: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not (self.tread > 0.0 and self.count >= 1):
+            raise ValueError(f"stairs need tread > 0 and count >= 1, got {self}")
+        object.__setattr__(self, "_dir", np.array([math.cos(self.heading), math.sin(self.heading)]))
+
+    def _tread(self, s: np.ndarray) -> np.ndarray:
+        """Index of the tread at distance s along the heading (0 before the first edge)."""
+        return np.clip(np.floor((s - self.edge) / self.tread) + 1.0, 0.0, self.count)
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Ground height [m]: z0 plus the rise of every edge passed."""
+        s = np.asarray(x) * self._dir[0] + np.asarray(y) * self._dir[1]
+        return self.z0 + self.rise * self._tread(s)
+
+    def normal(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Unit normal: +z on every level."""
+        shape = np.broadcast(np.asarray(x), np.asarray(y)).shape
+        return np.broadcast_to(_UP, shape + (3,)).copy()
+
+    def penetration(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Depth [m] below the nearest surface (tread or riser) and its normal (..., 3).
+
+        :class:`Step`'s law at each point's own edge: the riser between its tread and
+        the lower neighbour.
+        """
+        x, y, z = points[..., 0], points[..., 1], points[..., 2]
+        s = x * self._dir[0] + y * self._dir[1]
+        k = self._tread(s)
+        up = self.rise >= 0.0
+        side = 1.0 if up else -1.0
+        j = k if up else k + 1.0  # the edge of the riser: behind (up) or ahead (down)
+        has_riser = (j >= 1.0) & (j <= self.count)
+        edge = self.edge + (j - 1.0) * self.tread
+        top = self.z0 + self.rise * (j if up else j - 1.0)  # this tread's level
+        floor = top - abs(self.rise)  # the lower neighbour's
+        d_side = side * (s - edge)  # >= 0: into this tread's block, from its riser
+        d_floor = floor - z
+        d_top = self.z0 + self.rise * k - z
+        inner = np.maximum(d_side, d_floor)
+        riser = has_riser & (inner < d_top) & (d_side >= d_floor)
+        depth = np.where(has_riser, np.minimum(d_top, inner), d_top)
+        n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
+        n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
+        return depth, n
