@@ -9,6 +9,7 @@ from a :class:`~hybrid_walk.swing.SwingLaw`.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -26,6 +27,8 @@ from hybrid_walk.trunk_control import (
     TrunkGains,
     base_acceleration,
     desired_base_wrench,
+    integrate_error,
+    pose_error,
     reference_acceleration,
 )
 
@@ -61,6 +64,13 @@ class ControllerParams:
     #: every ``model_refresh`` ticks and held in between (kinematics, Jacobians and the
     #: centre-of-mass Jacobian every tick). 1 (default): every tick.
     model_refresh: int = 1
+    #: Change (issue 12): after a touchdown, the landed foot takes its share of (4.19)
+    #: over this time [s] instead of at once (0: the thesis, at once): its forces are
+    #: weighted in (4.19) by (1 - s) / s, s the elapsed share of the time (see
+    #: ``WalkingController._load_scale``); whole-body QP controllers ramp the weights of
+    #: new contacts alike (Koolen et al., "Design of a momentum-based control framework
+    #: and application to the humanoid robot Atlas", IJHR 13(1), 2016).
+    load_transfer_time: float = 0.0
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -71,6 +81,10 @@ class ControllerParams:
             raise ValueError(f"model_refresh must be an integer >= 1, got {self.model_refresh!r}")
         if not (np.isfinite(self.joint_friction) and self.joint_friction >= 0.0):
             raise ValueError(f"joint_friction must be finite and >= 0, got {self.joint_friction}")
+        if not (np.isfinite(self.load_transfer_time) and self.load_transfer_time >= 0.0):
+            raise ValueError(
+                f"load_transfer_time must be finite and >= 0, got {self.load_transfer_time}"
+            )
 
 
 @dataclass
@@ -88,6 +102,8 @@ class ControlOutput:
     target: TrunkTarget
 
 
+#: The force columns of K' of each foot in double support (3 per corner, right first).
+CORNER_COLUMNS = {"r": slice(0, 12), "l": slice(12, 24)}
 #: The corners (right 1..4, left 1..4) of each support.
 CORNERS = {Phase.DOUBLE: slice(0, 8), Phase.RIGHT: slice(0, 4), Phase.LEFT: slice(4, 8)}
 
@@ -137,6 +153,8 @@ class WalkingController:
         self._last_t: float | None = None
         self._last: ControlOutput | None = None
         self._swing_memory: dict = {}  # stateful swing laws' memory, this controller's own
+        #: The integral term of (4.10) (``gains.Ki``), world [m/s^2], [rad/s^2].
+        self.trunk_integral = np.zeros(6)
         friction = self.params.bias_friction
         self._friction_stance = friction in ("stance", "both")
         self._friction_swing = friction in ("swing", "both")
@@ -161,7 +179,12 @@ class WalkingController:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             return dataclasses.replace(self._last, phase=phase, target=target)
         # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
-        nu = reference_acceleration(self.params.gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6])
+        gains = self.params.gains
+        integral = None
+        if gains.has_integral:
+            error = pose_error(target, q[0:3], R)
+            self.trunk_integral = integral = integrate_error(gains, self.trunk_integral, error, dt)
+        nu = reference_acceleration(gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6], integral)
         if self.params.stance_feedforward:
             # H a + b with the base's part of a in Pinocchio's terms: (4.23) whole.
             generalized = m.H @ self._stance_acceleration(phase, base_acceleration(nu, R, v)) + m.b
@@ -193,7 +216,13 @@ class WalkingController:
                 wrench = wrench + self._swing_reaction(swing, swing_tau)
         # (4.19): corner forces of the support; (4.20): stance torques b_3 - K'' f.
         J_support = m.J_corners[self._rows[phase]]  # (3M, nv), K = J^T
-        solution = self.distributor.solve_or_fallback(J_support[:, 0:6].T, wrench)
+        K_base = J_support[:, 0:6].T
+        scale = self._load_scale(t, phase)
+        if scale is not None:
+            K_base = K_base * scale
+        solution = self.distributor.solve_or_fallback(K_base, wrench)
+        if scale is not None:
+            solution.forces = solution.forces * scale
         tau = generalized[6:] - J_support[:, 6:].T @ solution.forces
         if self._friction_stance:  # b_3 with (3.31)'s D q-dot
             tau = tau + self.params.joint_friction * v[6:]
@@ -219,6 +248,32 @@ class WalkingController:
             target=target,
         )
         return self._last
+
+    def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
+        """Column scales alpha of K' during a load transfer (``load_transfer_time``), or None.
+
+        In double support within the transfer time T of the last touchdown, the landed
+        foot's 12 force columns get alpha = sqrt(eps / rho), rho = eps + (1 - s) / s,
+        s = elapsed / T; the other foot's stay 1. (4.15)-(4.17) are homogeneous, so
+        f = alpha f' keeps the pyramid, and (4.19)'s regularization of the landed foot
+        becomes rho: a weight (1 - s) / s against the wrench's unit weight, so it gives
+        about the share s of what the other foot cannot, and shares the rest as eps.
+        """
+        duration = self.params.load_transfer_time
+        logic = self.phase_logic
+        if duration <= 0.0 or phase != Phase.DOUBLE or not logic.touchdowns:
+            return None
+        landed_at, side = logic.touchdowns[-1]
+        s = (t - landed_at) / duration
+        if s >= 1.0:
+            return None
+        scale = np.ones(24)
+        if s > 0.0:
+            eps = max(self.params.qp.regularization, 1e-12)
+            scale[CORNER_COLUMNS[side]] = math.sqrt(eps / (eps + (1.0 - s) / s))
+        else:
+            scale[CORNER_COLUMNS[side]] = 0.0
+        return scale
 
     def _stance_acceleration(self, phase: Phase, base: np.ndarray) -> np.ndarray:
         """Generalized acceleration: the base's; the stance legs' keep their soles still.

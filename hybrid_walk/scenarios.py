@@ -148,6 +148,24 @@ BACKWARD_REFERENCE = {"ramp_start": 1.7}
 VG_REFERENCE = {"sway": 0.095}
 
 
+#: Issue 12's changes, on top of ``forward``/``backward`` (each switchable, measured by
+#: benchmarks/robust.py). The soft landing: after (7.10)'s hold, g_z is a virtual damper
+#: to a descent-speed profile of the swing foot's lowest corner (``swing.landing``), so
+#: the foot lands at about 1-2 cm/s. Integral action on the trunk law (4.10)
+#: (``controller.gains.Ki``, clamped at ``controller.gains.integral_limit``): in z by
+#: pole placement keeping (4.10)'s double pole at -10 rad/s and adding one at -10
+#: ((s + 10)^3: K0 = 300, K1 = 30, Ki = 1000), in roll and pitch Ki = 2000 on (4.10)'s
+#: own PD (poles -28, -5.8 +- 6.1j), so that a wrong trunk mass or a payload leaves no
+#: steady height or tilt error.
+ROBUST_SWING = {"swing.landing": "profile"}
+ROBUST_CONTROLLER = {
+    "controller.gains.K0": "36,36,300,400,400,1600",
+    "controller.gains.K1": "12,12,30,40,40,80",
+    "controller.gains.Ki": "0,0,1000,2000,2000,0",
+}
+ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
+
+
 def reading(name: str, swing: Any, controller: ControllerParams) -> tuple[Any, ControllerParams]:
     """The swing law and controller parameters with the reading ``name`` of READINGS.
 
@@ -255,6 +273,17 @@ def _scenarios() -> list[Scenario]:
             stiff_swing(damping=0.05),
             "baseline: position-controlled swing (S = I), real gravity compensated",
             improved=True,
+        ),
+        *(
+            dataclasses.replace(
+                with_overrides(base, ROBUST),
+                name=f"{base.name}-robust",
+                description=f"{base.name} with issue 12's soft landing and integral action",
+            )
+            for base in (
+                _walk("forward", fwd, HybridSwing(), "", improved=True),
+                _walk("backward", bwd, HybridSwing(), "", improved=True),
+            )
         ),
     ]
 

@@ -32,6 +32,11 @@ GZ_CLOCKS = ("support_start", "last_touchdown")
 #: or Appendix D's finite difference (e - e_old) / steptime with e_old stored per foot
 #: and kept across phases (a one-tick kick at each swing start).
 ERROR_RATES = ("analytic", "finite_difference")
+#: Landing laws for g_z (``landing``): "thesis", (7.10) throughout (with the height
+#: bound); "profile", (7.10) until its hold ends, then a virtual damper to a
+#: descent-speed profile of the foot's height (:func:`descent_speed`,
+#: :func:`landing_gravity`).
+LANDINGS = ("thesis", "profile")
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,61 @@ def decaying_gravity(t: float, t_clock: float, g_high: float, hold: float) -> fl
     """
     elapsed = t - t_clock - hold
     return g_high if elapsed < 0.0 else g_high * math.exp(-elapsed)
+
+
+def descent_speed(
+    height: float,
+    elapsed: float,
+    touchdown_speed: float,
+    time_constant: float,
+    max_speed: float,
+    acceleration: float,
+) -> float:
+    """Vertical speed reference of the landing profile [m/s] (negative: down).
+
+    z_dot_des = -min(a t, v_max, v_td + max(h, 0) / tau), t [s] since the descent began:
+    the foot speeds up at a to at most v_max and decelerates exponentially (time
+    constant tau) to v_td at the ground. The last term is the field of a virtual
+    spring-damper on the height whose rest point lies v_td tau below the ground, so the
+    foot arrives at v_td from whatever height it falls.
+    """
+    return -min(
+        acceleration * max(elapsed, 0.0),
+        max_speed,
+        touchdown_speed + max(height, 0.0) / time_constant,
+    )
+
+
+def landing_gravity(
+    gravity: float,
+    rate: float,
+    reference: float,
+    integral: float,
+    on_ground: float,
+    damping: float,
+    settle_rate: float,
+    max_press: float,
+) -> float:
+    """The landing law's g_z [m/s^2], thesis sign: a virtual damper to a speed reference.
+
+    g_z = g + b (z_dot_des - z_dot) + I - min(p_max, r t_g), a virtual model (Pratt et
+    al., "Virtual model control: an intuitive approach for bipedal locomotion", IJRR
+    20(2), 2001) on the foot's vertical motion: g compensates the leg's weight, the
+    damper b [1/s] (per unit of the leg's mass) pulls the foot's vertical speed z_dot
+    [m/s] to the reference z_dot_des (:func:`descent_speed`), I [m/s^2] is the integral
+    of k_i (z_dot_des - z_dot) (:func:`clamped_integral`), which takes out the steady
+    pull of the other directions' PD on the leg, and after t_g [s] on the ground the
+    foot presses, the press growing at r [m/s^3] to p_max [m/s^2], so that it loads
+    gradually until the phase logic's touchdown.
+    """
+    return (
+        gravity + damping * (reference - rate) + integral - min(max_press, settle_rate * on_ground)
+    )
+
+
+def clamped_integral(value: float, rate: float, dt: float, bound: float) -> float:
+    """One step of an integral with anti-windup by clamping: clip(I + rate dt, -bound, bound)."""
+    return min(bound, max(-bound, value + rate * dt))
 
 
 def virtual_gravity_torques(model: RobotModel, side: str, gravity_thesis: np.ndarray) -> np.ndarray:
@@ -152,12 +212,53 @@ class HybridSwing:
     height_damping: float = 20.0  # c [1/s]
     gz_clock: str = "last_touchdown"  # t_r, t_l of (7.10): the text's reading (GZ_CLOCKS)
     error_rate: str = "analytic"  # reading of e-dot in (6.7): see ERROR_RATES
+    #: Change (issue 12): the landing law (LANDINGS). "profile" keeps g_z of (7.10) (and
+    #: the height bound) through its hold, ``gz_hold`` after max(t_r, t_l); then g_z is
+    #: :func:`landing_gravity` on the swing foot's lowest corner (height above z = 0 and
+    #: vertical speed), so the foot comes down on a speed profile and lands at
+    #: ``landing_speed``. "thesis": (7.10) throughout.
+    landing: str = "thesis"
+    landing_speed: float = 0.002  # v_td, speed at the ground [m/s]
+    landing_time: float = 0.1  # tau, time constant of the deceleration [s]
+    landing_max_speed: float = 0.15  # v_max, fastest descent [m/s]
+    landing_acceleration: float = 1.0  # a, speed-up of the reference from the hold's end [m/s^2]
+    landing_damping: float = 80.0  # b [1/s]
+    #: k_i [1/s^2] of the speed error's integral, run where the profile decelerates,
+    #: clamped to |I| <= p_max (anti-windup); 0: none.
+    landing_integral: float = 200.0
+    landing_settle_rate: float = 20.0  # r, growth of the press on the ground [m/s^3]
+    landing_press: float = 2.0  # p_max, largest press [m/s^2]
+    landing_contact_height: float = 1e-4  # corner height that counts as on the ground [m]
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
             raise ValueError(f"gz_clock must be one of {GZ_CLOCKS}, got {self.gz_clock!r}")
         if self.error_rate not in ERROR_RATES:
             raise ValueError(f"error_rate must be one of {ERROR_RATES}, got {self.error_rate!r}")
+        if self.landing not in LANDINGS:
+            raise ValueError(f"landing must be one of {LANDINGS}, got {self.landing!r}")
+        for name in (
+            "landing_speed",
+            "landing_time",
+            "landing_max_speed",
+            "landing_acceleration",
+            "landing_damping",
+            "landing_integral",
+            "landing_settle_rate",
+            "landing_press",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0) or (
+                name == "landing_time" and value == 0
+            ):
+                raise ValueError(
+                    f"HybridSwing.{name} must be finite and >= 0 (time > 0), got {value}"
+                )
+        if self.landing_max_speed < self.landing_speed:
+            raise ValueError(
+                f"landing_max_speed ({self.landing_max_speed}) must be >= "
+                f"landing_speed ({self.landing_speed})"
+            )
         arrays = {}
         for name in ("selection", "Kp", "Kd", "Kx", "Dx"):
             value = np.asarray(getattr(self, name), dtype=float)
@@ -231,7 +332,10 @@ class HybridSwing:
         g_real = model.robot.gravity
         if self.real_gravity_only:
             return np.array([0.0, 0.0, g_real])
-        gz = decaying_gravity(state.t, state.gz_time(self.gz_clock), self.gz_high, self.gz_hold)
+        t_clock = state.gz_time(self.gz_clock)
+        if self.landing == "profile" and state.t >= t_clock + self.gz_hold:
+            return np.array([0.0, 0.0, self.landing_gravity(model, state, t_clock + self.gz_hold)])
+        gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
         if self.max_height is not None:
             k = SIDE_INDEX[state.side]
             z = model.sole_in_world[k, 2]
@@ -239,6 +343,51 @@ class HybridSwing:
             rise = self.height_stiffness * (self.max_height - z) - self.height_damping * z_dot
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
+
+    def landing_gravity(self, model: RobotModel, state: SwingState, descent_start: float) -> float:
+        """:func:`landing_gravity` at the swing foot's lowest corner, thesis sign [m/s^2].
+
+        The height is the corner's z above the ground plane z = 0 (as (6.1)'s z
+        reference); the time on the ground counts from the last tick that corner was
+        above ``landing_contact_height`` in this swing (or from ``descent_start`` [s]);
+        it and the integral are kept in the controller's swing memory, from zero at each
+        descent's start.
+        """
+        k = SIDE_INDEX[state.side]
+        heights = model.corner_in_world[4 * k : 4 * k + 4, 2].tolist()
+        c = 4 * k + heights.index(min(heights))
+        height = model.corner_in_world[c, 2]
+        rate = model.J_corners[3 * c + 2] @ model.v
+        key = f"landing_{state.side}"
+        memory = state.memory.get(key)
+        if memory is None or memory[0] != descent_start:  # [start, last in the air, I]
+            memory = state.memory[key] = [descent_start, descent_start, 0.0]
+        if height > self.landing_contact_height:
+            memory[1] = state.t  # the last tick in the air
+        elapsed = state.t - descent_start
+        reference = descent_speed(
+            height,
+            elapsed,
+            self.landing_speed,
+            self.landing_time,
+            self.landing_max_speed,
+            self.landing_acceleration,
+        )
+        if -reference < min(self.landing_max_speed, self.landing_acceleration * elapsed):
+            # In the profile's deceleration only (below v_max tau): not the speed-up's lag.
+            memory[2] = clamped_integral(
+                memory[2], self.landing_integral * (reference - rate), state.dt, self.landing_press
+            )
+        return landing_gravity(
+            model.robot.gravity,
+            rate,
+            reference,
+            memory[2],
+            state.t - memory[1],
+            self.landing_damping,
+            self.landing_settle_rate,
+            self.landing_press,
+        )
 
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """tau_swing = Kp e_theta + Kd e_theta_dot + b-hat_3(g_z) (6.9)-(6.11)."""

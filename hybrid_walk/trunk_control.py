@@ -29,12 +29,29 @@ class TrunkGains:
 
     K0: tuple[float, ...] = (36.0, 36.0, 100.0, 400.0, 400.0, 1600.0)  # [1/s^2]
     K1: tuple[float, ...] = (12.0, 12.0, 20.0, 40.0, 40.0, 80.0)  # [1/s]
+    #: Change (issue 12): integral gains on the pose error of (4.10) [1/s^3], so that a
+    #: wrong mass or a payload leaves no steady error; 0 (the thesis): none. Each
+    #: component's integral term is clamped to +-``integral_limit`` (anti-windup).
+    Ki: tuple[float, ...] = (0.0,) * 6  # [1/s^3]
+    integral_limit: tuple[float, ...] = (1.0, 1.0, 3.0, 3.0, 3.0, 3.0)  # [m/s^2], [rad/s^2]
     _K0: np.ndarray = field(init=False, repr=False, compare=False)
     _K1: np.ndarray = field(init=False, repr=False, compare=False)
+    _Ki: np.ndarray = field(init=False, repr=False, compare=False)
+    _limit: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_K0", _diag6(self.K0, "K0"))
         object.__setattr__(self, "_K1", _diag6(self.K1, "K1"))
+        for name in ("Ki", "integral_limit"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (6,) or not np.all(np.isfinite(value)) or np.any(value < 0):
+                raise ValueError(f"TrunkGains.{name} must be 6 finite numbers >= 0, got {value!r}")
+            object.__setattr__(self, "_" + ("limit" if name == "integral_limit" else name), value)
+
+    @property
+    def has_integral(self) -> bool:
+        """True if any integral gain is set."""
+        return bool(np.any(self._Ki))
 
 
 # vee(P - P^T) / 2 as a map on P's entries (row-major): (P21 - P12, P02 - P20, P10 - P01) / 2.
@@ -49,6 +66,26 @@ def orientation_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
     return _HALF_VEE @ (R_ref @ R.T).ravel()
 
 
+def pose_error(target: TrunkTarget, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """The pose error of (4.5), world: (position [m], small-angle orientation [rad])."""
+    return np.concatenate(
+        (target.position - position, orientation_error(rotation, target.rotation))
+    )
+
+
+def integrate_error(
+    gains: TrunkGains, integral: np.ndarray, error: np.ndarray, dt: float
+) -> np.ndarray:
+    """The integral term of (4.10) one step on, with anti-windup by clamping.
+
+    I+ = clip(I + Ki e dt, -limit, limit) per component [m/s^2], [rad/s^2]: the term
+    itself is integrated and clamped, so it never exceeds its bound and leaves it as
+    soon as the error changes sign (Astrom and Hagglund, "Advanced PID control", 2006,
+    ch. 3.5, clamping).
+    """
+    return np.clip(integral + gains._Ki * error * dt, -gains._limit, gains._limit)
+
+
 def reference_acceleration(
     gains: TrunkGains,
     target: TrunkTarget,
@@ -56,19 +93,20 @@ def reference_acceleration(
     rotation: np.ndarray,
     velocity: np.ndarray,
     angular_velocity: np.ndarray,
+    integral: np.ndarray | None = None,
 ) -> np.ndarray:
     """Trunk reference acceleration nu of (4.10), world: (linear [m/s^2], angular [rad/s^2]).
 
-    Arguments are the trunk's actual pose and world-frame twist (3.2).
+    Arguments are the trunk's actual pose and world-frame twist (3.2); ``integral`` is
+    the integral term Ki int e dt (:func:`integrate_error`), added to (4.10) if given.
     """
-    error = np.concatenate(
-        (target.position - position, orientation_error(rotation, target.rotation))
-    )
+    error = pose_error(target, position, rotation)
     error_rate = np.concatenate(
         (target.velocity - velocity, target.angular_velocity - angular_velocity)
     )
     feedforward = np.concatenate((target.acceleration, target.angular_acceleration))
-    return feedforward + gains._K0 @ error + gains._K1 @ error_rate
+    nu = feedforward + gains._K0 @ error + gains._K1 @ error_rate
+    return nu if integral is None else nu + integral
 
 
 def base_acceleration(nu_world: np.ndarray, R: np.ndarray, v: np.ndarray) -> np.ndarray:
