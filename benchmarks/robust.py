@@ -1,0 +1,205 @@
+"""Issue 12's changes, each on and off, on the 40 s walks and under model error.
+
+Walks (every step logged, for the impacts): ``forward`` and ``backward`` (today's
+baseline), each with the soft landing alone (``swing.landing = profile``), the integral
+action alone (``controller.gains`` of ``hybrid_walk.scenarios.ROBUST_CONTROLLER``), both
+(``forward-robust``, ``backward-robust``), both with the load-transfer ramp, and
+``forward-stiff``, the position-controlled baseline of the soft-landing claim. Printed per
+walk: outcome, touch-downs (clean), trunk height error (max after 1 s), tilt, x and y RMS,
+landing speed (sole's downward speed over the 10 ms before first contact: mean and
+largest) and the landing foot's peak normal force and force rate in the 30 ms after it
+(mean and largest).
+
+Model error (plant only, the controller's model nominal): trunk mass +20 % and -20 %, and
+a 10 kg payload 20 cm ahead of and 20 cm beside the trunk's centre of mass, each walk
+without and with the integral action, and with both changes; the figure of issue 12 is the
+height error after the first 5 s.
+
+    python benchmarks/robust.py [--duration 40] [--workers 2] [--only walks|model] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import numpy as np  # noqa: E402
+
+from hybrid_walk.mari2 import MARI2  # noqa: E402
+from hybrid_walk.metrics import walk_figures  # noqa: E402
+from hybrid_walk.scenarios import (  # noqa: E402
+    ROBUST_CONTROLLER,
+    ROBUST_SWING,
+    scenario,
+    with_overrides,
+)
+from hybrid_walk.urdf import mari2_urdf, with_payload  # noqa: E402
+
+LOAD_TRANSFER = {"controller.load_transfer_time": "0.1"}
+
+#: (label, scenario, overrides): each change alone on the baseline, then both.
+WALKS = [
+    (label, f"{d}{base}", overrides)
+    for d in ("forward", "backward")
+    for label, base, overrides in (
+        (d, "", {}),
+        ("  + soft landing", "", ROBUST_SWING),
+        ("  + integral action", "", ROBUST_CONTROLLER),
+        (f"{d}-robust (both)", "-robust", {}),
+        ("  + load transfer 0.1 s", "-robust", LOAD_TRANSFER),
+    )
+] + [("forward-stiff", "forward-stiff", {})]
+
+#: Plant cases: (label, trunk mass factor, payload position in the trunk frame or None).
+COM = np.array(MARI2.trunk_com)
+PLANTS = [
+    ("nominal", 1.0, None),
+    ("trunk mass +20 %", 1.2, None),
+    ("trunk mass -20 %", 0.8, None),
+    ("10 kg, 20 cm ahead", 1.0, tuple(COM + (0.2, 0.0, 0.0))),
+    ("10 kg, 20 cm aside", 1.0, tuple(COM + (0.0, 0.2, 0.0))),
+]
+#: Controllers under model error: (label, scenario suffix, overrides).
+MODEL_VARIANTS = [
+    ("baseline", "", {}),
+    ("+ integral", "", ROBUST_CONTROLLER),
+    ("robust", "-robust", {}),
+]
+
+
+def plant_urdf(factor: float, payload: tuple[float, float, float] | None, folder: Path) -> Path:
+    """Mari-2's URDF with the trunk mass scaled (its box inertia with it) and a payload."""
+    text = mari2_urdf(dataclasses.replace(MARI2, trunk_mass=MARI2.trunk_mass * factor))
+    if payload is not None:
+        text = with_payload(text, 10.0, payload)
+    name = f"mari2_m{factor:g}" + ("" if payload is None else "_p{:g}_{:g}".format(*payload))
+    path = folder / f"{name}.urdf"
+    path.write_text(text)
+    return path
+
+
+def measure(job: tuple) -> dict:
+    """Run one walk (every step logged) and measure it."""
+    label, name, overrides, duration, urdf = job
+    s = with_overrides(scenario(name), {**overrides, "run.duration": str(duration)})
+    s = dataclasses.replace(s, run=dataclasses.replace(s.run, log_every=1))
+    if urdf is not None:
+        s = dataclasses.replace(s, sim=dataclasses.replace(s.sim, urdf_path=Path(urdf)))
+    result = s.execute()
+    f = walk_figures(result.log, s.direction)
+    late = walk_figures(result.log, s.direction, settle=5.0)
+    landed = [st for st in f.steps if st.contact is not None and st.touchdown is not None]
+
+    def stat(key: str, how) -> float:
+        return float(how([getattr(st, key) for st in landed])) if landed else float("nan")
+
+    return {
+        "variant": label.strip(),
+        "scenario": name,
+        "overrides": overrides,
+        "plant": urdf,
+        "outcome": result.outcome,
+        "message": result.message,
+        "stood": f.duration,
+        "touchdowns": f.touchdowns,
+        "clean_steps": f.clean_steps,
+        "alternating": f.alternating,
+        "height_error_max": f.height_error_max,
+        "height_error_after_5s": late.height_error_max,
+        "tilt_max_deg": float(np.degrees(f.tilt_max)),
+        "x_rms": f.x_rms,
+        "y_rms": f.y_rms,
+        "landing_speed_mean": stat("landing_speed", np.mean),
+        "landing_speed_max": stat("landing_speed", np.max),
+        "impact_peak_mean": stat("peak_force", np.mean),
+        "impact_peak_max": stat("peak_force", np.max),
+        "impact_rate_mean": stat("peak_rate", np.mean),
+        "impact_rate_max": stat("peak_rate", np.max),
+    }
+
+
+def _run(jobs: list[tuple], workers: int) -> list[dict]:
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:  # results in order: deterministic print
+            return list(pool.map(measure, jobs))
+    return [measure(job) for job in jobs]
+
+
+WALK_HEAD = (
+    f"{'variant':26s} {'outcome':8s} {'stood':>5s} {'TD (clean)':>10s} {'dz cm':>5s} "
+    f"{'tilt':>5s} {'x mm':>5s} {'y mm':>5s} {'v cm/s mean/max':>15s} {'F30 N mean/max':>14s} "
+    f"{'kN/s mean/max':>13s}"
+)
+
+
+def _walk_row(r: dict) -> str:
+    row = (
+        f"{r['variant']:26s} {r['outcome']:8s} {r['stood']:5.1f} "
+        f"{r['touchdowns']:4d} ({r['clean_steps']:2d})  {100 * r['height_error_max']:5.2f} "
+        f"{r['tilt_max_deg']:5.2f} {1e3 * r['x_rms']:5.1f} {1e3 * r['y_rms']:5.1f} "
+        f"{100 * r['landing_speed_mean']:7.2f}/{100 * r['landing_speed_max']:5.2f}  "
+        f"{r['impact_peak_mean']:7.0f}/{r['impact_peak_max']:5.0f}  "
+        f"{r['impact_rate_mean'] / 1e3:6.1f}/{r['impact_rate_max'] / 1e3:5.1f}"
+    )
+    if r["outcome"] != "ok":
+        row += f"\n{'':26s} {r['message']}"
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=40.0)
+    parser.add_argument("--workers", type=int, default=1, help="walks run in parallel")
+    parser.add_argument("--only", choices=("walks", "model", "all"), default="all")
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    out: dict = {"duration": args.duration}
+    if args.only in ("walks", "all"):
+        jobs = [(label, name, ov, args.duration, None) for label, name, ov in WALKS]
+        print(WALK_HEAD)
+        out["walks"] = _run(jobs, args.workers)
+        for r, (label, _, _) in zip(out["walks"], WALKS, strict=True):
+            print(_walk_row({**r, "variant": label}), flush=True)
+    if args.only in ("model", "all"):
+        with tempfile.TemporaryDirectory() as folder:
+            jobs, keys = [], []
+            for plant, factor, payload in PLANTS:
+                urdf = str(plant_urdf(factor, payload, Path(folder)))
+                for d in ("forward", "backward"):
+                    for label, suffix, ov in MODEL_VARIANTS:
+                        jobs.append((label, d + suffix, ov, args.duration, urdf))
+                        keys.append((plant, d, label))
+            rows = _run(jobs, args.workers)
+        for r, (plant, _, _) in zip(rows, keys, strict=True):
+            r["plant"] = plant
+        out["model_error"] = rows
+        print("\nModel error (plant only): trunk height error after 5 s [cm] / tilt [deg]")
+        labels = [label for label, _, _ in MODEL_VARIANTS]
+        cells = [f"{d} {label}" for d in ("forward", "backward") for label in labels]
+        print(f"{'plant':20s} " + " ".join(f"{c:>22s}" for c in cells))
+        by = {k: r for k, r in zip(keys, rows, strict=True)}
+        for plant, _, _ in PLANTS:
+            line = []
+            for d in ("forward", "backward"):
+                for label in labels:
+                    r = by[(plant, d, label)]
+                    fig = f"{100 * r['height_error_after_5s']:.2f} / {r['tilt_max_deg']:.2f}"
+                    if r["outcome"] != "ok":
+                        fig = f"{r['outcome']} {r['stood']:.1f} s"
+                    line.append(f"{fig:>22s}")
+            print(f"{plant:20s} " + " ".join(line), flush=True)
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=1))
+        print(f"wrote {args.json}")
+
+
+if __name__ == "__main__":
+    main()
