@@ -328,13 +328,16 @@ class HybridSwing:
         return e[:, 0], e[:, 1]
 
     def gravity(self, model: RobotModel, state: SwingState) -> np.ndarray:
-        """Virtual (0, 0, g_z) of (7.10), thesis sign; the real g for the stiff baseline."""
+        """Virtual (0, 0, g_z) of (7.10), thesis sign; the real g for the stiff baseline.
+
+        With ``landing = "profile"``, g_z after (7.10)'s hold is :meth:`landing_gz`.
+        """
         g_real = model.robot.gravity
         if self.real_gravity_only:
             return np.array([0.0, 0.0, g_real])
         t_clock = state.gz_time(self.gz_clock)
         if self.landing == "profile" and state.t >= t_clock + self.gz_hold:
-            return np.array([0.0, 0.0, self.landing_gravity(model, state, t_clock + self.gz_hold)])
+            return np.array([0.0, 0.0, self.landing_gz(model, state, t_clock + self.gz_hold)])
         gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
         if self.max_height is not None:
             k = SIDE_INDEX[state.side]
@@ -344,7 +347,7 @@ class HybridSwing:
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
 
-    def landing_gravity(self, model: RobotModel, state: SwingState, descent_start: float) -> float:
+    def landing_gz(self, model: RobotModel, state: SwingState, descent_start: float) -> float:
         """:func:`landing_gravity` at the swing foot's lowest corner, thesis sign [m/s^2].
 
         The height is the corner's z above the ground plane z = 0 (as (6.1)'s z
