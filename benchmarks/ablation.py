@@ -21,18 +21,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from hybrid_walk.metrics import step_responses, walk_figures  # noqa: E402
-from hybrid_walk.references import StepReference  # noqa: E402
-from hybrid_walk.scenarios import READINGS, scenario, with_overrides  # noqa: E402
+from hybrid_walk.metrics import step_responses, walk_figures
+from hybrid_walk.references import StepReference
+from hybrid_walk.scenarios import READINGS, scenario, with_overrides
 
 #: Appendix A's plain contact values (``sim.ContactParams.appendix_a``) as overrides.
 APPENDIX_A_CONTACT = {
@@ -50,6 +46,14 @@ AMBIGUITY = {
     "controller.bias_friction": "friction in b",
     "controller.model_refresh": "H, b refresh",
     "controller.phase.after_crossing": "after crossing",
+    "sim.mass_refresh": "plant H, b refresh",
+}
+#: Keys flipped together with another, in an order every intermediate state accepts.
+TOGETHER = {
+    "sim.mass_refresh": {
+        "text": ("sim.mass_refresh", "sim.dynamics"),
+        "listing": ("sim.dynamics", "sim.mass_refresh"),
+    }
 }
 
 
@@ -68,9 +72,30 @@ def reading_variants() -> list[tuple[str, str, dict[str, str]]]:
                         v for v in ("none", "stance", "swing", "both") if v != READINGS[name][key]
                     ]
                 for v in values:
-                    rows.append((f"  {label}: {v}", base, {key: v}))
+                    flip = {key: v}
+                    if key in TOGETHER:
+                        flip = {k: READINGS[other][k] for k in TOGETHER[key][other]}
+                    rows.append((f"  {label}: {v}", base, flip))
             rows.append(("  Appendix A contact", base, APPENDIX_A_CONTACT))
     return rows
+
+
+#: The listing's readings that the text's forward walk survives one at a time, together;
+#: the same from the listing's side (its three fatal readings taken out), both directions.
+SURVIVABLE = {
+    "swing.selection": READINGS["listing"]["swing.selection"],
+    "controller.model_refresh": READINGS["listing"]["controller.model_refresh"],
+    "controller.phase.after_crossing": READINGS["listing"]["controller.phase.after_crossing"],
+}
+COMBINATIONS = [
+    ("forward-text + S, refresh, hold", "forward-text", SURVIVABLE),
+    (
+        "  + stance friction",
+        "forward-text",
+        {**SURVIVABLE, "controller.bias_friction": "stance"},
+    ),
+    ("backward-text + S, refresh, hold", "backward-text", SURVIVABLE),
+]
 
 
 #: Today's changes on the text's clock: forward-text with each change added alone, and
@@ -88,7 +113,6 @@ TEXT_CHANGES = [
     ),
     ("backward-text", "backward-text", {}),
     ("backward, text clock", "backward", {"swing.gz_clock": "last_touchdown"}),
-    ("forward-stiff", "forward-stiff", {}),
 ]
 
 #: Variants: (name, scenario, overrides): '-' undoes one change of the preset, '+' adds one
@@ -152,13 +176,17 @@ def _measure(job: tuple[str, str, dict[str, str], float]) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=40.0)
-    parser.add_argument("--only", choices=("readings", "changes", "all"), default="all")
+    parser.add_argument(
+        "--only", choices=("readings", "combinations", "changes", "all"), default="all"
+    )
     parser.add_argument("--workers", type=int, default=1, help="walks run in parallel")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     variants = []
     if args.only in ("readings", "all"):
-        variants += reading_variants()
+        variants += reading_variants() + COMBINATIONS
+    if args.only == "combinations":
+        variants += COMBINATIONS
     if args.only in ("changes", "all"):
         variants += TEXT_CHANGES + VARIANTS
     rows = []
@@ -174,7 +202,7 @@ def main() -> None:
         for (name, _, _), r in zip(variants, results, strict=True):
             _print_row(name, r)
             rows.append(r)
-    if args.only == "readings":
+    if args.only in ("readings", "combinations"):
         _write(args.json, rows, [])
         return
     steps = scenario("stand-steps").execute()

@@ -1,4 +1,4 @@
-"""Closed loop: a controller against the simulator, with a run log that survives failures.
+"""Closed loop: a controller against a plant, with a run log that survives failures.
 
 The controller sees what a real robot's would: (q, v), the time, and contact only through
 a named sensor model; it runs at its own rate (every ``control_every`` plant steps, torques
@@ -18,27 +18,9 @@ import pinocchio as pin
 
 from hybrid_walk.controller import ControlOutput, WalkingController
 from hybrid_walk.log import RunLog
+from sim.plant import Plant, PlantFailure
 
 OK, FELL, DIVERGED, FAILED, INTERRUPTED = "ok", "fell", "diverged", "failed", "interrupted"
-
-
-class Plant(Protocol):
-    """What the runner needs of a simulator (``sim.Simulator`` is one).
-
-    After each step, ``corner_force`` (8, 3) [N] (world, on the robot) and
-    ``corner_contact`` (8,) describe the new state; ``dt`` is the step [s].
-    """
-
-    t: float
-    q: np.ndarray
-    v: np.ndarray
-    corner_force: np.ndarray
-    corner_contact: np.ndarray
-    dt: float
-
-    def step(self, tau: np.ndarray) -> Any:
-        """Advance one step with joint torques ``tau`` (Pinocchio's joint order)."""
-        ...
 
 
 class ContactSensor(Protocol):
@@ -146,6 +128,8 @@ def run(
     steps = int(round(params.duration / plant.dt))
     out: ControlOutput | None = None
     outcome, message = OK, f"ran {params.duration} s"
+    # Steps in which each joint's torque was clipped: since the last sample, and in all.
+    clipped, clipped_all = np.zeros(12, dtype=int), np.zeros(12, dtype=int)
     start = time.perf_counter()
     try:
         for k in range(steps):
@@ -154,8 +138,13 @@ def run(
                 out = controller.compute(t, q, v, sensor(plant.corner_force))
             assert out is not None
             if k % params.log_every == 0:
-                _log_sample(log, plant, out, controller)
+                _log_sample(log, plant, out, controller, clipped)
+                clipped_all += clipped
+                clipped[:] = 0
             plant.step(out.tau)
+            saturated = getattr(plant, "saturated", None)
+            if saturated is not None:
+                np.add(clipped, saturated, out=clipped)
             check_fall(plant.t, plant.q, params)
             if progress is not None and k % 200 == 0:
                 progress(plant.t, out)
@@ -163,18 +152,27 @@ def run(
         outcome, message = FELL, str(exc)
     except KeyboardInterrupt:  # Ctrl-C keeps what was computed
         outcome, message = INTERRUPTED, f"interrupted at t = {plant.t:.4f} s"
+    except PlantFailure as exc:  # the plant cannot go on
+        outcome, message = DIVERGED, f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
     except Exception as exc:  # noqa: BLE001 - every failure ends the run with its log
-        outcome = DIVERGED if type(exc).__name__ == "SimulationDiverged" else FAILED
-        message = f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
+        outcome, message = FAILED, f"{type(exc).__name__} at t = {plant.t:.4f} s: {exc}"
     wall = time.perf_counter() - start
+    clipped_all += clipped
     log.meta.update(outcome=outcome, message=message, wall_time=wall, sim_time=plant.t)
+    log.meta["saturated_steps"] = dict(zip(log.joint_names, clipped_all.tolist(), strict=True))
+    log.meta["plant_steps"] = int(round(plant.t / plant.dt))
     return RunResult(log, outcome, message, wall)
 
 
 def _log_sample(
-    log: RunLog, plant: Plant, out: ControlOutput, controller: WalkingController
+    log: RunLog,
+    plant: Plant,
+    out: ControlOutput,
+    controller: WalkingController,
+    saturated: np.ndarray,
 ) -> None:
     log.append(
+        saturated=saturated,
         t=plant.t,
         q=plant.q,
         v=plant.v,

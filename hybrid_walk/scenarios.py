@@ -21,7 +21,10 @@ from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import StepReference, WalkReference
 from hybrid_walk.runner import RunParams, RunResult, run
 from hybrid_walk.swing import HybridSwing, VirtualGravitySwing, stiff_swing
-from sim import ContactParams, SimParams, Simulator
+from sim import ContactParams, MujocoParams, Plant, SimParams, Simulator
+
+#: The plants a scenario can run on (``Scenario.plant``, ``hybrid-walk run --plant``).
+PLANTS = ("sim", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -46,28 +49,56 @@ class Scenario:
     sim: SimParams = field(default_factory=SimParams)
     run: RunParams = field(default_factory=RunParams)
     initial: Initial = field(default_factory=Initial)
+    plant: str = "sim"  # which plant: "sim" (sim.Simulator) or "mujoco" (MuJoCo, an extra)
+    mujoco: MujocoParams = field(default_factory=MujocoParams)
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant must be one of {PLANTS}, got {self.plant!r}")
 
     @property
     def direction(self) -> float:
         """+1 forward, -1 backward."""
         return -1.0 if getattr(self.reference, "speed", 0.0) < 0 else 1.0
 
-    def build(self) -> tuple[WalkingController, Simulator]:
-        """A controller (own model and data) and a simulator (own model and data)."""
+    def build(self) -> tuple[WalkingController, Plant]:
+        """A controller (own model and data) and the plant ``plant`` names (its own)."""
         model = RobotModel()
         controller = WalkingController(
             self.reference, self.swing, self.controller, model, self.direction
         )
         q0 = stand_configuration(model, self.initial.height, self.initial.foot_x)
         q0[2] += self.initial.clearance
-        plant = Simulator(self.sim, self.contact, q=q0)
-        return controller, plant
+        return controller, build_plant(self, q0)
 
     def execute(self, **kwargs: Any) -> RunResult:
         """Build and run; keyword arguments go to :func:`hybrid_walk.runner.run`."""
         controller, plant = self.build()
-        meta = {"scenario": self.name, "parameters": dataclasses.asdict(self)}
+        meta = {
+            "scenario": self.name,
+            "parameters": dataclasses.asdict(self),
+            "plant": plant_meta(plant),
+        }
         return run(controller, plant, self.run, meta=meta, **kwargs)
+
+
+def build_plant(s: Scenario, q0: Any) -> Plant:
+    """The plant of scenario ``s`` (``s.plant``) at configuration q0, at rest."""
+    if s.plant == "mujoco":
+        from sim.mujoco_plant import MujocoPlant  # MuJoCo is an optional extra
+
+        return MujocoPlant(s.mujoco, q=q0)
+    return Simulator(s.sim, s.contact, q=q0)
+
+
+def plant_meta(plant: Plant) -> dict[str, Any]:
+    """Which plant ran, its settings and (MuJoCo) its version, for a log's ``meta``."""
+    if isinstance(plant, Simulator):
+        settings = {"sim": dataclasses.asdict(plant.params)}
+        settings["contact"] = dataclasses.asdict(plant.contact_params)
+        return {"name": "sim", "settings": settings, "terrain": repr(plant.terrain)}
+    describe = getattr(plant, "describe", None)
+    return describe() if describe is not None else {"name": type(plant).__name__}
 
 
 #: The two coherent readings of the thesis's ambiguous passages (README, "Reading the
@@ -83,8 +114,9 @@ class Scenario:
 #:   (``swing.error_rate``).
 #: - b of (3.13) is C v + g, without friction; (3.31) and the listings' b add D q-dot
 #:   (``controller.bias_friction``).
-#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``
-#:   (``controller.model_refresh``).
+#: - H and b: the text recomputes them each step; the listing's ``stepdivider = 100``, for
+#:   the controller (``controller.model_refresh``) and the plant (``sim.mass_refresh``,
+#:   which holds the plant's H and bias over 100 steps; it implies ``sim.dynamics = crba``).
 #: - Between the trunk crossing back and touchdown Appendix B computes no torque, so
 #:   the last is held; the text's phases keep single-support control to the touchdown
 #:   (``controller.phase.after_crossing``).
@@ -98,6 +130,8 @@ READINGS: dict[str, dict[str, str]] = {
         "controller.bias_friction": "none",
         "controller.model_refresh": "1",
         "controller.phase.after_crossing": "control",
+        "sim.dynamics": "aba",
+        "sim.mass_refresh": "1",
     },
     "listing": {
         "swing.gz_clock": "support_start",
@@ -106,6 +140,8 @@ READINGS: dict[str, dict[str, str]] = {
         "controller.bias_friction": "both",
         "controller.model_refresh": "100",
         "controller.phase.after_crossing": "hold",
+        "sim.dynamics": "crba",
+        "sim.mass_refresh": "100",
     },
 }
 #: ``forward-thesis`` and ``backward-thesis`` are the text's reading: the text states
@@ -166,24 +202,15 @@ ROBUST_CONTROLLER = {
 ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
 
 
-def reading(name: str, swing: Any, controller: ControllerParams) -> tuple[Any, ControllerParams]:
-    """The swing law and controller parameters with the reading ``name`` of READINGS.
+def with_reading(s: Scenario, name: str) -> Scenario:
+    """The scenario with the reading ``name`` of READINGS (keys it does not have skipped).
 
-    Keys that a swing law does not have (the virtual-gravity law has no S) are skipped.
+    The virtual-gravity law has no S, e-dot or hold of its own: those keys are skipped.
     """
     if name not in READINGS:
         raise KeyError(f"no reading '{name}'; readings: {', '.join(READINGS)}")
-    keys = set(parameter_keys(swing, "swing."))
-    tree = _Tree(swing, controller)
-    chosen = {k: v for k, v in READINGS[name].items() if k in keys or k.startswith("controller.")}
-    tree = with_overrides(tree, chosen)
-    return tree.swing, tree.controller
-
-
-@dataclass(frozen=True)
-class _Tree:
-    swing: Any
-    controller: ControllerParams
+    keys = set(parameter_keys(s))
+    return with_overrides(s, {k: v for k, v in READINGS[name].items() if k in keys})
 
 
 def _walk(
@@ -197,9 +224,6 @@ def _walk(
 ) -> Scenario:
     """A walk: the thesis's laws with one reading (``read``) or with the changes."""
     ref = dataclasses.replace(WalkReference(speed=speed), **(reference or {}))
-    controller = ControllerParams()
-    if read is not None:
-        swing, controller = reading(read, swing, controller)
     if improved:
         ref = dataclasses.replace(ref, **IMPROVED_REFERENCE)
         if isinstance(swing, HybridSwing):
@@ -207,7 +231,8 @@ def _walk(
         if speed < 0 and isinstance(swing, HybridSwing):
             swing = dataclasses.replace(swing, **BACKWARD_SWING)
             ref = dataclasses.replace(ref, **BACKWARD_REFERENCE)
-    return Scenario(name, description, ref, swing, controller)
+    walk = Scenario(name, description, ref, swing)
+    return walk if read is None else with_reading(walk, read)
 
 
 def _scenarios() -> list[Scenario]:
