@@ -7,15 +7,19 @@ action alone (``controller.gains`` of ``hybrid_walk.scenarios.ROBUST_CONTROLLER`
 ``forward-stiff``, the position-controlled baseline of the soft-landing claim. Printed per
 walk: outcome, touch-downs (clean), trunk height error (max after 1 s), tilt, x and y RMS,
 landing speed (sole's downward speed over the 10 ms before first contact: mean and
-largest) and the landing foot's peak normal force and force rate in the 30 ms after it
-(mean and largest).
+largest), the converged impact figures of :mod:`hybrid_walk.metrics` (the landing foot's
+normal-force impulse over the first 30 ms and its 50 Hz low-passed peak, means) and the
+raw peak normal force and force rate in the 30 ms after contact (mean and largest).
+``--plant mujoco`` runs the walks on MuJoCo instead (the model-error plants are URDFs,
+for ``sim`` only).
 
 Model error (plant only, the controller's model nominal): trunk mass +20 % and -20 %, and
 a 10 kg payload 20 cm ahead of and 20 cm beside the trunk's centre of mass, each walk
 without and with the integral action, and with both changes; the figure of issue 12 is the
 height error after the first 5 s.
 
-    python benchmarks/robust.py [--duration 40] [--workers 2] [--only walks|model] [--json PATH]
+    python benchmarks/robust.py [--duration 40] [--workers 2] [--only walks|model]
+                                [--plant sim|mujoco] [--json PATH]
 """
 
 from __future__ import annotations
@@ -23,25 +27,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: keep this folder off the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from hybrid_walk.mari2 import MARI2  # noqa: E402
-from hybrid_walk.metrics import walk_figures  # noqa: E402
-from hybrid_walk.scenarios import (  # noqa: E402
-    ROBUST_CONTROLLER,
-    ROBUST_SWING,
-    scenario,
-    with_overrides,
-)
-from hybrid_walk.urdf import mari2_urdf, with_payload  # noqa: E402
+from hybrid_walk.mari2 import MARI2
+from hybrid_walk.metrics import walk_figures
+from hybrid_walk.scenarios import ROBUST_CONTROLLER, ROBUST_SWING, scenario, with_overrides
+from hybrid_walk.urdf import mari2_urdf, with_payload
 
 LOAD_TRANSFER = {"controller.load_transfer_time": "0.1"}
 
@@ -88,8 +83,9 @@ def plant_urdf(factor: float, payload: tuple[float, float, float] | None, folder
 
 def measure(job: tuple) -> dict:
     """Run one walk (every step logged) and measure it."""
-    label, name, overrides, duration, urdf = job
+    label, name, overrides, duration, urdf, plant = job
     s = with_overrides(scenario(name), {**overrides, "run.duration": str(duration)})
+    s = dataclasses.replace(s, plant=plant)
     s = dataclasses.replace(s, run=dataclasses.replace(s.run, log_every=1))
     if urdf is not None:
         s = dataclasses.replace(s, sim=dataclasses.replace(s.sim, urdf_path=Path(urdf)))
@@ -123,6 +119,8 @@ def measure(job: tuple) -> dict:
         "impact_peak_max": stat("peak_force", np.max),
         "impact_rate_mean": stat("peak_rate", np.mean),
         "impact_rate_max": stat("peak_rate", np.max),
+        "impulse_30ms_mean": stat("impulse_30ms", np.mean),
+        "peak_force_lp_mean": stat("peak_force_lp", np.mean),
     }
 
 
@@ -135,8 +133,8 @@ def _run(jobs: list[tuple], workers: int) -> list[dict]:
 
 WALK_HEAD = (
     f"{'variant':26s} {'outcome':8s} {'stood':>5s} {'TD (clean)':>10s} {'dz cm':>5s} "
-    f"{'tilt':>5s} {'x mm':>5s} {'y mm':>5s} {'v cm/s mean/max':>15s} {'F30 N mean/max':>14s} "
-    f"{'kN/s mean/max':>13s}"
+    f"{'tilt':>5s} {'x mm':>5s} {'y mm':>5s} {'v cm/s mean/max':>15s} {'J30 N s':>7s} "
+    f"{'F_lp N':>6s} {'F30 N mean/max':>14s} {'kN/s mean/max':>13s}"
 )
 
 
@@ -146,6 +144,7 @@ def _walk_row(r: dict) -> str:
         f"{r['touchdowns']:4d} ({r['clean_steps']:2d})  {100 * r['height_error_max']:5.2f} "
         f"{r['tilt_max_deg']:5.2f} {1e3 * r['x_rms']:5.1f} {1e3 * r['y_rms']:5.1f} "
         f"{100 * r['landing_speed_mean']:7.2f}/{100 * r['landing_speed_max']:5.2f}  "
+        f"{r['impulse_30ms_mean']:7.2f} {r['peak_force_lp_mean']:6.0f} "
         f"{r['impact_peak_mean']:7.0f}/{r['impact_peak_max']:5.0f}  "
         f"{r['impact_rate_mean'] / 1e3:6.1f}/{r['impact_rate_max'] / 1e3:5.1f}"
     )
@@ -159,11 +158,12 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=40.0)
     parser.add_argument("--workers", type=int, default=1, help="walks run in parallel")
     parser.add_argument("--only", choices=("walks", "model", "all"), default="all")
+    parser.add_argument("--plant", choices=("sim", "mujoco"), default="sim")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    out: dict = {"duration": args.duration}
+    out: dict = {"duration": args.duration, "plant": args.plant}
     if args.only in ("walks", "all"):
-        jobs = [(label, name, ov, args.duration, None) for label, name, ov in WALKS]
+        jobs = [(label, name, ov, args.duration, None, args.plant) for label, name, ov in WALKS]
         print(WALK_HEAD)
         out["walks"] = _run(jobs, args.workers)
         for r, (label, _, _) in zip(out["walks"], WALKS, strict=True):
@@ -175,7 +175,7 @@ def main() -> None:
                 urdf = str(plant_urdf(factor, payload, Path(folder)))
                 for d in ("forward", "backward"):
                     for label, suffix, ov in MODEL_VARIANTS:
-                        jobs.append((label, d + suffix, ov, args.duration, urdf))
+                        jobs.append((label, d + suffix, ov, args.duration, urdf, "sim"))
                         keys.append((plant, d, label))
             rows = _run(jobs, args.workers)
         for r, (plant, _, _) in zip(rows, keys, strict=True):

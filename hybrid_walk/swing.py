@@ -226,7 +226,7 @@ class HybridSwing:
     #: k_i [1/s^2] of the speed error's integral, run where the profile decelerates,
     #: clamped to |I| <= p_max (anti-windup); 0: none.
     landing_integral: float = 200.0
-    landing_settle_rate: float = 20.0  # r, growth of the press on the ground [m/s^3]
+    landing_settle_rate: float = 10.0  # r, growth of the press on the ground [m/s^3]
     landing_press: float = 2.0  # p_max, largest press [m/s^2]
     landing_contact_height: float = 1e-4  # corner height that counts as on the ground [m]
 

@@ -128,7 +128,14 @@ def test_profile_law_at_a_state_against_pinocchio(robot) -> None:
     if -ref < min(law.landing_max_speed, 0.08):  # the integral runs in the deceleration only
         integral = law.landing_integral * (ref - rate) * 5e-4
     expected = landing_gravity(
-        MARI2.gravity, rate, ref, integral, 0.0, law.landing_damping, 20.0, law.landing_press
+        MARI2.gravity,
+        rate,
+        ref,
+        integral,
+        0.0,
+        law.landing_damping,
+        law.landing_settle_rate,
+        law.landing_press,
     )
     assert law.gravity(robot, state)[2] == pytest.approx(expected, rel=1e-9)
     # Before the hold ends, the law is (7.10) untouched, and so is the thesis's default.
@@ -153,7 +160,7 @@ def test_profile_law_presses_gradually_on_the_ground(robot) -> None:
         g.append(law.gravity(robot, state)[2])
     # z' = 0, h = 0: the reference is 0 at the descent's start (a t), then -v_td.
     base = MARI2.gravity - law.landing_damping * law.landing_speed
-    expected = [MARI2.gravity, base - 20.0 * 0.05, base - law.landing_press]
+    expected = [MARI2.gravity, base - law.landing_settle_rate * 0.05, base - law.landing_press]
     np.testing.assert_allclose(g, expected, atol=1e-9)
 
 
