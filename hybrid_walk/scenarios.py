@@ -368,12 +368,21 @@ BACKWARD_REFERENCE = {"ramp_start": 1.7}
 
 #: Chapter 5's walk (7.2): its trunk reference is "a combination of a ramp with a step
 #: function" in x and a sinusoid "synchronized with the gravity compensation phases of the
-#: swinging leg", with no numbers. Appendix B's (the hybrid walk's) reference does not
-#: walk it: (7.4)'s y gravity pushes the swing foot out, the 7.5 cm sway never crosses the
-#: far foot's inner edge and one support never begins. ``vg-forward`` uses the reference
-#: found by the search of benchmarks/vg_reference.py (README, "The virtual-gravity walk"):
-#: ASSUMED, not the thesis's. ``vg-forward-appendix-b`` keeps Appendix B's reference.
-VG_REFERENCE = {"sway": 0.095}
+#: swinging leg", with no numbers. With Appendix B's reference (``vg-forward-appendix-b``)
+#: it makes one 8 mm step and falls at 3.9 s. Under the text's g_z clock no foot lifts
+#: 1 cm whatever the reference (g_z has decayed below g when a swing starts), so
+#: ``vg-forward`` takes the listing's clock (ASSUMED) and the best reference that
+#: benchmarks/vg_reference.py found (ASSUMED, README "The virtual-gravity walk"): a 1 cm/s
+#: ramp from t = 0, a 3 cm step at the end of the first single support (2.25 s), a 9 cm
+#: sway of period 4.5 s. It walks 24.5 s (8 touchdowns, 7 clean), not 40.
+VG_REFERENCE = {
+    "speed": 0.01,
+    "sway": 0.09,
+    "period": 4.5,
+    "step": 0.03,
+    "step_time": 2.25,
+}
+VG_SWING = {"gz_clock": "support_start"}
 
 
 #: Issue 12's changes, on top of ``forward``/``backward`` (each switchable, measured by
@@ -442,9 +451,8 @@ def _scenarios() -> list[Scenario]:
         _walk(
             "vg-forward",
             fwd,
-            VirtualGravitySwing(),
-            "7.2: virtual gravity swing, text's reading, ASSUMED reference (VG_REFERENCE)",
-            read=thesis,
+            VirtualGravitySwing(**VG_SWING),
+            "7.2: virtual gravity swing, ASSUMED reference and the listing's g_z clock",
             reference=VG_REFERENCE,
         ),
         _walk(
