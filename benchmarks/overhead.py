@@ -17,9 +17,6 @@ import tempfile
 import time
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: drop this script's folder from the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
-
 IMPORTS = (
     "import time; s = time.perf_counter(); import hybrid_walk.cli, hybrid_walk.scenarios; "
     "a = time.perf_counter(); import hybrid_walk.metrics, viz; b = time.perf_counter(); "

@@ -25,13 +25,9 @@ and finished runs are kept). Prints one table per walk (Markdown).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: drop this script's folder from the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
-
-from hybrid_walk import studies  # noqa: E402
+from hybrid_walk import studies
 
 STUDIES: dict[str, tuple[dict, dict]] = {
     # name: (grid, fixed)

@@ -14,15 +14,11 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-# benchmarks/sim.py would shadow the sim package: drop this script's folder from the path.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
-
-from hybrid_walk import studies  # noqa: E402
+from hybrid_walk import studies
 
 
 def _rows(path: Path) -> list[dict]:
