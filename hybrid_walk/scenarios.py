@@ -374,7 +374,7 @@ BACKWARD_REFERENCE = {"ramp_start": 1.7}
 #: ``vg-forward`` takes the listing's clock (ASSUMED) and the best reference that
 #: benchmarks/vg_reference.py found (ASSUMED, README "The virtual-gravity walk"): a 1 cm/s
 #: ramp from t = 0, a 3 cm step at the end of the first single support (2.25 s), a 9 cm
-#: sway of period 4.5 s. It walks 24.5 s (8 touchdowns, 7 clean), not 40.
+#: sway of period 4.5 s. It walks 24.5 s (9 touchdowns, 7 clean), not 40.
 VG_REFERENCE = {
     "speed": 0.01,
     "sway": 0.09,
