@@ -61,8 +61,11 @@ class ControllerParams:
     bias_friction: str = "none"
     joint_friction: float = MARI2.joint_friction  # [N m s/rad]
     #: Reading of ``stepdivider = 100`` (Appendix A's listing): H and b are recomputed
-    #: every ``model_refresh`` ticks and held in between (kinematics, Jacobians and the
-    #: centre-of-mass Jacobian every tick). 1 (default): every tick.
+    #: every ``model_refresh`` controller ticks (plant steps at ``run.control_every`` = 1)
+    #: and held in between, the bias of every row with them: the base rows of (4.11), the
+    #: stance and swing rows, and the D q-dot of ``bias_friction``. Kinematics, Jacobians
+    #: and the centre-of-mass Jacobian (so the virtual-gravity increment of (5.1), (6.10))
+    #: are current. 1 (default): every tick.
     model_refresh: int = 1
     #: Change (issue 12): after a touchdown, the landed foot takes its share of (4.19)
     #: over this time [s] instead of at once (0: the thesis, at once): its forces are
@@ -158,6 +161,8 @@ class WalkingController:
         friction = self.params.bias_friction
         self._friction_stance = friction in ("stance", "both")
         self._friction_swing = friction in ("swing", "both")
+        self._held = self.params.model_refresh > 1
+        self._v_bias = np.zeros(self.model.model.nv)  # v of the last H, b refresh
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -166,7 +171,10 @@ class WalkingController:
         clock = time.perf_counter
         start = clock()
         m = self.model
-        m.update(q, v, dynamics=self._ticks % self.params.model_refresh == 0)
+        refresh = self._ticks % self.params.model_refresh == 0
+        m.update(q, v, dynamics=refresh)
+        if refresh:  # the listing's b holds its D q-dot with the rest (bias_friction)
+            self._v_bias = v
         self._ticks += 1
         dt = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
@@ -177,7 +185,8 @@ class WalkingController:
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
-            return dataclasses.replace(self._last, phase=phase, target=target)
+            last = self._last
+            return dataclasses.replace(last, tau=last.tau.copy(), phase=phase, target=target)
         # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
         gains = self.params.gains
         integral = None
@@ -191,7 +200,11 @@ class WalkingController:
             wrench = generalized[0:6]
         else:
             generalized = m.world_bias()  # the thesis's b: its joint rows are b_3
-            wrench = desired_base_wrench(m.H, m.b, nu, R, v)
+            if self._held:  # H and b held (model_refresh): the base rows' bias held too
+                nu_base = (nu.reshape(2, 3) @ R).ravel()
+                wrench = m.H[0:6, 0:6] @ nu_base + generalized[0:6]
+            else:  # the same, the velocity term at this v (bit-identical to before)
+                wrench = desired_base_wrench(m.H, m.b, nu, R, v)
         swing_tau = np.zeros(6)
         swing_g = np.zeros(3)
         if phase != Phase.DOUBLE:
@@ -211,7 +224,7 @@ class WalkingController:
             swing_tau, swing_g = self.swing_law(m, state)
             self.timing["swing"] += clock() - before_swing
             if self._friction_swing:  # b-hat_3 with (3.31)'s D q-dot
-                swing_tau = swing_tau + self.params.joint_friction * v[self._legs[swing]]
+                swing_tau = swing_tau + self.params.joint_friction * self._v_bias[self._legs[swing]]
             if self.params.swing_reaction:
                 wrench = wrench + self._swing_reaction(swing, swing_tau)
         # (4.19): corner forces of the support; (4.20): stance torques b_3 - K'' f.
@@ -225,7 +238,7 @@ class WalkingController:
             solution.forces = solution.forces * scale
         tau = generalized[6:] - J_support[:, 6:].T @ solution.forces
         if self._friction_stance:  # b_3 with (3.31)'s D q-dot
-            tau = tau + self.params.joint_friction * v[6:]
+            tau = tau + self.params.joint_friction * self._v_bias[6:]
         if phase != Phase.DOUBLE:
             tau[self._joint[SWING_SIDE[phase]]] = swing_tau
         timing = self.timing

@@ -73,7 +73,7 @@ class PhaseLogic:
 
     @property
     def swing_start(self) -> float:
-        """max(t_r, t_l) of (7.6), (7.10) [s]."""
+        """Entry into the current single support: the listing's max(t_r, t_l) [s]."""
         return max(self.rs_time, self.ls_time)
 
     @property

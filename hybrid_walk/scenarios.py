@@ -406,7 +406,8 @@ ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
 def with_reading(s: Scenario, name: str) -> Scenario:
     """The scenario with the reading ``name`` of READINGS (keys it does not have skipped).
 
-    The virtual-gravity law has no S, e-dot or hold of its own: those keys are skipped.
+    The virtual-gravity law has no S or e-dot: those keys are skipped for it. On MuJoCo
+    the ``sim.*`` keys (our plant's ``stepdivider``) have no effect.
     """
     if name not in READINGS:
         raise KeyError(f"no reading '{name}'; readings: {', '.join(READINGS)}")

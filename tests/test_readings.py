@@ -231,3 +231,36 @@ def test_plant_refresh_needs_the_crba_path() -> None:
     with pytest.raises(ValueError, match="needs dynamics='crba'"):
         SimParams(mass_refresh=100)
     assert scenario("forward-listing").sim == SimParams(dynamics="crba", mass_refresh=100)
+
+
+def test_held_bias_is_held_in_every_row() -> None:
+    """Between refreshes the wrench's base rows, b_3 and D q-dot all use the refresh's v."""
+    from hybrid_walk.trunk_control import reference_acceleration
+
+    rng = np.random.default_rng(36)
+    ref = WalkReference()
+    q = stand_configuration(RobotModel())
+    v0, v1 = rng.normal(size=18) * 0.2, rng.normal(size=18) * 0.2
+    outs = {}
+    for mode in ("none", "stance"):
+        c = WalkingController(ref, params=ControllerParams(model_refresh=2, bias_friction=mode))
+        c.compute(1.0, q, v0, LOADED)
+        outs[mode] = c.compute(1.0005, q, v1, LOADED)  # held tick: H, b of (q, v0)
+    fresh = RobotModel()
+    fresh.update(q, v0)
+    R = fresh.data.oMi[1].rotation
+    nu = reference_acceleration(
+        ControllerParams().gains, ref(1.0005), q[0:3], R, R @ v1[0:3], R @ v1[3:6]
+    )
+    nu_base = (nu.reshape(2, 3) @ R).ravel()
+    expected = fresh.H[0:6, 0:6] @ nu_base + fresh.world_bias()[0:6]
+    np.testing.assert_allclose(outs["none"].wrench, expected, atol=1e-9)
+    np.testing.assert_allclose(outs["stance"].tau - outs["none"].tau, 5.0 * v0[6:], atol=1e-9)
+    # Refreshed every tick, that form is the wrench of (4.11) at the current v.
+    every = WalkingController(ref)
+    out = every.compute(1.0005, q, v1, LOADED)
+    fresh.update(q, v1)
+    nu_base = (nu.reshape(2, 3) @ R).ravel()
+    np.testing.assert_allclose(
+        out.wrench, fresh.H[0:6, 0:6] @ nu_base + fresh.world_bias()[0:6], atol=1e-9
+    )
