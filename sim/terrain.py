@@ -122,6 +122,31 @@ class Slope(Terrain):
         return np.broadcast_to(self.plane[0], shape + (3,)).copy()
 
 
+def _riser_contact(
+    at_riser: np.ndarray,
+    d_side: np.ndarray,
+    d_floor: np.ndarray,
+    d_top: np.ndarray,
+    side: float,
+    heading: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Depth [m] and normal (..., 3) where a level meets a riser (Step's and Stairs' law).
+
+    ``d_side`` is the depth into the block from the riser, ``d_floor`` below the lower
+    level, ``d_top`` below the point's own level; ``at_riser`` marks the points whose
+    block has a riser. Below the lower level the riser is no face (the floor's solid
+    meets the block's): there the floor's depth holds, so that depth is continuous across
+    the edge. Near the foot of the riser, max(d_side, d_floor) stands for the distance
+    to the concave corner, along whichever face is farther.
+    """
+    inner = np.maximum(d_side, d_floor)
+    riser = at_riser & (inner < d_top) & (d_side >= d_floor)
+    depth = np.where(at_riser, np.minimum(d_top, inner), d_top)
+    n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
+    n[riser] = (-side * heading[0], -side * heading[1], 0.0)
+    return depth, n
+
+
 @dataclass(frozen=True)
 class Step(Terrain):
     """Flat ground at ``z0`` with a level ``rise`` higher beyond an edge, and its riser.
@@ -168,16 +193,7 @@ class Step(Terrain):
         d_floor = floor - z  # > 0 below the lower level
         in_block = d_side >= 0.0
         d_top = np.where(in_block, top, floor) - z
-        # Below the lower level the riser is no face (the floor's solid meets the block's):
-        # there the floor's depth holds, so that depth is continuous across the edge.
-        # Near the foot of the riser, max(d_side, d_floor) stands for the distance to the
-        # concave corner, along whichever face is farther.
-        inner = np.maximum(d_side, d_floor)
-        riser = in_block & (inner < d_top) & (d_side >= d_floor)
-        depth = np.where(in_block, np.minimum(d_top, inner), d_top)
-        n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
-        n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
-        return depth, n
+        return _riser_contact(in_block, d_side, d_floor, d_top, side, self._dir)
 
 
 @dataclass(frozen=True)
@@ -238,9 +254,4 @@ class Stairs(Terrain):
         d_side = side * (s - edge)  # >= 0: into this tread's block, from its riser
         d_floor = floor - z
         d_top = self.z0 + self.rise * k - z
-        inner = np.maximum(d_side, d_floor)
-        riser = has_riser & (inner < d_top) & (d_side >= d_floor)
-        depth = np.where(has_riser, np.minimum(d_top, inner), d_top)
-        n = np.broadcast_to(_UP, depth.shape + (3,)).copy()
-        n[riser] = (-side * self._dir[0], -side * self._dir[1], 0.0)
-        return depth, n
+        return _riser_contact(has_riser, d_side, d_floor, d_top, side, self._dir)
