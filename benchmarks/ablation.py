@@ -38,7 +38,8 @@ APPENDIX_A_CONTACT = {
     "contact.tangent_damping": "0.1",
     "contact.max_penetration": "0.05",
 }
-#: Short names of the ambiguities (the keys of READINGS).
+#: Short names of the ambiguities (the keys of READINGS); the plant's refresh flips
+#: ``sim.dynamics`` with it (a group's overrides are set together).
 AMBIGUITY = {
     "swing.gz_clock": "t_r, t_l clock",
     "swing.selection": "S first entry",
@@ -48,13 +49,7 @@ AMBIGUITY = {
     "controller.phase.after_crossing": "after crossing",
     "sim.mass_refresh": "plant H, b refresh",
 }
-#: Keys flipped together with another, in an order every intermediate state accepts.
-TOGETHER = {
-    "sim.mass_refresh": {
-        "text": ("sim.mass_refresh", "sim.dynamics"),
-        "listing": ("sim.dynamics", "sim.mass_refresh"),
-    }
-}
+ALONG = {"sim.mass_refresh": ("sim.dynamics",)}
 
 
 def reading_variants() -> list[tuple[str, str, dict[str, str]]]:
@@ -72,9 +67,7 @@ def reading_variants() -> list[tuple[str, str, dict[str, str]]]:
                         v for v in ("none", "stance", "swing", "both") if v != READINGS[name][key]
                     ]
                 for v in values:
-                    flip = {key: v}
-                    if key in TOGETHER:
-                        flip = {k: READINGS[other][k] for k in TOGETHER[key][other]}
+                    flip = {key: v, **{k: READINGS[other][k] for k in ALONG.get(key, ())}}
                     rows.append((f"  {label}: {v}", base, flip))
             rows.append(("  Appendix A contact", base, APPENDIX_A_CONTACT))
     return rows
