@@ -402,14 +402,4 @@ def test_short_walk_on_mujoco_steps_alternately_on_sims_path() -> None:
     assert runs["sim"].log.meta["plant"]["name"] == "sim"
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name,direction", [("forward", 1.0), ("backward", -1.0)])
-def test_forty_second_walks_on_mujoco(name: str, direction: float) -> None:
-    result = with_overrides(scenario(name), {"plant": "mujoco"}).execute()
-    assert result.ok, result.message
-    f = walk_figures(result.log, direction)
-    assert f.height_error_max < 0.02
-    assert f.tilt_max < np.radians(3.0)
-    assert f.x_rms < 0.02 and f.y_rms < 0.015
-    assert f.touchdowns >= 18 and f.alternating
-    assert f.clean_steps == f.touchdowns
+# The 40 s walks on MuJoCo: tests/test_walk.py, test_forty_second_walks_meet_the_issue_figures.

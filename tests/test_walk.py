@@ -46,9 +46,12 @@ def test_short_forward_walk_steps_alternately() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("plant", ["sim", "mujoco"])
 @pytest.mark.parametrize("name,direction", [("forward", 1.0), ("backward", -1.0)])
-def test_forty_second_walks_meet_the_issue_figures(name: str, direction: float) -> None:
-    result = scenario(name).execute()
+def test_forty_second_walks_meet_the_issue_figures(name: str, direction: float, plant: str) -> None:
+    if plant == "mujoco":
+        pytest.importorskip("mujoco", reason="MuJoCo plant needs the mujoco extra")
+    result = with_overrides(scenario(name), {"plant": plant}).execute()
     assert result.ok, result.message
     f = walk_figures(result.log, direction)
     assert f.height_error_max < 0.02
