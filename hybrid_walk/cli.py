@@ -125,16 +125,14 @@ def _progress(duration: float):  # noqa: ANN202 - a closure over tqdm
 
 
 class _FigureWriter:
-    """The figures, drawn by two more processes on a machine with spare cores, else here.
+    """The figures, drawn by other processes on the cores the loop leaves idle.
 
-    With four cores or more, two processes start before the run, so that their imports
-    (matplotlib, meshcat) overlap the loop and their drawing (half of the figures each)
-    the rest of the outputs (log, replay page). On fewer cores they would take their
-    imports' CPU time from the loop itself: the figures are drawn in this process after it.
+    The closed loop is one thread: with two cores, one more process starts before the
+    run, so that its imports (matplotlib) overlap the loop and its drawing the rest of
+    the outputs (log, walk figures, replay page); with four or more, two, each drawing
+    half of the figures. On one core they would take their CPU time from the loop
+    itself: the figures are drawn in this process after it.
     """
-
-    parts = 2
-    min_cores = 4
 
     def __init__(self) -> None:
         import multiprocessing
@@ -142,7 +140,9 @@ class _FigureWriter:
         from concurrent.futures import ProcessPoolExecutor
 
         self._pool: Any = None
-        if (os.cpu_count() or 1) < self.min_cores:
+        cores = os.cpu_count() or 1
+        self.parts = 2 if cores >= 4 else 1
+        if cores < 2:
             return
         try:
             context = multiprocessing.get_context("forkserver")
@@ -152,31 +152,26 @@ class _FigureWriter:
         except (OSError, ValueError, RuntimeError):
             self._pool = None
 
-    def write(self, log_path: Path, out: Path) -> Any:
-        """Start writing the figures of the log at ``log_path`` into ``out``.
+    def submit(self, fn: Any, *args: Any) -> Any:
+        """Start ``fn(*args)`` in another process; returns a callable that waits for it.
 
-        Returns a callable that waits for them; it draws them in this process if the
-        others failed (a figure that cannot be drawn raises here as it would there).
+        It runs ``fn`` in this process if the others failed (an error of ``fn`` itself
+        raises from the callable as it would here).
         """
-        futures = []
+        future = None
         if self._pool is not None:
             try:
-                futures = [
-                    self._pool.submit(_write_figures, log_path, out, k, self.parts)
-                    for k in range(self.parts)
-                ]
+                future = self._pool.submit(fn, *args)
             except RuntimeError:  # a broken or shut-down pool
-                futures = []
+                future = None
 
-        def wait() -> Path:
-            try:
-                if futures:
-                    for future in futures:
-                        future.result()
-                    return out
-            except BrokenProcessPool:
-                pass
-            return _write_figures(log_path, out)
+        def wait() -> Any:
+            if future is not None:
+                try:
+                    return future.result()
+                except BrokenProcessPool:
+                    pass
+            return fn(*args)
 
         return wait
 
@@ -190,7 +185,18 @@ def _import_figures() -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the run, not its figures
-    import viz.plots  # noqa: F401 - imported while the run goes on
+    import hybrid_walk.metrics  # noqa: F401 - imported while the run goes on
+    import viz.plots  # noqa: F401
+
+
+def _walk_figures(log_path: Path, path: Path, direction: float) -> dict[str, Any]:
+    """The walk figures of a saved log, written as JSON at ``path``; returns them."""
+    from hybrid_walk.log import RunLog
+    from hybrid_walk.metrics import walk_figures
+
+    measured = walk_figures(RunLog.load(log_path), direction).as_dict()
+    path.write_text(json.dumps(measured, indent=1, default=_num))
+    return measured
 
 
 def _write_figures(log_path: Path, out: Path, part: int = 0, parts: int = 1) -> Path:
@@ -203,26 +209,28 @@ def _write_figures(log_path: Path, out: Path, part: int = 0, parts: int = 1) -> 
 
 
 def _write_outputs(result, chosen, out: Path, replay: bool, figures: _FigureWriter) -> None:  # noqa: ANN001
-    from hybrid_walk.metrics import walk_figures
-
     log_path = result.log.save(out / "log.npz")
-    drawn = figures.write(log_path, out / "figures")
-    measured = walk_figures(result.log, chosen.direction)
-    (out / "figures.json").write_text(json.dumps(measured.as_dict(), indent=1, default=_num))
-    if measured.saturated:  # a walk that clips its torques says so
-        clipped = ", ".join(
-            f"{name} {n} ({100 * measured.saturated_fraction[name]:.2f} %)"
-            for name, n in measured.saturated_steps.items()
-            if n
-        )
-        print(f"torques clipped at the effort limits, plant steps: {clipped}", file=sys.stderr)
+    measured = figures.submit(_walk_figures, log_path, out / "figures.json", chosen.direction)
+    drawn = [
+        figures.submit(_write_figures, log_path, out / "figures", k, figures.parts)
+        for k in range(figures.parts)
+    ]
     written = [log_path, out / "figures.json"]
     if replay and len(result.log):
         from viz.replay import write_html
 
         written.append(write_html(result.log, out / "replay.html"))
-    written.append(drawn())
-    for path in written:
+    walk = measured()
+    if any(walk["saturated_steps"].values()):  # a walk that clips its torques says so
+        clipped = ", ".join(
+            f"{name} {n} ({100 * walk['saturated_fraction'][name]:.2f} %)"
+            for name, n in walk["saturated_steps"].items()
+            if n
+        )
+        print(f"torques clipped at the effort limits, plant steps: {clipped}", file=sys.stderr)
+    for wait in drawn:
+        written.append(wait())
+    for path in dict.fromkeys(written):
         print(f"wrote {path}")
 
 

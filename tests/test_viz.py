@@ -189,11 +189,14 @@ def test_support_phases_shaded_on_every_panel(log: RunLog, name: str) -> None:
     fig = make_figure(name, log)
     shaded = []
     for ax in fig.axes:
-        spans = [p for p in ax.patches if str(p.get_gid()).startswith("phase-")]
-        if spans:
-            shaded.append(
-                [(int(p.get_gid()[6:]), p.get_x(), p.get_x() + p.get_width()) for p in spans]
-            )
+        bars = [c for c in ax.collections if str(c.get_gid()).startswith("phase-")]
+        if bars:
+            spans = [
+                (int(c.get_gid()[6:]), *(lambda x: (x.min(), x.max()))(path.vertices[:, 0]))
+                for c in bars
+                for path in c.get_paths()
+            ]
+            shaded.append(sorted(spans, key=lambda s: s[1]))
     assert len(shaded) == len(figure_data(name, log).panels)
     for spans in shaded:
         assert [c for c, *_ in spans] == [c for c, *_ in expected_spans()]

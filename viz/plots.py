@@ -195,11 +195,21 @@ def figure_data(name: str, log: RunLog) -> FigureData:
 
 
 def shade_phases(ax: Axes, t: np.ndarray, phase: np.ndarray) -> None:
-    """Shade right and left support on ``ax`` (patches with gid ``phase-<code>``)."""
+    """Shade right and left support on ``ax``: one bar collection per phase, gid ``phase-<code>``.
+
+    One collection per phase rather than a patch per support (a 40 s walk has 40 of
+    them on each of 15 panels): the same picture at a tenth of the drawing's cost.
+    """
+    spans: dict[int, list[tuple[float, float]]] = {}
     for code, start, end in phase_intervals(t, phase):
         if code in PHASE_SHADES:
-            color, _ = PHASE_SHADES[Phase(code)]
-            ax.axvspan(start, end, color=color, lw=0, zorder=0, gid=f"phase-{code}")
+            spans.setdefault(code, []).append((start, end - start))
+    for code, ranges in spans.items():
+        color, _ = PHASE_SHADES[Phase(code)]
+        bars = ax.broken_barh(
+            ranges, (0.0, 1.0), color=color, lw=0, zorder=0, transform=ax.get_xaxis_transform()
+        )
+        bars.set_gid(f"phase-{code}")
 
 
 def _draw_panel(ax: Axes, data: FigureData, panel: Panel) -> None:

@@ -125,3 +125,52 @@ def _levels(values: Sequence[Any]) -> list[Any]:
     if all(not math.isnan(_number(v)) for v in distinct):
         return sorted(distinct, key=_number)
     return distinct
+
+
+def margins_figure(
+    sweeps: dict[tuple[str, ...], tuple[str, Sequence[dict[str, Any]]]], duration: float
+) -> Figure:
+    """Time walked against each swept perturbation: a panel per study, a line per run set.
+
+    ``sweeps`` maps (walk, plant, study) to (swept key, rows). A filled marker reached
+    ``duration`` [s] (outcome ``ok``); an open one fell at its ``end_time``.
+    """
+    names = list(dict.fromkeys(k[-1] for k in sweeps))
+    columns = min(4, len(names))
+    rows_n = -(-len(names) // columns)
+    fig = Figure(figsize=(3.6 * columns, 2.8 * rows_n + 0.6))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows_n, columns, squeeze=False)
+    for ax in axes.flat[len(names) :]:
+        ax.set_visible(False)
+    for ax, name in zip(axes.flat, names, strict=False):
+        for key, (swept, rows) in sweeps.items():
+            if key[-1] != name:
+                continue
+            ordered = sorted(rows, key=lambda r: _number(r[swept]))
+            x = np.array([_number(r[swept]) for r in ordered])
+            t = np.array([_number(r["end_time"]) for r in ordered])
+            ok = np.array([r["outcome"] == "ok" for r in ordered])
+            (line,) = ax.plot(x, t, "-", lw=1, label=" ".join(key[:-1]))
+            ax.plot(x[ok], t[ok], "o", color=line.get_color())
+            ax.plot(x[~ok], t[~ok], "o", mfc="none", color=line.get_color())
+            ax.set_xlabel(swept, fontsize="small")
+        ax.set_ylim(0.0, 1.05 * duration)
+        ax.set_title(name, fontsize="medium")
+        ax.set_ylabel("walked [s]", fontsize="small")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncols=len(labels), fontsize="small")
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.5 / fig.get_figheight()))
+    return fig
+
+
+def write_margins(
+    sweeps: dict[tuple[str, ...], tuple[str, Sequence[dict[str, Any]]]],
+    path: str | Path,
+    duration: float,
+) -> Path:
+    """Write :func:`margins_figure` as PNG; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    margins_figure(sweeps, duration).savefig(path, dpi=110)
+    return path
