@@ -10,11 +10,11 @@ landing speed (sole's downward speed over the 10 ms before first contact: mean a
 largest), the converged impact figures of :mod:`hybrid_walk.metrics` (the landing foot's
 normal-force impulse over the first 30 ms and its 50 Hz low-passed peak, means) and the
 raw peak normal force and force rate in the 30 ms after contact (mean and largest).
-``--plant mujoco`` runs the walks on MuJoCo instead (the model-error plants are URDFs,
-for ``sim`` only).
+``--plant mujoco`` runs the walks and the model error on MuJoCo instead.
 
-Model error (plant only, the controller's model nominal): trunk mass +20 % and -20 %, and
-a 10 kg payload 20 cm ahead of and 20 cm beside the trunk's centre of mass, each walk
+Model error (plant only, the controller's model nominal, ``mismatch.*``): trunk mass +20 %
+and -20 %, and a 10 kg payload 20 cm ahead of and 20 cm beside the trunk's centre of mass
+(``mismatch.payload_mass``, ``mismatch.payload_offset``), each walk
 without and with the integral action, and with both changes; the figure of issue 12 is the
 height error after the first 5 s.
 
@@ -27,16 +27,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from hybrid_walk.mari2 import MARI2
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.scenarios import ROBUST_CONTROLLER, ROBUST_SWING, scenario, with_overrides
-from hybrid_walk.urdf import mari2_urdf, with_payload
 
 LOAD_TRANSFER = {"controller.load_transfer_time": "0.1"}
 
@@ -53,14 +50,13 @@ WALKS = [
     )
 ] + [("forward-stiff", "forward-stiff", {})]
 
-#: Plant cases: (label, trunk mass factor, payload position in the trunk frame or None).
-COM = np.array(MARI2.trunk_com)
+#: Plant cases: (label, ``mismatch.*`` overrides of the plant's robot).
 PLANTS = [
-    ("nominal", 1.0, None),
-    ("trunk mass +20 %", 1.2, None),
-    ("trunk mass -20 %", 0.8, None),
-    ("10 kg, 20 cm ahead", 1.0, tuple(COM + (0.2, 0.0, 0.0))),
-    ("10 kg, 20 cm aside", 1.0, tuple(COM + (0.0, 0.2, 0.0))),
+    ("nominal", {}),
+    ("trunk mass +20 %", {"mismatch.trunk_mass": "1.2"}),
+    ("trunk mass -20 %", {"mismatch.trunk_mass": "0.8"}),
+    ("10 kg, 20 cm ahead", {"mismatch.payload_mass": "10", "mismatch.payload_offset": "0.2,0,0"}),
+    ("10 kg, 20 cm aside", {"mismatch.payload_mass": "10", "mismatch.payload_offset": "0,0.2,0"}),
 ]
 #: Controllers under model error: (label, scenario suffix, overrides).
 MODEL_VARIANTS = [
@@ -70,25 +66,12 @@ MODEL_VARIANTS = [
 ]
 
 
-def plant_urdf(factor: float, payload: tuple[float, float, float] | None, folder: Path) -> Path:
-    """Mari-2's URDF with the trunk mass scaled (its box inertia with it) and a payload."""
-    text = mari2_urdf(dataclasses.replace(MARI2, trunk_mass=MARI2.trunk_mass * factor))
-    if payload is not None:
-        text = with_payload(text, 10.0, payload)
-    name = f"mari2_m{factor:g}" + ("" if payload is None else "_p{:g}_{:g}".format(*payload))
-    path = folder / f"{name}.urdf"
-    path.write_text(text)
-    return path
-
-
 def measure(job: tuple) -> dict:
     """Run one walk (every step logged) and measure it."""
-    label, name, overrides, duration, urdf, plant = job
-    s = with_overrides(scenario(name), {**overrides, "run.duration": str(duration)})
-    s = dataclasses.replace(s, plant=plant)
+    label, name, overrides, duration, mismatch, plant = job
+    changes = {**overrides, **mismatch, "run.duration": str(duration), "plant": plant}
+    s = with_overrides(scenario(name), changes)
     s = dataclasses.replace(s, run=dataclasses.replace(s.run, log_every=1))
-    if urdf is not None:
-        s = dataclasses.replace(s, sim=dataclasses.replace(s.sim, urdf_path=Path(urdf)))
     result = s.execute()
     f = walk_figures(result.log, s.direction)
     late = walk_figures(result.log, s.direction, settle=5.0)
@@ -101,7 +84,7 @@ def measure(job: tuple) -> dict:
         "variant": label.strip(),
         "scenario": name,
         "overrides": overrides,
-        "plant": urdf,
+        "plant": mismatch,
         "outcome": result.outcome,
         "message": result.message,
         "stood": f.duration,
@@ -163,21 +146,19 @@ def main() -> None:
     args = parser.parse_args()
     out: dict = {"duration": args.duration, "plant": args.plant}
     if args.only in ("walks", "all"):
-        jobs = [(label, name, ov, args.duration, None, args.plant) for label, name, ov in WALKS]
+        jobs = [(label, name, ov, args.duration, {}, args.plant) for label, name, ov in WALKS]
         print(WALK_HEAD)
         out["walks"] = _run(jobs, args.workers)
         for r, (label, _, _) in zip(out["walks"], WALKS, strict=True):
             print(_walk_row({**r, "variant": label}), flush=True)
     if args.only in ("model", "all"):
-        with tempfile.TemporaryDirectory() as folder:
-            jobs, keys = [], []
-            for plant, factor, payload in PLANTS:
-                urdf = str(plant_urdf(factor, payload, Path(folder)))
-                for d in ("forward", "backward"):
-                    for label, suffix, ov in MODEL_VARIANTS:
-                        jobs.append((label, d + suffix, ov, args.duration, urdf, "sim"))
-                        keys.append((plant, d, label))
-            rows = _run(jobs, args.workers)
+        jobs, keys = [], []
+        for plant, mismatch in PLANTS:
+            for d in ("forward", "backward"):
+                for label, suffix, ov in MODEL_VARIANTS:
+                    jobs.append((label, d + suffix, ov, args.duration, mismatch, args.plant))
+                    keys.append((plant, d, label))
+        rows = _run(jobs, args.workers)
         for r, (plant, _, _) in zip(rows, keys, strict=True):
             r["plant"] = plant
         out["model_error"] = rows
@@ -186,7 +167,7 @@ def main() -> None:
         cells = [f"{d} {label}" for d in ("forward", "backward") for label in labels]
         print(f"{'plant':20s} " + " ".join(f"{c:>22s}" for c in cells))
         by = {k: r for k, r in zip(keys, rows, strict=True)}
-        for plant, _, _ in PLANTS:
+        for plant, _ in PLANTS:
             line = []
             for d in ("forward", "backward"):
                 for label in labels:

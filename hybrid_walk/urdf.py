@@ -170,31 +170,3 @@ def urdf_file(robot: Mari2 = MARI2) -> Iterator[Path]:
         yield Path(name)
     finally:
         os.unlink(name)
-
-
-def with_payload(
-    urdf: str,
-    mass: float,
-    position: tuple[float, float, float],
-    parent: str = "trunk",
-    size: float = 0.1,
-) -> str:
-    """The URDF text with a payload: a cube of ``mass`` [kg], side ``size`` [m], fixed on a link.
-
-    ``position`` [m] is the cube's centre in ``parent``'s frame. Pinocchio merges a fixed
-    link's inertia into its parent, so the parent's mass, centre of mass and inertia
-    become the composite's (for plants with a model error: the controller keeps its own).
-    """
-    if not (mass > 0.0 and size > 0.0 and all(map(np.isfinite, (mass, size, *position)))):
-        raise ValueError(f"payload needs a positive mass and size, finite position: {mass}, {size}")
-    if "</robot>" not in urdf or f'<link name="{parent}"' not in urdf:
-        raise ValueError(f"not a URDF with a link '{parent}'")
-    inertia = np.eye(3) * mass * size**2 / 6.0  # a solid cube about its centre
-    link = (
-        '  <link name="payload">\n'
-        + _inertial(mass, pin.SE3(np.eye(3), np.array(position, dtype=float)), inertia)
-        + "  </link>\n"
-        + f'  <joint name="payload_joint" type="fixed"><origin xyz="0 0 0" rpy="0 0 0"/>'
-        f'<parent link="{parent}"/><child link="payload"/></joint>\n'
-    )
-    return urdf.replace("</robot>", link + "</robot>")

@@ -33,7 +33,6 @@ from hybrid_walk.swing import (
     landing_gravity,
 )
 from hybrid_walk.trunk_control import TrunkGains, integrate_error, reference_acceleration
-from hybrid_walk.urdf import mari2_urdf, with_payload
 
 
 @pytest.fixture(scope="module")
@@ -245,11 +244,9 @@ def test_robust_presets_are_the_baselines_with_the_changes() -> None:
     assert SCENARIOS["vg-forward"].controller.gains == TrunkGains()
 
 
-def _short_walk(name: str, duration: float, urdf=None):
-    s = with_overrides(scenario(name), {"run.duration": str(duration)})
+def _short_walk(name: str, duration: float, **overrides: str):
+    s = with_overrides(scenario(name), {"run.duration": str(duration), **overrides})
     s = dataclasses.replace(s, run=dataclasses.replace(s.run, log_every=1))
-    if urdf is not None:
-        s = dataclasses.replace(s, sim=dataclasses.replace(s.sim, urdf_path=urdf))
     result = s.execute()
     assert result.ok, result.message
     return s, result
@@ -268,34 +265,19 @@ def test_robust_walk_steps_alternately_and_lands_softly(name: str) -> None:
         assert step.peak_force < 40.0  # the thesis's law: 130-150 N forward, 1.4 kN backward
 
 
-def test_integral_action_removes_the_height_error_of_a_heavier_trunk(tmp_path) -> None:
+def test_integral_action_removes_the_height_error_of_a_heavier_trunk() -> None:
     """Plant trunk 20 % heavier, controller nominal: (4.10)'s PD alone sags by about
     Delta m g / (m K0_z) (10 kg of 96 at K0_z = 100: 1.0 cm); with the integral, no sag."""
-    urdf = tmp_path / "heavy.urdf"
-    urdf.write_text(mari2_urdf(dataclasses.replace(MARI2, trunk_mass=60.0)))
+    assert MARI2.trunk_mass == 50.0  # so that 1.2 adds the 10 kg of the closed form
     sags = {}
     for name in ("forward", "forward-robust"):
-        _, result = _short_walk(name, 5.0, urdf)
+        _, result = _short_walk(name, 5.0, **{"mismatch.trunk_mass": "1.2"})
         t, z, ref = result.log["t"], result.log["q"][:, 2], result.log["trunk_ref"][:, 2]
         late = t >= 3.0
         sags[name] = float(np.mean(ref[late] - z[late]))
     closed_form = 10.0 * MARI2.gravity / (96.0 * 100.0)
     assert sags["forward"] == pytest.approx(closed_form, rel=0.3)
     assert abs(sags["forward-robust"]) < 0.05 * closed_form
-
-
-def test_with_payload_moves_the_trunk_mass_and_centre(tmp_path) -> None:
-    urdf = tmp_path / "payload.urdf"
-    at = (0.15, 0.0, 0.25)
-    urdf.write_text(with_payload(mari2_urdf(), 10.0, at))
-    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
-    trunk = model.inertias[1]
-    assert trunk.mass == pytest.approx(60.0)
-    np.testing.assert_allclose(
-        trunk.lever, (50.0 * np.array(MARI2.trunk_com) + 10.0 * np.array(at)) / 60.0
-    )
-    with pytest.raises(ValueError, match="positive mass"):
-        with_payload(mari2_urdf(), -1.0, at)
 
 
 @pytest.mark.slow
