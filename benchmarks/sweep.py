@@ -1,7 +1,9 @@
-"""Speed of a study: one sweep on 1 and 2 local worker processes and a local Dask cluster.
+"""Speed of a study: one sweep on 1 and 2 local worker processes and local Dask clusters.
 
 The same 8 runs (``forward`` pushed in 8 directions, a few seconds each) through
-:func:`hybrid_walk.studies.sweep` on each executor, side by side in one run (the rounds
+:func:`hybrid_walk.studies.sweep` on each executor, side by side in one run: two local
+Dask clusters of 2 workers, one with Dask's default settings and one with
+:data:`hybrid_walk.studies.DASK_WORKER_CONFIG` (the rounds
 alternate the executors, so that the machine's load hits all alike). Each executor is
 started and warmed first (its workers have imported the package); the sweep's wall time
 then excludes start-up, which is printed apart. The rows must be identical.
@@ -39,16 +41,20 @@ def main() -> None:
 
     grid = {"push.direction": [360.0 * k / args.runs for k in range(args.runs)]}
     fixed = {"push.impulse": 15.0, "push.time": 1.0, "run.duration": args.duration}
+    import dask
+
     start = time.perf_counter()
-    cluster = LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-    )
+    options = dict(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1")
+    default = LocalCluster(**options, dashboard_address=None)
+    with dask.config.set(studies.DASK_WORKER_CONFIG):
+        tuned = LocalCluster(**options, dashboard_address=None)
     makers = {
         "1 local worker": lambda: studies.LocalExecutor(1),
         "2 local workers": lambda: studies.LocalExecutor(2),
-        "Dask, 2 workers": lambda: studies.executor(scheduler=cluster.scheduler_address),
+        "Dask, 2 workers": lambda: studies.executor(scheduler=tuned.scheduler_address),
+        "Dask, defaults": lambda: studies.executor(scheduler=default.scheduler_address),
     }
-    dask_start = time.perf_counter() - start
+    dask_start = (time.perf_counter() - start) / 2
     times: dict[str, list[float]] = {name: [] for name in makers}
     startup: dict[str, list[float]] = {name: [] for name in makers}
     rows = {}
@@ -70,11 +76,13 @@ def main() -> None:
                 startup[name].append(t1 - t0)
                 times[name].append(t2 - t1)
                 rows[name] = _rows(out / "results.csv")
-    cluster.close()
+    default.close()
+    tuned.close()
     one = statistics.median(times["1 local worker"])
     two = statistics.median(times["2 local workers"])
     dask = statistics.median(times["Dask, 2 workers"])
-    same = rows["2 local workers"] == rows["1 local worker"] == rows["Dask, 2 workers"]
+    plain = statistics.median(times["Dask, defaults"])
+    same = all(rows[name] == rows["1 local worker"] for name in makers)
     print(
         f"sweep of {args.runs} runs of {args.duration:g} s (forward, pushed), "
         f"{args.rounds} round(s)"
@@ -85,10 +93,12 @@ def main() -> None:
         s = statistics.median(startup[name])
         print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f}")
     print(f"2 workers / 1 worker: {one / two:.2f} x; Dask / local (2 workers): {dask / two:.3f}")
-    print(f"(Dask cluster start-up {dask_start:.2f} s; rows identical on all three: {same})")
+    print(f"Dask with its defaults / local (2 workers): {plain / two:.3f}")
+    print(f"(Dask cluster start-up {dask_start:.2f} s; rows identical on all four: {same})")
     if args.json:
         figures = {"times": times, "startup": startup, "speedup": one / two,
-                   "dask_over_local": dask / two, "identical": same}  # fmt: skip
+                   "dask_over_local": dask / two, "dask_defaults_over_local": plain / two,
+                   "identical": same}  # fmt: skip
         args.json.write_text(json.dumps(figures, indent=1))
 
 

@@ -181,6 +181,20 @@ class LocalExecutor:
         return f"{self.workers} local worker process{'es' if self.workers > 1 else ''}"
 
 
+#: Dask settings for the workers of a walking study (``dask.config.set(DASK_WORKER_CONFIG)``
+#: before a ``LocalCluster``, or as ``DASK_...`` environment variables of ``dask worker``,
+#: see the README): Dask's statistical profiler (a stack sample every 10 ms, taking the
+#: GIL from the run) off, and the allocator's trim threshold that Dask's nanny sets for its
+#: workers (``MALLOC_TRIM_THRESHOLD_=65536``) unset, so that glibc's own adaptive threshold
+#: holds: a walk allocates and frees many small arrays a tick, and a low fixed threshold
+#: returns and re-requests the heap's top from the kernel over and over
+#: (benchmarks/sweep.py measures both against local processes).
+DASK_WORKER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+}
+
+
 class DaskExecutor:
     """A Dask distributed cluster: ``distributed.Client`` at the scheduler's ``address``."""
 
