@@ -51,6 +51,9 @@ STUDIES: dict[str, tuple[dict, dict]] = {
     "delay": ({"run.delay": [0.001, 0.002, 0.005, 0.01]}, {}),
 }
 FRICTION = {"sim": "contact.mu", "mujoco": "mujoco.friction"}
+#: The support pushed in the survival maps (``push.step``), as in the first study (issue 11's
+#: table): the backward walk's second left-stance support, the forward walk's first.
+SURVIVAL_STEP = {"backward": 2}
 UNITS = {
     "mass": "x",
     "payload": "kg",
@@ -92,8 +95,10 @@ def run_all(
         where = out / f"{walk}-{plant}" / name
         start = time.perf_counter()
         if name == "survival":
+            step = SURVIVAL_STEP.get(walk.split("-")[0], 1)
+            fixed = {"plant": plant}
             result = studies.survival(
-                walk, where, fixed={"plant": plant}, pool=pool, progress=False
+                walk, where, step=step, fixed=fixed, pool=pool, progress=False
             )
         else:
             grid, fixed = _grid(name, plant)
