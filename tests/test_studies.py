@@ -38,6 +38,33 @@ def rows_without_wall_time(path: Path) -> list[dict[str, str]]:
         return [{k: v for k, v in row.items() if k != "wall_time"} for row in csv.DictReader(f)]
 
 
+def _worker_settings() -> tuple[str | None, bool]:
+    import os
+
+    import dask
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get(
+        "distributed.worker.profile.enabled"
+    )
+
+
+def test_dask_worker_settings_file_matches_the_module() -> None:
+    """examples/dask-worker.yaml (for ``dask worker``) holds DASK_WORKER_CONFIG's settings."""
+    yaml = pytest.importorskip("yaml")  # Dask's own dependency
+
+    text = (Path(__file__).parents[1] / "examples" / "dask-worker.yaml").read_text()
+    flat = dict(_flatten(yaml.safe_load(text)))
+    assert flat == studies.DASK_WORKER_CONFIG
+
+
+def _flatten(tree: dict, prefix: str = ""):
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
 def test_rows_are_identical_on_one_two_workers_and_dask(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     results = {}
@@ -51,16 +78,21 @@ def test_rows_are_identical_on_one_two_workers_and_dask(tmp_path: Path) -> None:
         finally:
             pool.close()
         results[name] = rows_without_wall_time(tmp_path / name / "results.csv")
-    cluster = distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-    )
+    import dask
+
+    with dask.config.set(studies.DASK_WORKER_CONFIG):  # the workers' settings reach them
+        cluster = distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        )
     try:
         pool = studies.executor(scheduler=cluster.scheduler_address)
         try:
+            seen = pool.client.run(_worker_settings)
+            assert list(seen.values()) == [(None, False)] * 2
             sweep("forward", tmp_path / "dask", GRID, fixed=FIXED, pool=pool, progress=False)
         finally:
             pool.close()
