@@ -7,8 +7,10 @@ every plant step (2 kHz) and every other one (1 kHz, ``--every``), and prints:
 the per-tick cost of the model terms, the QP build, the QP solve, the swing law, the rest
 of the controller, and the plant step (medians over chunks of ticks), and the real-time
 factor (simulated seconds per wall second). ``--json PATH`` writes the figures.
+``--scenarios A,B,...`` instead runs those walks side by side with Clarabel, every step:
+the controller's cost of each preset against the others' (issue 12's tick budget).
 
-    python benchmarks/walk.py [--duration 40] [--json walk.json]
+    python benchmarks/walk.py [--duration 40] [--json walk.json] [--scenarios forward,...]
 """
 
 from __future__ import annotations
@@ -30,12 +32,12 @@ CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "
 
 
 class TimedWalk:
-    """The forward walk with one QP solver, advanced chunk by chunk, its costs recorded."""
+    """A walk with one QP solver, advanced chunk by chunk, its costs recorded."""
 
-    def __init__(self, solver: str, every: int = 1) -> None:
-        self.solver, self.every = solver, every
+    def __init__(self, solver: str, every: int = 1, name: str = "forward") -> None:
+        self.solver, self.every, self.name = solver, every, name
         overrides = {"controller.qp.solver": solver, "run.control_every": str(every)}
-        self.scenario = with_overrides(scenario("forward"), overrides)
+        self.scenario = with_overrides(scenario(name), overrides)
         self.controller, self.plant = self.scenario.build()
         self.samples: dict[str, list[float]] = {p: [] for p in PARTS}
         self.wall, self.k, self.outcome = 0.0, 0, "ok"
@@ -76,6 +78,7 @@ class TimedWalk:
         """Real-time factors and per-chunk medians of each part [us per plant step]."""
         dt, ticks = self.plant.dt, self.samples["tick"]
         return {
+            "scenario": self.name,
             "solver": self.solver,
             "control_every": self.every,
             "control_rate_hz": 1.0 / (self.every * dt),
@@ -92,13 +95,19 @@ class TimedWalk:
         }
 
 
-def timed_walks(configs: list[tuple[str, int]], duration: float, chunk: int = 2000) -> list[dict]:
+def timed_walks(
+    configs: list[tuple[str, int]], duration: float, chunk: int = 2000, names: list[str] = ()
+) -> list[dict]:
     """Walks (solver, control_every) run side by side: one chunk of each in turn.
 
     Interleaving puts the walks under the same load of the shared machine, so that
-    their ratios hold even when the absolute figures drift.
+    their ratios hold even when the absolute figures drift. ``names``: the scenarios
+    (``forward`` for each if empty).
     """
-    walks = [TimedWalk(solver, every) for solver, every in configs]
+    names = list(names) or ["forward"] * len(configs)
+    walks = [
+        TimedWalk(solver, every, name) for (solver, every), name in zip(configs, names, strict=True)
+    ]
     steps = int(round(duration / walks[0].plant.dt))
     for first in range(0, steps, chunk):
         for walk in walks:
@@ -145,7 +154,11 @@ def main() -> None:
     parser.add_argument(
         "--every", default="1,2", help="controller every N plant steps, comma-separated"
     )
+    parser.add_argument("--scenarios", help="compare these walks (Clarabel, every step)")
     args = parser.parse_args()
+    if args.scenarios:
+        compare(args.scenarios.split(","), args.duration, args.json)
+        return
     print(f"trial of {args.trial} s per backend: {', '.join(qpsolvers.available_solvers)}")
     best, trials = fastest_backend(args.trial)
     print("  trial RTF (median tick): " + ", ".join(f"{k} {v:.2f}" for k, v in trials.items()))
@@ -181,6 +194,28 @@ def main() -> None:
         }
         args.json.write_text(json.dumps(figures, indent=1))
         print(f"wrote {args.json}")
+
+
+def compare(names: list[str], duration: float, path: Path | None) -> None:
+    """The walks ``names`` side by side, Clarabel, controller every step: cost per part."""
+    results = timed_walks([("clarabel", 1)] * len(names), duration, names=names)
+    print(f"{duration:g} s walks at h = 0.5 ms, Clarabel, 2 kHz; costs per plant step [us]")
+    print(f"{'':18s}" + "".join(f"{n:>18s}" for n in names))
+    for part in PARTS:
+        print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:18.1f}" for r in results))
+    print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:18.2f}" for r in results))
+    print(f"{'  median tick':18s}" + "".join(f"{r['rtf_median_tick']:18.2f}" for r in results))
+    print(f"{'outcome':18s}" + "".join(f"{r['outcome'][:17]:>18s}" for r in results))
+    base = results[0]["per_tick_us"]["tick"] - results[0]["per_tick_us"]["plant"]
+    for r in results[1:]:
+        controller = r["per_tick_us"]["tick"] - r["per_tick_us"]["plant"]
+        print(
+            f"{r['scenario']}: controller {controller:.1f} us against {names[0]}'s "
+            f"{base:.1f} ({controller / base:.2f} x)"
+        )
+    if path:
+        path.write_text(json.dumps({"machine": platform.platform(), "runs": results}, indent=1))
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":
