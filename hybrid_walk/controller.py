@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
+from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
@@ -74,6 +75,9 @@ class ControllerParams:
     #: new contacts alike (Koolen et al., "Design of a momentum-based control framework
     #: and application to the humanoid robot Atlas", IJHR 13(1), 2016).
     load_transfer_time: float = 0.0
+    #: Change (issue 12): the actuation latency the controller assumes, compensated by
+    #: predicting the state over it (:mod:`hybrid_walk.latency`); 0 s (default): none.
+    latency: LatencyParams = field(default_factory=LatencyParams)
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -163,11 +167,37 @@ class WalkingController:
         self._friction_swing = friction in ("swing", "both")
         self._held = self.params.model_refresh > 1
         self._v_bias = np.zeros(self.model.model.nv)  # v of the last H, b refresh
+        latency = self.params.latency
+        #: The state predictor over the assumed actuation latency (``params.latency``).
+        self.predictor = (
+            StatePredictor(self.model.model, dict(zip(m.sides, m.sole_ids, strict=True)), latency)
+            if latency.active
+            else None
+        )
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
     ) -> ControlOutput:
-        """Joint torques at time t [s] from (q, v) and the sensed corner normal forces [N] (8,)."""
+        """Joint torques at time t [s] from (q, v) and the sensed corner normal forces [N] (8,).
+
+        With an assumed latency d (``params.latency``) the torques are those for the state
+        predicted at t + d, when they act (:class:`~hybrid_walk.latency.StatePredictor`).
+        """
+        predictor = self.predictor
+        if predictor is None:
+            return self._compute(t, q, v, normal_forces)
+        phase = Phase.DOUBLE if self._last is None else self._last.phase
+        stance = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+        q, v = predictor.predict(q, v, stance)
+        lead = self.params.latency.delay if self.params.latency.reference_ahead else 0.0
+        out = self._compute(t, q, v, normal_forces, lead)
+        predictor.record(t, out.tau)
+        return out
+
+    def _compute(
+        self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray, lead: float = 0.0
+    ) -> ControlOutput:
+        """The tick at (q, v); the trunk reference at t + lead [s]."""
         clock = time.perf_counter
         start = clock()
         m = self.model
@@ -180,7 +210,7 @@ class WalkingController:
         self._last_t = t
         after_model = clock()
         R = m.data.oMi[1].rotation
-        target = self.reference(t)
+        target = self.reference(t + lead)
         logic = self.phase_logic
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
