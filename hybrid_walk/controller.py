@@ -111,6 +111,8 @@ class ControlOutput:
 
 #: The force columns of K' of each foot in double support (3 per corner, right first).
 CORNER_COLUMNS = {"r": slice(0, 12), "l": slice(12, 24)}
+#: The corners of each foot in the sensed normal forces (right 1..4, left 1..4).
+FOOT_CORNERS = {"r": slice(0, 4), "l": slice(4, 8)}
 #: The corners (right 1..4, left 1..4) of each support.
 CORNERS = {Phase.DOUBLE: slice(0, 8), Phase.RIGHT: slice(0, 4), Phase.LEFT: slice(4, 8)}
 
@@ -170,7 +172,12 @@ class WalkingController:
         latency = self.params.latency
         #: The state predictor over the assumed actuation latency (``params.latency``).
         self.predictor = (
-            StatePredictor(self.model.model, dict(zip(m.sides, m.sole_ids, strict=True)), latency)
+            StatePredictor(
+                self.model.model,
+                dict(zip(m.sides, m.sole_ids, strict=True)),
+                latency,
+                self.params.joint_friction,
+            )
             if latency.active
             else None
         )
@@ -186,8 +193,17 @@ class WalkingController:
         predictor = self.predictor
         if predictor is None:
             return self._compute(t, q, v, normal_forces)
+        # The feet held over the delay: the last tick's support, and a swinging foot that
+        # already touches the ground (the soft landing's light contact before touchdown).
         phase = Phase.DOUBLE if self._last is None else self._last.phase
-        stance = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+        held = self.params.latency.contact_force
+        stance = tuple(
+            side
+            for side, corners in FOOT_CORNERS.items()
+            if phase == Phase.DOUBLE
+            or STANCE_SIDE[phase] == side
+            or normal_forces[corners].sum() > held
+        )
         q, v = predictor.predict(q, v, stance)
         lead = self.params.latency.delay if self.params.latency.reference_ahead else 0.0
         out = self._compute(t, q, v, normal_forces, lead)

@@ -49,6 +49,9 @@ class LatencyParams:
     substeps: int = 4  # integration steps over the delay (dynamic predictor)
     #: The trunk reference evaluated at t + d, the instant the torque acts (False: at t).
     reference_ahead: bool = True
+    #: A swinging foot whose sensed normal force exceeds this [N] is held over the delay
+    #: too (it touches the ground: the soft landing's light contact before touchdown).
+    contact_force: float = 1.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.delay) and self.delay >= 0.0):
@@ -64,6 +67,10 @@ class LatencyParams:
         if self.predictor not in PREDICTORS:
             raise ValueError(
                 f"latency.predictor must be one of {PREDICTORS}, got {self.predictor!r}"
+            )
+        if not (math.isfinite(self.contact_force) and self.contact_force >= 0.0):
+            raise ValueError(
+                f"latency.contact_force must be finite and >= 0 N, got {self.contact_force}"
             )
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise ValueError(f"latency.substeps must be an integer >= 1, got {self.substeps!r}")
@@ -82,10 +89,16 @@ class LatencyParams:
 class StatePredictor:
     """Predicts (q, v) at t + d from (q, v) at t and the torques sent in [t - d, t).
 
+    The model is the controller's, with the actuation the plant applies: each torque
+    clipped at the model's effort limits, and the joints' viscous friction -D q-dot
+    (Appendix A's 5), taken implicitly (as an armature h D added to the joints' diagonal
+    of M, so that a step h of several milliseconds stays stable for light links).
+
     Args:
-        model: the controller's Pinocchio model (its own data is created here).
+        model: the controller's Pinocchio model (copied: copies hold the armature).
         sole_frames: frame ids of the soles, by side name (e.g. ``{"r": id, "l": id}``).
         params: the assumed delay and the predictor.
+        joint_friction: viscous joint friction D [N m s/rad] the plant has.
         joint_v: indices in v of the actuated joints, in tau's order (v[6:] by default).
 
     """
@@ -95,19 +108,25 @@ class StatePredictor:
         model: pin.Model,
         sole_frames: dict[str, int],
         params: LatencyParams,
+        joint_friction: float = 0.0,
         joint_v: np.ndarray | None = None,
     ) -> None:
         if not params.active:
             raise ValueError(f"latency.delay = {params.delay} s: nothing to predict")
+        if not (math.isfinite(joint_friction) and joint_friction >= 0.0):
+            raise ValueError(f"joint_friction must be finite and >= 0, got {joint_friction}")
         self.model = model
         self.params = params
         self.n = params.ticks
+        self.joint_friction = joint_friction
         self.joint_v = np.arange(6, model.nv) if joint_v is None else np.asarray(joint_v)
+        self._limit = model.effortLimit[self.joint_v].copy()
         #: Torques sent and not yet acted, oldest first, one row per period [N m].
         self.pending = np.zeros((self.n, len(self.joint_v)))
         self._started = False  # a torque was recorded
         self._last_t: float | None = None
-        self._contacts: dict[tuple[str, ...], tuple] = {}
+        self._contacts: dict[tuple, tuple] = {}
+        self._models: dict[float, pin.Model] = {}
         self._sole_frames = dict(sole_frames)
         self._settings = pin.ProximalSettings(1e-12, 1e-10, 1)  # accuracy, mu, iterations
         # Near-equal chunks of whole periods, one per substep (never more substeps than n).
@@ -115,33 +134,41 @@ class StatePredictor:
         chunks = np.array_split(np.arange(self.n), k)
         self._starts = np.array([c[0] for c in chunks])
         self._sizes = np.array([len(c) for c in chunks], dtype=float)
+        self._steps = (self._sizes * params.period).tolist()
         self.time = 0.0  # wall time spent predicting [s]
 
-    def _constraints(self, stance: Sequence[str]) -> tuple:
-        """Data and 6D contact constraints of the stance soles (cached per stance set)."""
-        key = tuple(stance)
+    def _model(self, h: float) -> pin.Model:
+        """The model with the implicit friction of a step h [s] as armature."""
+        if h not in self._models:
+            model = pin.Model(self.model)
+            armature = model.armature.copy()
+            armature[self.joint_v] += h * self.joint_friction
+            model.armature = armature
+            self._models[h] = model
+        return self._models[h]
+
+    def _constraints(self, h: float, stance: Sequence[str]) -> tuple:
+        """Model, data and 6D sole constraints for a step h [s] and a stance (cached)."""
+        key = (h, *stance)
         if key not in self._contacts:
-            models = []
-            for side in key:
-                frame = self.model.frames[self._sole_frames[side]]
-                models.append(
-                    pin.RigidConstraintModel(
-                        pin.ContactType.CONTACT_6D,
-                        self.model,
-                        frame.parentJoint,
-                        frame.placement,
-                        pin.ReferenceFrame.LOCAL,
-                    )
-                )
+            model = self._model(h)
             cmodels = pin.StdVec_RigidConstraintModel()
             cdatas = pin.StdVec_RigidConstraintData()
-            for cm in models:
+            for side in stance:
+                frame = model.frames[self._sole_frames[side]]
+                cm = pin.RigidConstraintModel(
+                    pin.ContactType.CONTACT_6D,
+                    model,
+                    frame.parentJoint,
+                    frame.placement,
+                    pin.ReferenceFrame.LOCAL,
+                )
                 cmodels.append(cm)
                 cdatas.append(cm.createData())
-            data = self.model.createData()  # one per stance set: its memory is sized for it
-            if models:
-                pin.initConstraintDynamics(self.model, data, cmodels, cdatas)
-            self._contacts[key] = (data, cmodels, cdatas)
+            data = model.createData()  # one per key: its memory is sized for its constraints
+            if len(cmodels):
+                pin.initConstraintDynamics(model, data, cmodels, cdatas)
+            self._contacts[key] = (model, data, cmodels, cdatas)
         return self._contacts[key]
 
     def record(self, t: float, tau: np.ndarray) -> None:
@@ -191,17 +218,19 @@ class StatePredictor:
         """Integrate the model from (q, v) under ``torques`` (n, 12), one per period, soles held.
 
         Semi-implicit Euler on the manifold over ``substeps`` steps, each of a whole number
-        of periods under the mean of its torques: v += h a(q, v, tau); q = q (+) h v.
+        of periods under the mean of its (clipped) torques: v += h a; q = q (+) h v, with
+        (M + h D) a = tau - D v - b + J^T lambda and J a + Jdot v = 0 (no swing foot
+        touches down within the delay).
         """
-        model = self.model
-        data, cmodels, cdatas = self._constraints(stance)
         if torques.shape != self.pending.shape:
             raise ValueError(f"torques must have shape {self.pending.shape}, got {torques.shape}")
-        means = np.add.reduceat(torques, self._starts, axis=0) / self._sizes[:, None]
-        steps = (self._sizes * self.params.period).tolist()
-        tau = np.zeros(model.nv)
-        for h, mean in zip(steps, means, strict=True):
-            tau[self.joint_v] = mean
+        clipped = np.clip(torques, -self._limit, self._limit)  # as the plant clips each
+        means = np.add.reduceat(clipped, self._starts, axis=0) / self._sizes[:, None]
+        tau = np.zeros(self.model.nv)
+        joints, friction = self.joint_v, self.joint_friction
+        for h, mean in zip(self._steps, means, strict=True):
+            model, data, cmodels, cdatas = self._constraints(h, stance)
+            tau[joints] = mean - friction * v[joints]
             if len(cmodels):
                 a = pin.constraintDynamics(model, data, q, v, tau, cmodels, cdatas, self._settings)
             else:

@@ -401,6 +401,11 @@ ROBUST_CONTROLLER = {
     "controller.gains.Ki": "0,0,1000,2000,2000,0",
 }
 ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
+#: Issue 12's latency compensation (:mod:`hybrid_walk.latency`), for a plant whose torques
+#: arrive 20 ms late (``run.delay = 0.02``): the controller predicts the state 20 ms ahead
+#: with its constrained forward dynamics, in 4 steps. Set ``controller.latency.delay`` to
+#: the plant's delay (benchmarks/latency.py).
+ROBUST_LATENCY = {"controller.latency.delay": "0.02", "controller.latency.substeps": "4"}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:
