@@ -83,9 +83,7 @@ def main() -> None:
     parser.add_argument("--mismatch", action="store_true")
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    cases = jobs(
-        args.walks.split(","), [float(d) for d in args.delays.split(",")], args.mismatch
-    )
+    cases = jobs(args.walks.split(","), [float(d) for d in args.delays.split(",")], args.mismatch)
     work = [(*c, args.duration, args.plant) for c in cases]
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as pool:
