@@ -2,8 +2,9 @@
 
 For each walk (``forward``, ``backward``, ``forward-robust``, ``backward-robust`` by default)
 and each plant delay ``run.delay`` (5, 10, 20 ms; 0 is today's walk, unchanged), the walk
-without compensation and with the controller assuming the plant's delay (``controller.latency.delay = run.delay``, the
-``hybrid_walk.scenarios.ROBUST_LATENCY`` predictor) is run; ``--mismatch`` adds the
+without compensation and with the controller assuming the plant's delay
+(``controller.latency.delay = run.delay``, the ``hybrid_walk.scenarios.ROBUST_LATENCY``
+predictor) is run; ``--mismatch`` adds the
 controller assuming 10 and 30 ms under a 20 ms plant delay. Printed per walk: outcome and
 time stood, touch-downs (clean), the trunk height error (max after 1 s), the tilt, x and y
 RMS, and the predictor's wall time per tick next to the rest of the controller's.
