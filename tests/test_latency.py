@@ -8,8 +8,6 @@ walk that the baseline falls under with the torques 20 ms late.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -21,7 +19,7 @@ from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_pose
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import ROBUST_LATENCY, scenario, with_overrides
+from hybrid_walk.scenarios import ROBUST_LATENCY, SCENARIOS, scenario, with_overrides
 
 FRICTION = 5.0  # [N m s/rad], Appendix A's D
 
@@ -133,6 +131,13 @@ def test_zero_delay_is_the_identity(robot: RobotModel) -> None:
         assert np.array_equal(plain.compute(t, q, v, forces).tau, zero.compute(t, q, v, forces).tau)
 
 
+def test_every_preset_is_uncompensated() -> None:
+    """The presets stay today's: no assumed latency, no predictor built."""
+    for s in SCENARIOS.values():
+        assert s.controller.latency == LatencyParams(), s.name
+    assert with_overrides(scenario("forward"), ROBUST_LATENCY).controller.latency.delay == 0.02
+
+
 def test_prediction_before_any_torque_is_the_measured_state(robot: RobotModel) -> None:
     q, v = _standing_state(robot)
     predictor = StatePredictor(robot.model, _soles(robot), LatencyParams(delay=0.01))
@@ -224,4 +229,3 @@ def test_a_20ms_delay_the_baseline_falls_under_is_walked() -> None:
     t, z = result.log["t"], result.log["q"][:, 2]
     z_ref = result.log["trunk_ref"][:, 2]
     assert np.max(np.abs(z - z_ref)[t > 1.0]) < 0.01
-    assert dataclasses.asdict(s.controller.latency)["delay"] == 0.02
