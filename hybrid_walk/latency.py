@@ -99,7 +99,6 @@ class StatePredictor:
         sole_frames: frame ids of the soles, by side name (e.g. ``{"r": id, "l": id}``).
         params: the assumed delay and the predictor.
         joint_friction: viscous joint friction D [N m s/rad] the plant has.
-        joint_v: indices in v of the actuated joints, in tau's order (v[6:] by default).
 
     """
 
@@ -109,7 +108,6 @@ class StatePredictor:
         sole_frames: dict[str, int],
         params: LatencyParams,
         joint_friction: float = 0.0,
-        joint_v: np.ndarray | None = None,
     ) -> None:
         if not params.active:
             raise ValueError(f"latency.delay = {params.delay} s: nothing to predict")
@@ -119,10 +117,9 @@ class StatePredictor:
         self.params = params
         self.n = params.ticks
         self.joint_friction = joint_friction
-        self.joint_v = np.arange(6, model.nv) if joint_v is None else np.asarray(joint_v)
-        self._limit = model.effortLimit[self.joint_v].copy()
+        self._limit = model.effortLimit[6:].copy()  # tau is v[6:]'s order
         #: Torques sent and not yet acted, oldest first, one row per period [N m].
-        self.pending = np.zeros((self.n, len(self.joint_v)))
+        self.pending = np.zeros((self.n, model.nv - 6))
         self._started = False  # a torque was recorded
         self._last_t: float | None = None
         self._contacts: dict[tuple, tuple] = {}
@@ -132,9 +129,10 @@ class StatePredictor:
         # Near-equal chunks of whole periods, one per substep (never more substeps than n).
         k = min(params.substeps, self.n)
         chunks = np.array_split(np.arange(self.n), k)
-        self._starts = np.array([c[0] for c in chunks])
-        self._sizes = np.array([len(c) for c in chunks], dtype=float)
-        self._steps = (self._sizes * params.period).tolist()
+        self._average = np.zeros((k, self.n))  # the mean torque of each substep
+        for i, c in enumerate(chunks):
+            self._average[i, c] = 1.0 / len(c)
+        self._steps = [len(c) * params.period for c in chunks]
         self.time = 0.0  # wall time spent predicting [s]
 
     def _model(self, h: float) -> pin.Model:
@@ -142,7 +140,7 @@ class StatePredictor:
         if h not in self._models:
             model = pin.Model(self.model)
             armature = model.armature.copy()
-            armature[self.joint_v] += h * self.joint_friction
+            armature[6:] += h * self.joint_friction
             model.armature = armature
             self._models[h] = model
         return self._models[h]
@@ -224,13 +222,13 @@ class StatePredictor:
         """
         if torques.shape != self.pending.shape:
             raise ValueError(f"torques must have shape {self.pending.shape}, got {torques.shape}")
-        clipped = np.clip(torques, -self._limit, self._limit)  # as the plant clips each
-        means = np.add.reduceat(clipped, self._starts, axis=0) / self._sizes[:, None]
+        clipped = np.minimum(np.maximum(torques, -self._limit), self._limit)  # as the plant
+        means = self._average @ clipped
         tau = np.zeros(self.model.nv)
-        joints, friction = self.joint_v, self.joint_friction
+        friction = self.joint_friction
         for h, mean in zip(self._steps, means, strict=True):
             model, data, cmodels, cdatas = self._constraints(h, stance)
-            tau[joints] = mean - friction * v[joints]
+            tau[6:] = mean - friction * v[6:]
             if len(cmodels):
                 a = pin.constraintDynamics(model, data, q, v, tau, cmodels, cdatas, self._settings)
             else:
