@@ -5,7 +5,8 @@ and each plant delay ``run.delay`` (5, 10, 20 ms; 0 is today's walk, unchanged),
 without compensation and with the controller assuming the plant's delay
 (``controller.latency.delay = run.delay``, the ``hybrid_walk.scenarios.ROBUST_LATENCY``
 predictor) is run; ``--mismatch`` adds the
-controller assuming 10 and 30 ms under a 20 ms plant delay. Printed per walk: outcome and
+controller assuming 10 and 30 ms under a 20 ms plant delay; ``--every 2`` runs the
+controller at 1 kHz (``run.control_every``, ``controller.latency.period``). Printed per walk: outcome and
 time stood, touch-downs (clean), the trunk height error (max after 1 s), the tilt, x and y
 RMS, and the predictor's wall time per tick next to the rest of the controller's.
 
@@ -18,7 +19,7 @@ tick, the plant's per step, and the real-time factor (simulated over wall second
 
     python benchmarks/latency.py [--duration 40] [--workers 2] [--plant sim|mujoco]
                                  [--walks forward,backward] [--delays 0,0.02]
-                                 [--mismatch] [--json PATH]
+                                 [--mismatch] [--every 2] [--json PATH]
     python benchmarks/latency.py --cost [--duration 10]
 """
 
@@ -53,10 +54,18 @@ def jobs(walks: list[str], delays: list[float], mismatch: bool) -> list[tuple]:
 
 def measure(job: tuple) -> dict:
     """Run one walk and measure it."""
-    walk, delay, assumed, duration, plant = job
-    overrides = {"run.delay": str(delay), "run.duration": str(duration)}
+    walk, delay, assumed, duration, plant, every = job
+    overrides = {
+        "run.delay": str(delay),
+        "run.duration": str(duration),
+        "run.control_every": str(every),
+    }
     if assumed is not None:
-        overrides |= {**ROBUST_LATENCY, "controller.latency.delay": str(assumed)}
+        overrides |= {
+            **ROBUST_LATENCY,
+            "controller.latency.delay": str(assumed),
+            "controller.latency.period": str(every * 5e-4),  # the plant's dt: 0.5 ms
+        }
     s = dataclasses.replace(with_overrides(scenario(walk), overrides), plant=plant)
     controller, plant_ = s.build()
     result = run(controller, plant_, s.run, sensor=s.contact_sensor())
@@ -171,6 +180,7 @@ def main() -> None:
     parser.add_argument("--walks", default="forward,backward,forward-robust,backward-robust")
     parser.add_argument("--delays", default="0.005,0.01,0.02")
     parser.add_argument("--mismatch", action="store_true")
+    parser.add_argument("--every", type=int, default=1, help="plant steps per control tick")
     parser.add_argument("--json", default=None)
     parser.add_argument("--cost", action="store_true", help="time the predictor instead")
     args = parser.parse_args()
@@ -181,7 +191,7 @@ def main() -> None:
                 json.dump(rows, fh, indent=1)
         return
     cases = jobs(args.walks.split(","), [float(d) for d in args.delays.split(",")], args.mismatch)
-    work = [(*c, args.duration, args.plant) for c in cases]
+    work = [(*c, args.duration, args.plant, args.every) for c in cases]
     print(
         f"{'walk':16s} {'delay':>5s} {'assumed':>7s} {'outcome':8s} {'stood':>6s} "
         f"{'TD (clean)':>10s} {'dz cm':>5s} {'tilt':>5s} {'x mm':>5s} {'y mm':>5s} "
