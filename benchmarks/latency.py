@@ -6,8 +6,9 @@ without compensation and with the controller assuming the plant's delay
 (``controller.latency.delay = run.delay``, the ``hybrid_walk.scenarios.ROBUST_LATENCY``
 predictor) is run; ``--mismatch`` adds the controller assuming 10 and 30 ms under a
 20 ms plant delay; ``--every 2`` runs the controller at 1 kHz (``run.control_every``,
-``controller.latency.period``). Printed per walk: outcome and time stood, touch-downs (clean), the trunk height error (max after 1 s), the tilt, x and y
-RMS, and the predictor's wall time per tick next to the rest of the controller's.
+``controller.latency.period``). Printed per walk: outcome and time stood, touch-downs
+(clean), the trunk height error (max after 1 s), the tilt, x and y RMS, and the
+predictor's wall time per tick next to the rest of the controller's.
 
 ``--cost`` instead times the ``forward`` walk with Clarabel at 2 kHz and at 1 kHz
 (``run.control_every = 2``, ``controller.latency.period = 0.001``), without delay and
