@@ -55,17 +55,18 @@ def jobs(walks: list[str], delays: list[float], mismatch: bool) -> list[tuple]:
 def measure(job: tuple) -> dict:
     """Run one walk and measure it."""
     walk, delay, assumed, duration, plant, every = job
-    overrides = {
-        "run.delay": str(delay),
-        "run.duration": str(duration),
-        "run.control_every": str(every),
-    }
+    overrides = {}
     if assumed is not None:
-        overrides |= {
+        overrides = {
             **ROBUST_LATENCY,
             "controller.latency.delay": str(assumed),
             "controller.latency.period": str(every * 5e-4),  # the plant's dt: 0.5 ms
         }
+    overrides |= {
+        "run.delay": str(delay),
+        "run.duration": str(duration),
+        "run.control_every": str(every),
+    }
     s = dataclasses.replace(with_overrides(scenario(walk), overrides), plant=plant)
     controller, plant_ = s.build()
     result = run(controller, plant_, s.run, sensor=s.contact_sensor())
@@ -92,25 +93,22 @@ def measure(job: tuple) -> dict:
     }
 
 
+#: ROBUST_LATENCY with the controller at 2 kHz (every plant step).
+ROBUST_2KHZ = {**ROBUST_LATENCY, "run.control_every": "1", "controller.latency.period": "0.0005"}
 #: (label, control_every, overrides) of the cost figures.
 COST_CASES = [
     ("2 kHz, no delay", 1, {}),
-    ("2 kHz, 20 ms, 4 substeps", 1, {**ROBUST_LATENCY, "run.delay": "0.02"}),
+    ("2 kHz, 20 ms, 4 substeps", 1, {**ROBUST_2KHZ, "run.delay": "0.02"}),
     (
         "2 kHz, 20 ms, 1 substep",
         1,
-        {**ROBUST_LATENCY, "run.delay": "0.02", "controller.latency.substeps": "1"},
+        {**ROBUST_2KHZ, "run.delay": "0.02", "controller.latency.substeps": "1"},
     ),
     ("1 kHz, no delay", 2, {"run.control_every": "2"}),
     (
         "1 kHz, 20 ms, 4 substeps",
         2,
-        {
-            **ROBUST_LATENCY,
-            "run.delay": "0.02",
-            "run.control_every": "2",
-            "controller.latency.period": "0.001",
-        },
+        {**ROBUST_LATENCY, "run.delay": "0.02"},
     ),
 ]
 
@@ -181,6 +179,7 @@ def main() -> None:
     parser.add_argument("--delays", default="0.005,0.01,0.02")
     parser.add_argument("--mismatch", action="store_true")
     parser.add_argument("--every", type=int, default=1, help="plant steps per control tick")
+    # (--every 1: the figures at 2 kHz; ROBUST_LATENCY's own rate is 1 kHz, --every 2)
     parser.add_argument("--json", default=None)
     parser.add_argument("--cost", action="store_true", help="time the predictor instead")
     args = parser.parse_args()

@@ -403,9 +403,17 @@ ROBUST_CONTROLLER = {
 ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
 #: Issue 12's latency compensation (:mod:`hybrid_walk.latency`), for a plant whose torques
 #: arrive 20 ms late (``run.delay = 0.02``): the controller predicts the state 20 ms ahead
-#: with its constrained forward dynamics, in 4 steps. Set ``controller.latency.delay`` to
-#: the plant's delay (benchmarks/latency.py).
-ROBUST_LATENCY = {"controller.latency.delay": "0.02", "controller.latency.substeps": "4"}
+#: with its constrained forward dynamics, in 4 steps. It runs at 1 kHz (every other plant
+#: step of 0.5 ms; the period must be ``run.control_every`` plant steps) so that the
+#: real-time factor with Clarabel stays above 2 (2 kHz: 1.6, benchmarks/latency.py
+#: --cost); the walks' figures are the same at 1 and 2 kHz. Set
+#: ``controller.latency.delay`` to the plant's delay.
+ROBUST_LATENCY = {
+    "controller.latency.delay": "0.02",
+    "controller.latency.substeps": "4",
+    "controller.latency.period": "0.001",
+    "run.control_every": "2",
+}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:

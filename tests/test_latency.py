@@ -14,7 +14,7 @@ import pytest
 
 from hybrid_walk.controller import ControllerParams, WalkingController
 from hybrid_walk.latency import LatencyParams, StatePredictor
-from hybrid_walk.metrics import _roll_pitch
+from hybrid_walk.metrics import _roll_pitch, walk_figures
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_pose
@@ -169,10 +169,15 @@ def test_bad_input_raises(robot: RobotModel) -> None:
 
 
 # -- closed loop ------------------------------------------------------------------------
-def _delayed(walk: str, duration: float, compensated: bool):
-    overrides = {"run.delay": "0.02", "run.duration": str(duration)}
-    if compensated:
-        overrides |= ROBUST_LATENCY
+def _delayed(walk: str, duration: float, compensated: bool, every: int = 2):
+    """``walk`` with the torques 20 ms late, the controller every ``every`` plant steps."""
+    overrides = {**ROBUST_LATENCY} if compensated else {}
+    overrides |= {
+        "run.delay": "0.02",
+        "run.duration": str(duration),
+        "run.control_every": str(every),
+        "controller.latency.period": str(every * 5e-4),
+    }
     return with_overrides(scenario(walk), overrides)
 
 
@@ -186,7 +191,7 @@ def test_prediction_against_the_plant_trajectory() -> None:
     than the motion, and 0.1 mrad). The plant's penalty contacts against the model's rigid
     soles leave this floor.
     """
-    s = _delayed("forward", 1.5, compensated=True)
+    s = _delayed("forward", 1.5, compensated=True, every=1)
     controller, plant = s.build()
     model, n = controller.model.model, 40
     states, predicted, phases = [], [], []
@@ -216,9 +221,12 @@ def test_prediction_against_the_plant_trajectory() -> None:
 
 
 def test_a_20ms_delay_the_baseline_falls_under_is_walked() -> None:
-    """Forward, torques 20 ms late: today's controller falls within 1 s; compensated, it
-    walks 2.5 s (its first step landed) with the nominal walk's figures: tilt below
-    0.5 deg (0.20 deg without delay), height error below 1 cm (0.52 cm)."""
+    """Forward, torques 20 ms late, the controller at 1 kHz (``ROBUST_LATENCY``).
+
+    Today's controller falls within 1.2 s; compensated, it walks 2.5 s (its first step
+    landed) with the nominal walk's figures: tilt below 0.5 deg (0.20 deg without delay),
+    height error below 1 cm (0.52 cm).
+    """
     base = _delayed("forward", 1.2, compensated=False).execute()
     assert base.outcome == "fell"
     s = _delayed("forward", 2.5, compensated=True)
@@ -229,3 +237,5 @@ def test_a_20ms_delay_the_baseline_falls_under_is_walked() -> None:
     t, z = result.log["t"], result.log["q"][:, 2]
     z_ref = result.log["trunk_ref"][:, 2]
     assert np.max(np.abs(z - z_ref)[t > 1.0]) < 0.01
+    figures = walk_figures(result.log, s.direction)
+    assert figures.touchdowns >= 1 and figures.clean_steps == figures.touchdowns
