@@ -87,7 +87,7 @@ def measure(job: tuple) -> dict:
         "tilt_max_deg": float(np.degrees(f.tilt_max)),
         "x_rms": f.x_rms,
         "y_rms": f.y_rms,
-        "controller_us": controller.timing["total"] / ticks * 1e6,
+        "controller_us": (controller.timing["total"] - controller.timing["predict"]) / ticks * 1e6,
         "predictor_us": (predictor.time / ticks * 1e6) if predictor is not None else 0.0,
         "wall": result.wall_time,
     }
@@ -139,12 +139,13 @@ class _Timed:
         self.wall += time.perf_counter() - start
 
     def figures(self) -> dict:
-        ticks = max(self.controller.timing["ticks"], 1.0)
+        timing = self.controller.timing
+        ticks = max(timing["ticks"], 1.0)
         predictor = self.controller.predictor
         predict = predictor.time / ticks * 1e6 if predictor is not None else 0.0
         return {
             "predictor_us": predict,
-            "controller_us": self.controller.timing["total"] / ticks * 1e6,
+            "controller_us": (timing["total"] - timing["predict"]) / ticks * 1e6,
             "plant_us": self.plant_wall / max(self.k, 1) * 1e6,
             "rtf": self.plant.t / self.wall,
         }

@@ -27,7 +27,7 @@ import qpsolvers
 from hybrid_walk.runner import check_fall
 from hybrid_walk.scenarios import scenario, with_overrides
 
-PARTS = ("model", "qp_build", "qp_solve", "swing", "controller_rest", "plant", "tick")
+PARTS = ("model", "qp_build", "qp_solve", "swing", "predict", "controller_rest", "plant", "tick")
 CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "ecos", "scs")
 
 
@@ -67,9 +67,10 @@ class TimedWalk:
             return
         timing = controller.timing
         per = {key: (timing[key] - last[key]) / steps * 1e6 for key in timing if key != "ticks"}
-        for part in ("model", "qp_build", "qp_solve", "swing"):
+        parts = ("model", "qp_build", "qp_solve", "swing", "predict")
+        for part in parts:
             self.samples[part].append(per[part])
-        rest = per["total"] - per["model"] - per["qp_build"] - per["qp_solve"] - per["swing"]
+        rest = per["total"] - sum(per[part] for part in parts)
         self.samples["controller_rest"].append(rest)
         self.samples["plant"].append(plant_time / steps * 1e6)
         self.samples["tick"].append(elapsed / steps * 1e6)

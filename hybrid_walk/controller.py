@@ -152,9 +152,10 @@ class WalkingController:
         m = self.model
         self._legs = {s: m.leg_v_indices(s) for s in ("r", "l")}
         self._joint = {s: self._legs[s] - 6 for s in ("r", "l")}  # indices in tau
-        #: Wall time [s] summed over ticks: model terms, QP build, QP solve, swing law, all.
+        #: Wall time [s] summed over ticks: model terms, QP build, QP solve, swing law, the
+        #: latency's state prediction, all.
         self.timing = dict.fromkeys(
-            ("model", "qp_build", "qp_solve", "swing", "total", "ticks"), 0.0
+            ("model", "qp_build", "qp_solve", "swing", "predict", "total", "ticks"), 0.0
         )
         # Rows of J_corners (3 per corner) of each support: slices, so no copies.
         self._rows = {p: slice(3 * c.start, 3 * c.stop) for p, c in CORNERS.items()}
@@ -204,10 +205,14 @@ class WalkingController:
             or STANCE_SIDE[phase] == side
             or normal_forces[corners].sum() > held
         )
+        start = time.perf_counter()
         q, v = predictor.predict(q, v, stance)
+        predicted = time.perf_counter() - start
         lead = self.params.latency.delay if self.params.latency.reference_ahead else 0.0
         out = self._compute(t, q, v, normal_forces, lead)
         predictor.record(t, out.tau)
+        self.timing["predict"] += predicted
+        self.timing["total"] += predicted
         return out
 
     def _compute(
