@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
+from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
@@ -74,6 +75,9 @@ class ControllerParams:
     #: new contacts alike (Koolen et al., "Design of a momentum-based control framework
     #: and application to the humanoid robot Atlas", IJHR 13(1), 2016).
     load_transfer_time: float = 0.0
+    #: Change (issue 12): terrain-relative references from a ground estimate of the
+    #: stance feet's contact (:mod:`hybrid_walk.ground`); off by default (absolute z).
+    ground: GroundParams = field(default_factory=GroundParams)
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -163,6 +167,8 @@ class WalkingController:
         self._friction_swing = friction in ("swing", "both")
         self._held = self.params.model_refresh > 1
         self._v_bias = np.zeros(self.model.model.nv)  # v of the last H, b refresh
+        #: The ground under the feet (``params.ground``), None when off.
+        self.ground = GroundEstimate(self.params.ground) if self.params.ground.enabled else None
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -183,6 +189,10 @@ class WalkingController:
         target = self.reference(t)
         logic = self.phase_logic
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
+        if self.ground is not None:  # the trunk's height above the estimated ground
+            support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+            self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
+            target = self.ground.relative_target(target)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -219,6 +229,7 @@ class WalkingController:
                 last_touchdown=logic.last_touchdown,
                 dt=dt,
                 memory=self._swing_memory,
+                ground=self.ground,
             )
             before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)

@@ -29,6 +29,7 @@ import pinocchio as pin
 from scipy.signal import butter, sosfiltfilt
 
 from hybrid_walk.log import RunLog
+from hybrid_walk.perturbations import TerrainParams, terrain_height
 from hybrid_walk.phase import Phase
 from hybrid_walk.references import StepReference
 
@@ -95,7 +96,7 @@ class Step:
     side: str  # swinging foot
     start: float  # [s]
     touchdown: float | None  # [s], None if the run ended first
-    apex: float  # highest sole z during the swing [m]
+    apex: float  # highest sole z above the terrain under it during the swing [m]
     lift_x: float  # sole x at the start [m]
     land_x: float  # sole x at touchdown (or at the end) [m]
     other_x: float  # the stance sole's x at touchdown [m]
@@ -175,6 +176,7 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
     """
     t, phase, sole = log["t"], log["phase"], log["sole_pos"]
     n = len(t)
+    clearance = sole[:, :, 2] - sole_ground(log)  # the soles' heights above the terrain
     force = {side: foot_normal_force(log, side) for side in SIDES}
     rate = {side: np.gradient(f, t) if n > 1 else np.zeros(n) for side, f in force.items()}
     smooth = {side: lowpass(t, f) for side, f in force.items()}
@@ -212,7 +214,7 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
                 touchdown=float(t[end]) if touched else None,
                 contact=contact,
                 landing_speed=speed,
-                apex=float(sole[k:end, s, 2].max()),
+                apex=float(clearance[k:end, s].max()),
                 lift_x=float(sole[k, s, 0]),
                 land_x=float(sole[last, s, 0]),
                 other_x=float(sole[last, o, 0]),
@@ -226,6 +228,24 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
         )
         k = end
     return found
+
+
+def log_terrain(log: RunLog) -> TerrainParams:
+    """The terrain a log's walk ran on (``meta["parameters"]["terrain"]``; flat if absent)."""
+    given = log.meta.get("parameters", {}).get("terrain") or {}
+    return TerrainParams(**given)
+
+
+def sole_ground(log: RunLog) -> np.ndarray:
+    """The terrain's height [m] under each sole centre, per sample, (n, 2).
+
+    Zero on flat ground (or a log without terrain), so the figures stay those above z = 0.
+    """
+    terrain = log_terrain(log)
+    sole = log["sole_pos"]
+    if terrain.kind == "flat":
+        return np.zeros(sole.shape[:2])
+    return terrain_height(terrain, sole[:, :, 0], sole[:, :, 1])
 
 
 def _landing_speed(t: np.ndarray, z: np.ndarray, c: int, before: float = 0.01) -> float:

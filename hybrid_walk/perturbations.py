@@ -105,6 +105,28 @@ class TerrainParams:
             raise ValueError(f"stairs need tread > 0 and count >= 1, got {self}")
 
 
+def terrain_height(params: TerrainParams, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Ground height [m] of ``terrain.*`` at (x, y) [m], as the plants build it.
+
+    For the figures of a log (:mod:`hybrid_walk.metrics`), which may know the terrain;
+    the controller does not. The same heights as :func:`hybrid_walk.scenarios.make_terrain`'s
+    terrain (slopes and stairs rise along +x, through z = 0 at x = 0; the ground level
+    before a step's or the stairs' first edge).
+    """
+    x = np.asarray(x, dtype=float)
+    shape = np.broadcast(x, np.asarray(y)).shape
+    if params.kind == "slope":
+        z = math.tan(math.radians(params.angle)) * x
+    elif params.kind == "step":
+        z = np.where(x >= params.edge, params.height, 0.0)
+    elif params.kind == "stairs":
+        treads = np.clip(np.floor((x - params.edge) / params.tread) + 1.0, 0.0, params.count)
+        z = params.height * treads
+    else:
+        z = np.zeros_like(x)
+    return np.broadcast_to(z, shape).astype(float)
+
+
 @dataclass(frozen=True)
 class Mismatch:
     """The plant's robot against the controller's model (the controller keeps the nominal).

@@ -401,6 +401,11 @@ ROBUST_CONTROLLER = {
     "controller.gains.Ki": "0,0,1000,2000,2000,0",
 }
 ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
+#: Issue 12's terrain-relative references (:mod:`hybrid_walk.ground`): the trunk height,
+#: the swing foot's z target and attitude, its height bound and the landing law above a
+#: ground estimate from the stance feet's loaded corners, the landing ended on contact.
+#: For stairs add ``controller.ground.step_clearance`` (0.07 m for 5 cm risers).
+ROBUST_TERRAIN = {"controller.ground.enabled": "true"}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:

@@ -54,6 +54,10 @@ class SwingState:
     #: The controller's scratch memory for stateful laws (one dict per controller, so
     #: runs stay independent): e.g. Appendix D's stored previous error.
     memory: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    #: The controller's :class:`~hybrid_walk.ground.GroundEstimate` (``controller.ground``),
+    #: None when off: the z references of (6.1), the height bound and the landing law
+    #: are then above z = 0 and the sole's reference is level, as the thesis's.
+    ground: Any = field(default=None, compare=False, repr=False)
 
     def gz_time(self, clock: str) -> float:
         """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
@@ -278,12 +282,39 @@ class HybridSwing:
             ]
         )
         p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
+        ground = state.ground
+        if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
+            p[2] = ground.height(p[0], p[1])
+            if ground.params.step_clearance > 0.0:
+                share = self._clearance_share(model, state)
+                start = state.memory[f"clearance_{state.side}"][1]
+                p[0] = start + share * (p[0] - start)
+                p_dot[0] *= share
         if self.height_profile > 0.0:
             s = (state.t - state.swing_start) / self.swing_duration
             if 0.0 <= s <= 1.0:
                 p[2] = self.height_profile * np.sin(np.pi * s)
                 p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
         return p, p_dot
+
+    def _clearance_share(self, model: RobotModel, state: SwingState) -> float:
+        """Share of (6.1)'s forward step the foot may take: its rise over the clearance.
+
+        max over this swing of clip((z - g) / c, 0, 1), z the sole's height, g the ground
+        estimate under it, c = ``ground.step_clearance``: the foot advances from where it
+        lifted only as it rises, so its toes clear a riser up to c (a swing-clearance
+        rule without a map; latched, so the landing does not pull it back).
+        """
+        k = SIDE_INDEX[state.side]
+        ground = state.ground
+        sole = model.sole_in_world[k]
+        key = f"clearance_{state.side}"
+        memory = state.memory.get(key)
+        if memory is None or memory[0] != state.swing_start:  # [swing start, x at lift, share]
+            memory = state.memory[key] = [state.swing_start, float(sole[0]), 0.0]
+        rise = (sole[2] - ground.height(sole[0], sole[1])) / ground.params.step_clearance
+        memory[2] = max(memory[2], min(max(rise, 0.0), 1.0))
+        return memory[2]
 
     def foot_errors(
         self, model: RobotModel, state: SwingState
@@ -293,8 +324,9 @@ class HybridSwing:
         p_ref, p_ref_dot = self.foot_reference(model, state)
         J = model.J_soles[6 * k : 6 * k + 6]  # world-aligned, (6, nv)
         twist = J @ model.v  # sole's linear and angular velocity, world
+        R_ref = _LEVEL if state.ground is None else state.ground.rotation()  # along the ground
         error = np.concatenate(
-            (p_ref - model.sole_in_world[k], orientation_error(model.sole_rotation[k], _LEVEL))
+            (p_ref - model.sole_in_world[k], orientation_error(model.sole_rotation[k], R_ref))
         )
         if self.error_rate == "finite_difference":
             error_rate = _finite_difference(error, state)
@@ -339,11 +371,17 @@ class HybridSwing:
         if self.landing == "profile" and state.t >= t_clock + self.gz_hold:
             return np.array([0.0, 0.0, self.landing_gz(model, state, t_clock + self.gz_hold)])
         gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
-        if self.max_height is not None:
+        bound = self.max_height
+        ground = state.ground
+        if ground is not None and ground.params.step_clearance > 0.0:
+            bound = max(bound or 0.0, ground.params.step_clearance)
+        if bound is not None:
             k = SIDE_INDEX[state.side]
             z = model.sole_in_world[k, 2]
+            if ground is not None:  # the bound above the ground estimate under the sole
+                z -= ground.height(model.sole_in_world[k, 0], model.sole_in_world[k, 1])
             z_dot = model.J_soles[6 * k + 2] @ model.v
-            rise = self.height_stiffness * (self.max_height - z) - self.height_damping * z_dot
+            rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
 
@@ -354,18 +392,33 @@ class HybridSwing:
         reference); the time on the ground counts from the last tick that corner was
         above ``landing_contact_height`` in this swing (or from ``descent_start`` [s]);
         it and the integral are kept in the controller's swing memory, from zero at each
-        descent's start.
+        descent's start. With a ground estimate (``state.ground``) the height is above the
+        estimate and the foot is on the ground once one of its corners is loaded (sensed):
+        below the estimate an unloaded foot keeps descending, the height taken as its
+        depth below it, at most ``(search_speed - landing_speed) landing_time``.
         """
         k = SIDE_INDEX[state.side]
-        heights = model.corner_in_world[4 * k : 4 * k + 4, 2].tolist()
+        ground = state.ground
+        corners = model.corner_in_world[4 * k : 4 * k + 4]
+        heights = corners[:, 2].tolist()
+        if ground is not None:  # above the ground estimate
+            heights = [z - ground.height(x, y) for x, y, z in corners.tolist()]
         c = 4 * k + heights.index(min(heights))
-        height = model.corner_in_world[c, 2]
+        height = min(heights)
         rate = model.J_corners[3 * c + 2] @ model.v
+        in_air = height > self.landing_contact_height
+        if ground is not None:
+            # Contact-triggered: on the ground once a corner feels it; below the estimate
+            # (a step down) an unloaded foot keeps descending, at up to the search speed.
+            in_air = not ground.loaded[4 * k : 4 * k + 4].any()
+            if in_air and height < 0.0:
+                reach = max(ground.params.search_speed - self.landing_speed, 0.0)
+                height = min(-height, reach * self.landing_time)
         key = f"landing_{state.side}"
         memory = state.memory.get(key)
         if memory is None or memory[0] != descent_start:  # [start, last in the air, I]
             memory = state.memory[key] = [descent_start, descent_start, 0.0]
-        if height > self.landing_contact_height:
+        if in_air:
             memory[1] = state.t  # the last tick in the air
         elapsed = state.t - descent_start
         reference = descent_speed(

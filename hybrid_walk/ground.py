@@ -1,0 +1,190 @@
+"""Ground estimate from the stance feet's contact: terrain-relative references (issue 12).
+
+The thesis's references are absolute world heights: the trunk at z = h, the swing foot
+at z = 0 (6.1), the height bound and the landing law above z = 0. On a slope or stairs
+they drift away from the ground. Without a terrain map, the ground under each foot is
+known where that foot stands: a sole with its four corners loaded lies on the ground,
+so the plane through its corners is the ground's plane there (height and slope). This
+module keeps that plane per foot (:class:`GroundEstimate`, owned by the controller) and
+makes the references relative to it, the way legged controllers with proprioceptive
+terrain estimates do (e.g. Focchi et al., "Heuristic planning for rough terrain
+locomotion in presence of external disturbances and variable perception quality",
+2020, the plane fitted through the stance feet; Kajita et al., "Biped walking pattern
+generation by using preview control of zero-moment point", ICRA 2003, heights relative
+to the support):
+
+- trunk height: h + g_f - g_0, g_f the support's ground under the trunk reference,
+  low-passed over ``time_constant`` (no jump when the support changes on stairs), g_0
+  its value at the start (so the reference starts where the scenario put it);
+- the swing foot's z target of (6.1), its height bound and the landing law's height:
+  above the stance foot's plane; the sole's reference attitude parallel to that plane;
+- the landing ends on contact: below the estimate, an unloaded foot keeps descending at
+  ``search_speed`` until its corners feel the ground (a step down), and a step up ends
+  where the contact is felt.
+
+The trunk's attitude reference stays level (the thesis's): pitching the trunk with the
+slope would move its centre of mass (0.25 m above the body origin) along the slope, off
+the support, by 0.25 sin(angle) (2.2 cm at 5 deg), and the legs take the slope anyway.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid_walk.references import TrunkTarget
+
+#: Corner rows of each foot in the controller's corner arrays (right 1..4, left 1..4).
+FOOT_CORNERS = {"r": slice(0, 4), "l": slice(4, 8)}
+
+
+@dataclass(frozen=True)
+class GroundParams:
+    """Switch and parameters of the ground estimate (``controller.ground.*``); off by default."""
+
+    enabled: bool = False  # False: every reference absolute, as the thesis (bit-identical)
+    min_force: float = 5.0  # sensed corner normal force that counts as loaded [N]
+    time_constant: float = 0.5  # low-pass of the trunk's ground height [s]
+    slope: bool = True  # estimate the plane's slope (False: a level plane at the height)
+    search_speed: float = 0.03  # landing: descent below the estimate until contact [m/s]
+    #: Swing clearance above the estimate [m] for stairs: the height bound becomes at
+    #: least this, and the foot's forward target advances with its height (the toes stay
+    #: clear of a riser while it rises). 0: off.
+    step_clearance: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("min_force", "time_constant", "search_speed", "step_clearance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"ground.{name} must be finite and >= 0, got {value}")
+        if self.time_constant == 0.0:
+            raise ValueError("ground.time_constant must be > 0 s")
+
+
+class GroundEstimate:
+    """The ground under each foot, from its loaded corners; the support's under the trunk.
+
+    Each foot's plane z = z_c + s . ((x, y) - p_c), through the centre p_c of its corners,
+    is refreshed at every tick its four corners are loaded (sensed normal force above
+    ``min_force``): the least-squares plane through the corners' positions (exact for a
+    flat sole), or a level plane at their mean height with ``slope = False``.
+    """
+
+    def __init__(self, params: GroundParams | None = None) -> None:
+        self.params = GroundParams() if params is None else params
+        #: Per foot: (centre (x, y), height z_c [m], gradient s = (dz/dx, dz/dy)), or None.
+        self.planes: dict[str, tuple[np.ndarray, float, np.ndarray] | None] = {
+            "r": None,
+            "l": None,
+        }
+        self.filtered: float | None = None  # g_f [m]
+        self.rate = 0.0  # dg_f/dt [m/s]
+        self.origin = 0.0  # g_0 [m]
+        self.loaded = np.zeros(8, dtype=bool)  # corners loaded at the last update
+        self._last_t: float | None = None
+        self._support: tuple[str, ...] = ("r", "l")
+
+    def update(
+        self,
+        t: float,
+        support: tuple[str, ...],
+        corners: np.ndarray,
+        normal_forces: np.ndarray,
+        trunk_xy: np.ndarray,
+    ) -> None:
+        """Refresh the feet's planes and the trunk's filtered ground height at time t [s].
+
+        Args:
+            t: time [s].
+            support: the stance feet ("r", "l" or both).
+            corners: the 8 corner positions, world [m] (right 1..4, left 1..4), (8, 3).
+            normal_forces: their sensed normal forces [N] (8,).
+            trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
+        """
+        self.loaded = normal_forces > self.params.min_force
+        for side, rows in FOOT_CORNERS.items():
+            if self.loaded[rows].all():
+                self.planes[side] = self._fit(corners[rows])
+        self._support = support
+        target = self.support_height(trunk_xy[0], trunk_xy[1])
+        if target is None:
+            return
+        if self.filtered is None:
+            self.filtered = self.origin = target
+            self._last_t = t
+            return
+        dt = t - (self._last_t if self._last_t is not None else t)
+        self._last_t = t
+        self.rate = (target - self.filtered) / self.params.time_constant
+        # Exact discretization of the first-order low-pass over dt.
+        self.filtered += (target - self.filtered) * (
+            1.0 - math.exp(-dt / self.params.time_constant)
+        )
+
+    def _fit(self, points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        centre = points.mean(axis=0)
+        if not self.params.slope:
+            return centre[0:2].copy(), float(centre[2]), np.zeros(2)
+        d = points - centre
+        A = d[:, 0:2]
+        gradient = np.linalg.lstsq(A, d[:, 2], rcond=None)[0]
+        return centre[0:2].copy(), float(centre[2]), gradient
+
+    def foot_height(self, side: str, x: float, y: float) -> float | None:
+        """The plane of foot ``side`` at (x, y) [m], or None before it first stood."""
+        plane = self.planes[side]
+        if plane is None:
+            return None
+        centre, z, s = plane
+        return z + s[0] * (x - centre[0]) + s[1] * (y - centre[1])
+
+    def support_height(self, x: float, y: float) -> float | None:
+        """Mean over the support's feet (those with a plane) of their planes at (x, y) [m]."""
+        heights = [h for side in self._support if (h := self.foot_height(side, x, y)) is not None]
+        return sum(heights) / len(heights) if heights else None
+
+    def height(self, x: float, y: float) -> float:
+        """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any)."""
+        h = self.support_height(x, y)
+        return 0.0 if h is None else h
+
+    def gradient(self) -> np.ndarray:
+        """The support's plane gradient (dz/dx, dz/dy), mean over its feet."""
+        grads = [p[2] for side in self._support if (p := self.planes[side]) is not None]
+        return np.mean(grads, axis=0) if grads else np.zeros(2)
+
+    def rotation(self) -> np.ndarray:
+        """A sole attitude parallel to the support's plane (identity on level ground).
+
+        Its z axis is the plane's normal, its x axis world x projected on the plane.
+        """
+        sx, sy = self.gradient()
+        n = np.array([-sx, -sy, 1.0])
+        n /= np.linalg.norm(n)
+        x = np.array([1.0, 0.0, 0.0]) - n[0] * n
+        x /= np.linalg.norm(x)
+        return np.column_stack((x, np.cross(n, x), n))
+
+    @property
+    def offset(self) -> float:
+        """g_f - g_0: how far the ground under the trunk rose since the start [m]."""
+        return 0.0 if self.filtered is None else self.filtered - self.origin
+
+    def relative_target(self, target: TrunkTarget) -> TrunkTarget:
+        """The trunk target raised by :attr:`offset`, its z velocity by dg_f/dt."""
+        if self.filtered is None:
+            return target
+        position = target.position.copy()
+        velocity = target.velocity.copy()
+        position[2] += self.offset
+        velocity[2] += self.rate
+        return TrunkTarget(
+            position=position,
+            velocity=velocity,
+            acceleration=target.acceleration,
+            rotation=target.rotation,
+            angular_velocity=target.angular_velocity,
+            angular_acceleration=target.angular_acceleration,
+        )
