@@ -381,6 +381,8 @@ class HybridSwing:
             if ground is not None:  # the bound above the ground estimate under the sole
                 z -= ground.height(model.sole_in_world[k, 0], model.sole_in_world[k, 1])
             z_dot = model.J_soles[6 * k + 2] @ model.v
+            if ground is not None:  # and its rate: z' - s . (x', y')
+                z_dot -= ground.gradient() @ (model.J_soles[6 * k : 6 * k + 2] @ model.v)
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
@@ -393,9 +395,10 @@ class HybridSwing:
         above ``landing_contact_height`` in this swing (or from ``descent_start`` [s]);
         it and the integral are kept in the controller's swing memory, from zero at each
         descent's start. With a ground estimate (``state.ground``) the height is above the
-        estimate and the foot is on the ground once one of its corners is loaded (sensed):
-        below the estimate an unloaded foot keeps descending, the height taken as its
-        depth below it, at most ``(search_speed - landing_speed) landing_time``.
+        estimate's plane (its rate too: z' - s . (x', y'), s the plane's gradient), and the
+        foot is on the ground once one of its corners is loaded (sensed): below the estimate
+        an unloaded foot keeps descending, the height taken as its depth below it, at most
+        ``(search_speed - landing_speed) landing_time``.
         """
         k = SIDE_INDEX[state.side]
         ground = state.ground
@@ -408,6 +411,8 @@ class HybridSwing:
         rate = model.J_corners[3 * c + 2] @ model.v
         in_air = height > self.landing_contact_height
         if ground is not None:
+            # The rate of the height above the plane: z' - s . (x', y').
+            rate -= ground.gradient() @ (model.J_corners[3 * c : 3 * c + 2] @ model.v)
             # Contact-triggered: on the ground once a corner feels it; below the estimate
             # (a step down) an unloaded foot keeps descending, at up to the search speed.
             in_air = not ground.loaded[4 * k : 4 * k + 4].any()
