@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.mari2 import MARI2, SIDES, URDF_PATH, corner_frames
-from sim.terrain import Flat, Slope, Step, Terrain
+from sim.terrain import Flat, Slope, Stairs, Step, Terrain
 
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
 CONES = ("pyramidal", "elliptic")
@@ -151,10 +151,11 @@ def sole_up_in_foot(model: pin.Model, joint: int) -> np.ndarray:
 
 
 def terrain_geoms(terrain: Terrain, params: MujocoParams, indent: str = "    ") -> str:
-    """Geoms of a :class:`Flat`, :class:`Slope` or :class:`Step` terrain (static, world).
+    """Geoms of a :class:`Flat`, :class:`Slope`, :class:`Step` or :class:`Stairs` terrain.
 
     A step is the lower level's plane and a box whose top is the upper level: its side
-    at the edge is the riser, a contact surface with its normal along the heading.
+    at the edge is the riser, a contact surface with its normal along the heading. Stairs
+    are the lowest level's plane and one such box per higher level. Static, world.
     """
     common = (
         f'contype="1" conaffinity="2" condim="3" friction="{_f(params.friction, 0.005, 0.0001)}" '
@@ -189,8 +190,29 @@ def terrain_geoms(terrain: Terrain, params: MujocoParams, indent: str = "    ") 
             f'pos="{_f(s * c, s * sn, top - hz)}" quat="{_f(*quat)}" {common}/>'
         )
         return plane("ground", lower) + "\n" + box
+    if isinstance(terrain, Stairs):
+        # One box per level above the lowest, each reaching from its edge to far beyond
+        # (up: ahead; down: behind); their union is the stairs, each box's side a riser.
+        half, depth = 50.0, 1.0
+        up = terrain.rise > 0.0
+        c, sn = math.cos(terrain.heading), math.sin(terrain.heading)
+        quat = (math.cos(terrain.heading / 2), 0.0, 0.0, math.sin(terrain.heading / 2))
+        lowest = terrain.z0 + min(terrain.count * terrain.rise, 0.0)
+        geoms = [plane("ground", lowest)]
+        levels = range(1, terrain.count + 1) if up else range(terrain.count)
+        for k in levels:
+            top = terrain.z0 + k * terrain.rise
+            edge = terrain.edge + (k - 1 if up else k) * terrain.tread
+            centre = edge + (half if up else -half)
+            hz = 0.5 * (top - lowest + depth)
+            geoms.append(
+                f'{indent}<geom name="stair_{k}" type="box" size="{_f(half, half, hz)}" '
+                f'pos="{_f(centre * c, centre * sn, top - hz)}" quat="{_f(*quat)}" {common}/>'
+            )
+        return "\n".join(geoms)
     raise ValueError(
-        f"the MuJoCo plant models Flat, Slope and Step terrains, not {type(terrain).__name__}"
+        "the MuJoCo plant models Flat, Slope, Step and Stairs terrains, "
+        f"not {type(terrain).__name__}"
     )
 
 

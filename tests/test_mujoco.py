@@ -20,7 +20,7 @@ from hybrid_walk.metrics import walk_figures  # noqa: E402
 from hybrid_walk.model import RobotModel  # noqa: E402
 from hybrid_walk.posture import stand_configuration  # noqa: E402
 from hybrid_walk.scenarios import scenario, with_overrides  # noqa: E402
-from sim import Flat, MujocoParams, PlantFailure, Push, Slope, Step  # noqa: E402
+from sim import Flat, MujocoParams, PlantFailure, Push, Slope, Stairs, Step  # noqa: E402
 from sim.mujoco_plant import MujocoDiverged, MujocoPlant  # noqa: E402
 
 G = MARI2.gravity
@@ -330,8 +330,15 @@ def test_a_urdf_path_that_is_no_file_is_named(tmp_path) -> None:  # noqa: ANN001
 # -- terrain and pushes -------------------------------------------------------------------
 @pytest.mark.parametrize(
     "terrain",
-    [Flat(0.03), Slope(0.1, 0.5, 0.02), Step(0.05, 0.4, 0.3), Step(-0.04, 0.6, -0.2, 0.01)],
-    ids=["flat", "slope", "step-up", "step-down"],
+    [
+        Flat(0.03),
+        Slope(0.1, 0.5, 0.02),
+        Step(0.05, 0.4, 0.3),
+        Step(-0.04, 0.6, -0.2, 0.01),
+        Stairs(0.05, 0.3, 5, 0.3),
+        Stairs(-0.05, 0.3, 5, -0.6, 0.4, 0.01),
+    ],
+    ids=["flat", "slope", "step-up", "step-down", "stairs-up", "stairs-down"],
 )
 def test_terrain_geoms_are_sim_terrains(terrain) -> None:  # noqa: ANN001
     """Rays cast down onto MuJoCo's geoms find sim.terrain's heights; along the heading at
@@ -345,7 +352,7 @@ def test_terrain_geoms_are_sim_terrains(terrain) -> None:  # noqa: ANN001
     for x, y in rng.uniform(-2, 2, (50, 2)):
         dist = mujoco.mj_ray(m, d, np.array([x, y, 10.0]), np.array([0, 0, -1.0]), None, 1, -1, gid)
         assert 10.0 - dist == pytest.approx(float(terrain.height(x, y)), abs=1e-9)
-    if isinstance(terrain, Step):
+    if isinstance(terrain, Step | Stairs):
         u = np.array([math.cos(terrain.heading), math.sin(terrain.heading), 0.0])
         z = terrain.z0 + terrain.rise / 2
         start = (terrain.edge - np.sign(terrain.rise) * 1.0) * u + [0, 0, z]
