@@ -396,7 +396,8 @@ class HybridSwing:
         it and the integral are kept in the controller's swing memory, from zero at each
         descent's start. With a ground estimate (``state.ground``) the height is above the
         estimate's plane (its rate too: z' - s . (x', y'), s the plane's gradient), and the
-        foot is on the ground once one of its corners is loaded (sensed): below the estimate
+        foot is on the ground once one of its corners is loaded (sensed) or at the estimate
+        (within ``landing_contact_height``): below it
         an unloaded foot keeps descending, the height taken as its depth below it, at most
         ``(search_speed - landing_speed) landing_time``.
         """
@@ -415,7 +416,9 @@ class HybridSwing:
             rate -= ground.gradient() @ (model.J_corners[3 * c : 3 * c + 2] @ model.v)
             # Contact-triggered: on the ground once a corner feels it; below the estimate
             # (a step down) an unloaded foot keeps descending, at up to the search speed.
-            in_air = not ground.loaded[4 * k : 4 * k + 4].any()
+            in_air = not ground.loaded[4 * k : 4 * k + 4].any() and (
+                abs(height) > self.landing_contact_height
+            )
             if in_air and height < 0.0:
                 reach = max(ground.params.search_speed - self.landing_speed, 0.0)
                 height = min(-height, reach * self.landing_time)
