@@ -184,3 +184,14 @@ def test_walk_down_a_slope_keeps_its_height_above_the_ground() -> None:
     assert np.abs(above - above[0]).max() < 0.006
     f = walk_figures(log, s.direction)
     assert f.touchdowns >= 2 and f.clean_steps == f.touchdowns  # lifted above the ground
+
+
+def test_bad_ground_parameters_are_named() -> None:
+    with pytest.raises(ValueError, match="time_constant"):
+        GroundParams(time_constant=0.0)
+    with pytest.raises(ValueError, match="min_force"):
+        GroundParams(min_force=-1.0)
+    with pytest.raises(ValueError, match="step_clearance"):
+        GroundParams(step_clearance=float("nan"))
+    s = with_overrides(scenario("forward"), {"controller.ground.search_speed": "0.05"})
+    assert s.controller.ground.search_speed == 0.05
