@@ -5,9 +5,9 @@ the ground estimate off (today's absolute references) and on (``ROBUST_TERRAIN``
 prints: outcome and end time, touchdowns (clean: lifted >= 1 cm above the terrain under
 the sole and landed ahead, :mod:`hybrid_walk.metrics`), the height error against the
 controller's reference (max after 1 s), the trunk's height above the terrain under it
-minus the start's (max |drift|: what the absolute reference lets grow), the tilt, the mean
-and largest landing speed, and the estimate's error (ground estimate under the trunk
-against the terrain, at the end).
+minus the start's (max |drift|: what the absolute reference lets grow), the tilt, and the
+mean and largest landing speed (sole's downward speed over the 10 ms before contact, from
+the log sampled every ``run.log_every`` = 10 plant steps).
 
     python benchmarks/terrain.py [--walks forward-robust,backward-robust] [--plant sim]
         [--cases slope-5,slope+5,...] [--duration 40] [--workers 2] [--ablation]
