@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
+from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
@@ -78,6 +79,9 @@ class ControllerParams:
     #: Change (issue 12): the actuation latency the controller assumes, compensated by
     #: predicting the state over it (:mod:`hybrid_walk.latency`); 0 s (default): none.
     latency: LatencyParams = field(default_factory=LatencyParams)
+    #: Change (issue 12): terrain-relative references from a ground estimate of the
+    #: stance feet's contact (:mod:`hybrid_walk.ground`); off by default (absolute z).
+    ground: GroundParams = field(default_factory=GroundParams)
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -182,6 +186,8 @@ class WalkingController:
             if latency.active
             else None
         )
+        #: The ground under the feet (``params.ground``), None when off.
+        self.ground = GroundEstimate(self.params.ground) if self.params.ground.enabled else None
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -234,6 +240,10 @@ class WalkingController:
         target = self.reference(t + lead)
         logic = self.phase_logic
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
+        if self.ground is not None:  # the trunk's height above the estimated ground
+            support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+            self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
+            target = self.ground.relative_target(target)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -270,6 +280,7 @@ class WalkingController:
                 last_touchdown=logic.last_touchdown,
                 dt=dt,
                 memory=self._swing_memory,
+                ground=self.ground,
             )
             before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)

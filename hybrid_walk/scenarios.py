@@ -414,6 +414,11 @@ ROBUST_LATENCY = {
     "controller.latency.period": "0.001",
     "run.control_every": "2",
 }
+#: Issue 12's terrain-relative references (:mod:`hybrid_walk.ground`): the trunk height,
+#: the swing foot's z target and attitude, its height bound and the landing law above a
+#: ground estimate from the stance feet's loaded corners, the landing ended on contact.
+#: For stairs add ``controller.ground.step_clearance`` (0.07 m for 5 cm risers).
+ROBUST_TERRAIN = {"controller.ground.enabled": "true"}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:
