@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceleration_bounds
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
@@ -74,6 +75,9 @@ class ControllerParams:
     #: new contacts alike (Koolen et al., "Design of a momentum-based control framework
     #: and application to the humanoid robot Atlas", IJHR 13(1), 2016).
     load_transfer_time: float = 0.0
+    #: Change (issue 12): capture-point step adjustment, step timing and the trunk
+    #: reference re-anchored to the footholds (:mod:`hybrid_walk.capture`); off by default.
+    step_adjustment: StepAdjustmentParams = field(default_factory=StepAdjustmentParams)
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -163,6 +167,15 @@ class WalkingController:
         self._friction_swing = friction in ("swing", "both")
         self._held = self.params.model_refresh > 1
         self._v_bias = np.zeros(self.model.model.nv)  # v of the last H, b refresh
+        #: Capture-point step adjustment (``params.step_adjustment``), None when off.
+        self.step_adjuster: StepAdjuster | None = None
+        if self.params.step_adjustment.enabled:
+            if not hasattr(self.swing_law, "foot_reference"):
+                raise ValueError(
+                    "controller.step_adjustment needs a swing law with a foot target "
+                    f"(foot_reference), not {type(self.swing_law).__name__}"
+                )
+            self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -182,7 +195,14 @@ class WalkingController:
         R = m.data.oMi[1].rotation
         target = self.reference(t)
         logic = self.phase_logic
-        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
+        adjuster = self.step_adjuster
+        early = False
+        if adjuster is not None:
+            target, early = self._adjust_step(t, target, R, v)
+        touchdowns = len(logic.touchdowns)
+        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early)
+        if adjuster is not None and len(logic.touchdowns) > touchdowns:
+            adjuster.touchdown(t, logic.touchdowns[-1][1])
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -194,6 +214,12 @@ class WalkingController:
             error = pose_error(target, q[0:3], R)
             self.trunk_integral = integral = integrate_error(gains, self.trunk_integral, error, dt)
         nu = reference_acceleration(gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6], integral)
+        if adjuster is not None and adjuster.params.bound_acceleration:
+            corners = m.corner_in_world[CORNERS[phase]]
+            lo, hi = lipm_acceleration_bounds(
+                m.data.com[0], adjuster.omega, corners, adjuster.params.cop_margin
+            )
+            nu[0:2] = np.clip(nu[0:2], lo, hi)
         if self.params.stance_feedforward:
             # H a + b with the base's part of a in Pinocchio's terms: (4.23) whole.
             generalized = m.H @ self._stance_acceleration(phase, base_acceleration(nu, R, v)) + m.b
@@ -220,6 +246,8 @@ class WalkingController:
                 dt=dt,
                 memory=self._swing_memory,
             )
+            if adjuster is not None:
+                state = self._adjusted_swing(state, phase)
             before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)
             self.timing["swing"] += clock() - before_swing
@@ -261,6 +289,47 @@ class WalkingController:
             target=target,
         )
         return self._last
+
+    def _adjust_step(
+        self, t: float, target: TrunkTarget, R: np.ndarray, v: np.ndarray
+    ) -> tuple[TrunkTarget, bool]:
+        """The reference with the step adjuster's offset, its DCM error, the step timing's call.
+
+        Returns the re-anchored target and whether a touchdown may end the current single
+        support early (:meth:`StepAdjuster.wants_early_touchdown`).
+        """
+        m, adjuster = self.model, self.step_adjuster
+        assert adjuster is not None
+        if np.any(adjuster.offset != 0.0):
+            position = target.position.copy()
+            position[0:2] += adjuster.offset
+            target = dataclasses.replace(target, position=position)
+        com = m.data.com[0]
+        com_velocity = m.Jcom @ v
+        adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
+        phase = self.phase_logic.phase
+        if phase == Phase.DOUBLE:
+            return target, False
+        k = 0 if STANCE_SIDE[phase] == "r" else 1
+        xi = com[0:2] + com_velocity[0:2] / adjuster.omega
+        early = adjuster.wants_early_touchdown(
+            t, self.phase_logic.swing_start, xi, m.corner_in_world[4 * k : 4 * k + 4]
+        )
+        return target, early
+
+    def _adjusted_swing(self, state: SwingState, phase: Phase) -> SwingState:
+        """The swing state with the capture-point target shift and the step timing's descent."""
+        m, adjuster = self.model, self.step_adjuster
+        assert adjuster is not None
+        lateral = np.array([0.0, adjuster.offset[1]])
+        nominal = self.swing_law.foot_reference(  # type: ignore[attr-defined]
+            m, dataclasses.replace(state, foot_shift=lateral)
+        )[0]
+        k = 0 if STANCE_SIDE[phase] == "r" else 1
+        side = 1.0 if state.side == "l" else -1.0
+        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side)
+        descent = adjuster.early_since if adjuster.early else None
+        return dataclasses.replace(state, foot_shift=lateral + shift, descent_start=descent)
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
         """Column scales alpha of K' during a load transfer (``load_transfer_time``), or None.

@@ -70,6 +70,9 @@ class PhaseLogic:
         self.touchdowns: list[tuple[float, str]] = []
         self.holding = False  # trunk back inside the stance edge, swing foot not down yet
         self._lifted = False
+        #: A single support ended early (``accept_touchdown``) is not entered again until
+        #: the trunk has come back inside that foot's edge.
+        self._ended_early: Phase | None = None
 
     @property
     def swing_start(self) -> float:
@@ -87,11 +90,18 @@ class PhaseLogic:
         return bool(self.touchdowns)
 
     def update(
-        self, t: float, trunk_y: float, corner_y: np.ndarray, normal_forces: np.ndarray
+        self,
+        t: float,
+        trunk_y: float,
+        corner_y: np.ndarray,
+        normal_forces: np.ndarray,
+        accept_touchdown: bool = False,
     ) -> Phase:
         """Phase at t from the trunk's y, the corners' y (8, right then left) [m] and forces [N].
 
         ``normal_forces`` are the 8 corners' sensed normal forces, right 1..4 then left 1..4.
+        ``accept_touchdown`` (step timing, :mod:`hybrid_walk.capture`): a touchdown ends
+        the single support without the trunk back inside the stance foot's edge.
         """
         p = self.params
         right_edge = max(corner_y[0:4].tolist())  # (lists: half the cost of ndarray.max here)
@@ -102,21 +112,33 @@ class PhaseLogic:
         self.holding = False
         in_right = self.trigger_1 or trunk_y < right_edge - p.margin
         in_left = self.trigger_2 or trunk_y > left_edge + p.margin
+        if self._ended_early == Phase.RIGHT:
+            in_right = False  # (trigger_1 is off) until the trunk is back inside
+            if trunk_y > right_edge:
+                self._ended_early = None
+        elif self._ended_early == Phase.LEFT:
+            in_left = False
+            if trunk_y < left_edge:
+                self._ended_early = None
         if not in_right and not in_left:
             self._enter(Phase.DOUBLE, t)
         elif in_right:
-            self._single(t, Phase.RIGHT, trunk_y > right_edge, left_load)
+            self._single(t, Phase.RIGHT, trunk_y > right_edge, left_load, accept_touchdown)
         else:
-            self._single(t, Phase.LEFT, trunk_y < left_edge, right_load)
+            self._single(t, Phase.LEFT, trunk_y < left_edge, right_load, accept_touchdown)
         return self.phase
 
-    def _single(self, t: float, phase: Phase, trunk_back: bool, swing_load: float) -> None:
+    def _single(
+        self, t: float, phase: Phase, trunk_back: bool, swing_load: float, early: bool = False
+    ) -> None:
         if self.phase != phase:
             self._enter(phase, t)
         if swing_load < self.params.touchdown_force:
             self._lifted = True
         touched = swing_load > self.params.touchdown_force
-        if trunk_back and touched and (self._lifted or not self.params.require_liftoff):
+        if (trunk_back or early) and touched and (self._lifted or not self.params.require_liftoff):
+            if not trunk_back:
+                self._ended_early = phase
             self.touchdowns.append((t, SWING_SIDE[phase]))
             if phase == Phase.RIGHT:
                 self.trigger_1 = False

@@ -401,6 +401,14 @@ ROBUST_CONTROLLER = {
     "controller.gains.Ki": "0,0,1000,2000,2000,0",
 }
 ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
+#: Issue 12's step adjustment (:mod:`hybrid_walk.capture`), on top of ``ROBUST``: the
+#: swing target moved by the capture point's error (Pratt et al. 2006; Englsberger et al.
+#: 2011), the trunk reference re-anchored to the footholds, and the horizontal demand of
+#: (4.10) bounded to what the support's centre of pressure can give (the LIPM's).
+ROBUST_PUSH = {
+    "controller.step_adjustment.enabled": "true",
+    "controller.step_adjustment.bound_acceleration": "true",
+}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:
@@ -505,6 +513,17 @@ def _scenarios() -> list[Scenario]:
                 with_overrides(base, ROBUST),
                 name=f"{base.name}-robust",
                 description=f"{base.name} with issue 12's soft landing and integral action",
+            )
+            for base in (
+                _walk("forward", fwd, HybridSwing(), "", improved=True),
+                _walk("backward", bwd, HybridSwing(), "", improved=True),
+            )
+        ),
+        *(
+            dataclasses.replace(
+                with_overrides(base, {**ROBUST, **ROBUST_PUSH}),
+                name=f"{base.name}-push",
+                description=f"{base.name}-robust with issue 12's capture-point step adjustment",
             )
             for base in (
                 _walk("forward", fwd, HybridSwing(), "", improved=True),

@@ -54,6 +54,12 @@ class SwingState:
     #: The controller's scratch memory for stateful laws (one dict per controller, so
     #: runs stay independent): e.g. Appendix D's stored previous error.
     memory: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    #: Step adjustment (:mod:`hybrid_walk.capture`): added to (6.1)'s target (x, y) [m];
+    #: None: the thesis's target.
+    foot_shift: np.ndarray | None = None
+    #: Step timing (:mod:`hybrid_walk.capture`): the landing's descent starts at this time
+    #: [s] if earlier than (7.10)'s hold; None: the hold's end.
+    descent_start: float | None = None
 
     def gz_time(self, clock: str) -> float:
         """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
@@ -277,6 +283,8 @@ class HybridSwing:
                 0.0,
             ]
         )
+        if state.foot_shift is not None:
+            p[0:2] += state.foot_shift
         p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
         if self.height_profile > 0.0:
             s = (state.t - state.swing_start) / self.swing_duration
@@ -336,8 +344,11 @@ class HybridSwing:
         if self.real_gravity_only:
             return np.array([0.0, 0.0, g_real])
         t_clock = state.gz_time(self.gz_clock)
-        if self.landing == "profile" and state.t >= t_clock + self.gz_hold:
-            return np.array([0.0, 0.0, self.landing_gz(model, state, t_clock + self.gz_hold)])
+        descent = t_clock + self.gz_hold
+        if state.descent_start is not None:
+            descent = min(descent, state.descent_start)
+        if self.landing == "profile" and state.t >= descent:
+            return np.array([0.0, 0.0, self.landing_gz(model, state, descent)])
         gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
         if self.max_height is not None:
             k = SIDE_INDEX[state.side]

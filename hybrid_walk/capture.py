@@ -1,0 +1,277 @@
+"""Step adjustment from the measured state: capture-point foot placement (issue 12).
+
+The linear inverted pendulum (LIPM) of constant centre-of-mass height z_c has
+c_ddot = omega^2 (c - p), omega = sqrt(g / z_c), p the centre of pressure. Its divergent
+component of motion (DCM), the instantaneous capture point xi = c + c_dot / omega (Pratt
+et al., "Capture point: a step toward humanoid push recovery", Humanoids 2006, eq. (7);
+Englsberger et al., "Bipedal walking control based on capture point dynamics", IROS 2011,
+eq. (5)), obeys xi_dot = omega (xi - p): it diverges from the CoP, and stepping onto it
+brings the pendulum to rest. A push shifts xi by Delta v / omega at once.
+
+:class:`StepAdjuster` (owned by the controller, ``controller.step_adjustment``):
+
+- the DCM error e = xi - xi_ref of the measured whole-body CoM against the trunk
+  reference's nominal DCM, xi_ref = c_ref + v_ref / omega with c_ref the reference trunk
+  position plus the CoM's measured offset from the trunk frame, so
+  e = (p_trunk - p_ref) + (c_dot - v_ref) / omega (:func:`dcm_error`);
+- the swing foot's target (6.1) shifted by gain * e beyond a dead band, within reach
+  limits around the stance foot and a minimum width that keeps the legs from crossing
+  (:func:`foot_placement`);
+- the trunk reference re-anchored at each touchdown to where the robot stepped: a
+  reference offset, the controller's own, that takes the step's adjustment, so the trunk
+  law no longer pulls back to a reference outside the new support;
+- step timing (Khadiv et al., "Step timing adjustment: a step toward generating robust
+  gaits", Humanoids 2016): where the capture point leaves the stance foot by
+  ``early_margin``, the swing descends at once and the phase logic accepts its touchdown
+  without waiting for the trunk to cross back.
+
+Off by default (``enabled = False``): the controller is then bit-identical to the thesis's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class StepAdjustmentParams:
+    """Capture-point step adjustment; off by default (the thesis's fixed footholds)."""
+
+    enabled: bool = False
+    #: k of the placement law: the target moves by k e [-]; k >= 1 places the foot at or
+    #: beyond the capture point's shift (Pratt et al. 2006).
+    gain: float = 1.0
+    #: z_c of omega = sqrt(g / z_c) [m]; 0: the measured CoM height each tick.
+    com_height: float = 0.0
+    #: DCM errors within this band (per axis) leave the step as it is [m].
+    dead_band: float = 0.01
+    #: Largest shift of the target from the nominal (6.1), forward/backward and sideways [m].
+    max_shift_x: float = 0.2
+    max_shift_y: float = 0.15
+    #: Reach around the stance foot's centre: at most ``max_step_x`` ahead or behind [m] and
+    #: at most ``max_width`` to the side [m]; at least ``min_width`` to the side, on the swing
+    #: foot's own side (no leg crossing; the feet are 7.6 cm wide, the hips 17 cm apart).
+    max_step_x: float = 0.35
+    max_width: float = 0.35
+    min_width: float = 0.12
+    #: Re-anchor the trunk reference at each touchdown by these shares of the step's
+    #: adjustment (x, y) [-]: in x the whole (the gait moves with the foot); in y a half,
+    #: since the sway's centre is the feet's midpoint, which moves by half of one foot's
+    #: shift (the whole would swing the trunk past a foot moved outward). 0: off.
+    reanchor_x: float = 1.0
+    reanchor_y: float = 0.5
+    #: Step timing: the swing ends early when the capture point is this far beyond the
+    #: stance foot's edge [m] (the foot descends at once, its touchdown is accepted with
+    #: the trunk still outside); None: the thesis's timing.
+    early_margin: float | None = None
+    #: Earliest end of a swing after its start under ``early_margin`` [s].
+    early_min_swing: float = 0.2
+    #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
+    #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
+    #: (:func:`lipm_acceleration_bounds`): a push then leaves a position error for the
+    #: step to take, instead of a demand that the stance foot cannot meet and that the
+    #: QP (4.19) trades against the trunk's attitude.
+    bound_acceleration: bool = False
+    cop_margin: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in (
+            "gain",
+            "com_height",
+            "dead_band",
+            "max_shift_x",
+            "max_shift_y",
+            "max_step_x",
+            "max_width",
+            "min_width",
+            "early_min_swing",
+            "cop_margin",
+            "reanchor_x",
+            "reanchor_y",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"step_adjustment.{name} must be finite and >= 0, got {value}")
+        if self.min_width > self.max_width:
+            raise ValueError(
+                f"step_adjustment.min_width ({self.min_width}) must be <= "
+                f"max_width ({self.max_width})"
+            )
+        if self.early_margin is not None and not math.isfinite(self.early_margin):
+            raise ValueError(
+                f"step_adjustment.early_margin must be finite, got {self.early_margin}"
+            )
+
+
+def lipm_omega(gravity: float, com_height: float) -> float:
+    """The LIPM's omega = sqrt(g / z_c) [rad/s]."""
+    if not (com_height > 0.0 and gravity > 0.0):
+        raise ValueError(f"LIPM needs g > 0 and z_c > 0, got g = {gravity}, z_c = {com_height}")
+    return math.sqrt(gravity / com_height)
+
+
+def dcm(c: np.ndarray, c_dot: np.ndarray, omega: float) -> np.ndarray:
+    """Divergent component of motion xi = c + c_dot / omega (capture point) [m]."""
+    return np.asarray(c) + np.asarray(c_dot) / omega
+
+
+def dcm_error(
+    trunk: np.ndarray,
+    trunk_ref: np.ndarray,
+    com_velocity: np.ndarray,
+    velocity_ref: np.ndarray,
+    omega: float,
+) -> np.ndarray:
+    """The DCM error xi - xi_ref = (p - p_ref) + (c_dot - v_ref) / omega, horizontal (2,) [m].
+
+    xi from the measured CoM c; xi_ref = c_ref + v_ref / omega, c_ref = p_ref + (c - p):
+    the reference's CoM is the measured CoM carried with the trunk's tracking error.
+    """
+    return (trunk[0:2] - trunk_ref[0:2]) + (com_velocity[0:2] - velocity_ref[0:2]) / omega
+
+
+def dead_zone(e: np.ndarray, band: float) -> np.ndarray:
+    """Per axis: 0 within +-band, e -+ band beyond (continuous)."""
+    return np.sign(e) * np.maximum(np.abs(e) - band, 0.0)
+
+
+def foot_placement(
+    nominal: np.ndarray,
+    error: np.ndarray,
+    stance: np.ndarray,
+    side: float,
+    params: StepAdjustmentParams,
+) -> np.ndarray:
+    """Swing foot's target (x, y) [m]: the nominal (6.1) shifted by k e, within the limits.
+
+    Args:
+        nominal: the nominal target (x, y) of (6.1) (with the reference's offset).
+        error: DCM error e (x, y) [m] (:func:`dcm_error`).
+        stance: stance foot centre (x, y) [m], world.
+        side: +1 if the swing foot is the left one (its y above the stance foot's), -1 right.
+        params: gain, dead band and limits.
+
+    The shift k dead_zone(e) is clipped to +-``max_shift_x``, +-``max_shift_y``; then the
+    target to x within ``max_step_x`` of the stance foot and the lateral distance
+    side (y - y_stance) to [``min_width``, ``max_width``]. A nominal target already
+    outside those limits is only clipped where the shift moves it (the thesis's walk
+    keeps its own footholds when e is within the dead band).
+    """
+    shift = params.gain * dead_zone(np.asarray(error, dtype=float), params.dead_band)
+    shift[0] = min(params.max_shift_x, max(-params.max_shift_x, shift[0]))
+    shift[1] = min(params.max_shift_y, max(-params.max_shift_y, shift[1]))
+    target = np.asarray(nominal, dtype=float)[0:2] + shift
+    if shift[0] != 0.0:
+        reach = params.max_step_x
+        target[0] = min(stance[0] + reach, max(stance[0] - reach, target[0]))
+    if shift[1] != 0.0:
+        width = side * (target[1] - stance[1])
+        width = min(params.max_width, max(params.min_width, width))
+        target[1] = stance[1] + side * width
+    return target
+
+
+def beyond_support(xi: np.ndarray, corners: np.ndarray) -> float:
+    """How far the point xi (x, y) lies outside the box of a foot's corners (4, >= 2) [m].
+
+    0 inside; the distance to the axis-aligned box of the corners outside (the soles
+    stay level and aligned in these walks).
+    """
+    lo = corners[:, 0:2].min(axis=0)
+    hi = corners[:, 0:2].max(axis=0)
+    d = np.maximum(np.maximum(lo - xi[0:2], xi[0:2] - hi), 0.0)
+    return float(math.hypot(d[0], d[1]))
+
+
+def lipm_acceleration_bounds(
+    com: np.ndarray, omega: float, corners: np.ndarray, margin: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal CoM accelerations (lo, hi) (2,) the LIPM reaches with a CoP in the support.
+
+    c_ddot = omega^2 (c - p) with p in the box of the support's corners (M, >= 2)
+    shrunk by ``margin`` [m] (to its centre if the box is narrower than 2 margin).
+    """
+    lo_p = corners[:, 0:2].min(axis=0) + margin
+    hi_p = corners[:, 0:2].max(axis=0) - margin
+    middle = 0.5 * (corners[:, 0:2].min(axis=0) + corners[:, 0:2].max(axis=0))
+    lo_p, hi_p = np.minimum(lo_p, middle), np.maximum(hi_p, middle)
+    w2 = omega * omega
+    return w2 * (com[0:2] - hi_p), w2 * (com[0:2] - lo_p)
+
+
+class StepAdjuster:
+    """The controller's step adjustment state: the reference offset and the current shift.
+
+    Args:
+        params: :class:`StepAdjustmentParams`.
+        gravity: g [m/s^2] of omega.
+    """
+
+    def __init__(self, params: StepAdjustmentParams, gravity: float) -> None:
+        self.params = params
+        self.gravity = gravity
+        #: Offset of the trunk reference (x, y), world [m]: the sum of the steps' adjustments.
+        self.offset = np.zeros(2)
+        #: The swing target's current shift from the nominal (x, y) [m] (0 off a swing).
+        self.shift = np.zeros(2)
+        #: Last DCM error (x, y) [m] and omega [rad/s], for the log and tests.
+        self.error = np.zeros(2)
+        self.omega = 0.0
+        #: True while the step timing has ended the current swing early.
+        self.early = False
+        self.early_since = 0.0  # [s]
+        #: Adjustments taken by the reference at touchdowns: (t, side, dx, dy).
+        self.steps: list[tuple[float, str, float, float]] = []
+
+    def omega_at(self, com_z: float) -> float:
+        """The LIPM's omega from ``com_height``, or from the measured CoM height if it is 0."""
+        z = self.params.com_height if self.params.com_height > 0.0 else com_z
+        return lipm_omega(self.gravity, z)
+
+    def measure(
+        self,
+        trunk: np.ndarray,
+        trunk_ref: np.ndarray,
+        com: np.ndarray,
+        com_velocity: np.ndarray,
+        velocity_ref: np.ndarray,
+    ) -> np.ndarray:
+        """The DCM error of this tick (stored in :attr:`error`) [m]."""
+        self.omega = self.omega_at(float(com[2]))
+        self.error = dcm_error(trunk, trunk_ref, com_velocity, velocity_ref, self.omega)
+        return self.error
+
+    def swing_shift(self, nominal: np.ndarray, stance: np.ndarray, side: float) -> np.ndarray:
+        """Shift (x, y) [m] of the swing target from its nominal: :func:`foot_placement`."""
+        target = foot_placement(nominal, self.error, stance, side, self.params)
+        self.shift = target - np.asarray(nominal, dtype=float)[0:2]
+        return self.shift
+
+    def wants_early_touchdown(
+        self, t: float, swing_start: float, xi: np.ndarray, corners: np.ndarray
+    ) -> bool:
+        """Step timing: the capture point xi (x, y) beyond the stance foot's corners.
+
+        True once xi = c + c_dot / omega lies ``early_margin`` [m] outside the stance
+        foot's corners (4, 3), no sooner than ``early_min_swing`` after the swing's start;
+        latched for the rest of the swing (:attr:`early`, since :attr:`early_since`).
+        """
+        margin = self.params.early_margin
+        if margin is None:
+            return False
+        if not self.early and t - swing_start >= self.params.early_min_swing:
+            if beyond_support(xi, corners) > margin:
+                self.early, self.early_since = True, t
+        return self.early
+
+    def touchdown(self, t: float, side: str) -> None:
+        """A touchdown: the reference takes its share of the step's shift (``reanchor_*``)."""
+        if np.any(self.shift != 0.0):
+            share = np.array([self.params.reanchor_x, self.params.reanchor_y])
+            self.offset = self.offset + share * self.shift
+            self.steps.append((t, side, float(self.shift[0]), float(self.shift[1])))
+        self.shift = np.zeros(2)
+        self.early = False
