@@ -1,0 +1,196 @@
+"""Capture-point step adjustment (issue 12, :mod:`hybrid_walk.capture`).
+
+The DCM of a LIPM against its analytic solution and its capture property; the placement
+law's output for a given state and its limits; the LIPM's acceleration bounds; the step
+timing's phase logic; the controller bit-identical when the adjustment does nothing; and
+one short walk that a push topples without the adjustment and not with it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hybrid_walk.capture import (
+    StepAdjuster,
+    StepAdjustmentParams,
+    beyond_support,
+    dcm,
+    dcm_error,
+    dead_zone,
+    foot_placement,
+    lipm_acceleration_bounds,
+    lipm_omega,
+)
+from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import Phase, PhaseLogic
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import WalkReference
+from hybrid_walk.runner import run
+from hybrid_walk.scenarios import ROBUST_PUSH, scenario, with_overrides
+
+G = 9.80621
+
+
+def lipm(c0: np.ndarray, v0: np.ndarray, p: np.ndarray, w: float, t: float):
+    """Closed form of c'' = w^2 (c - p): c = p + (c0 - p) cosh(w t) + v0 / w sinh(w t)."""
+    c = p + (c0 - p) * math.cosh(w * t) + v0 / w * math.sinh(w * t)
+    v = (c0 - p) * w * math.sinh(w * t) + v0 * math.cosh(w * t)
+    return c, v
+
+
+def test_omega_is_the_pendulum_frequency_and_refuses_bad_heights() -> None:
+    assert lipm_omega(G, 0.6) == pytest.approx(math.sqrt(G / 0.6))
+    with pytest.raises(ValueError, match="z_c > 0"):
+        lipm_omega(G, 0.0)
+
+
+def test_dcm_of_a_lipm_diverges_as_its_closed_form() -> None:
+    """xi(t) = p + (xi0 - p) e^(w t) (Englsberger et al. 2011, (5)-(6)) along the LIPM."""
+    w = lipm_omega(G, 0.62)
+    c0, v0, p = np.array([0.02, -0.01]), np.array([0.3, 0.1]), np.array([0.05, 0.0])
+    xi0 = dcm(c0, v0, w)
+    for t in (0.0, 0.1, 0.35, 0.8):
+        c, v = lipm(c0, v0, p, w, t)
+        np.testing.assert_allclose(dcm(c, v, w), p + (xi0 - p) * math.exp(w * t), atol=1e-12)
+
+
+def test_a_cop_on_the_capture_point_brings_the_pendulum_to_rest() -> None:
+    """Pratt et al. 2006: with p = xi0 the LIPM converges to p, c -> p, c_dot -> 0."""
+    w = lipm_omega(G, 0.62)
+    c0, v0 = np.array([0.0, 0.0]), np.array([0.46, -0.2])  # 40 N s on 86 kg, and some y
+    p = dcm(c0, v0, w)
+    c, v = lipm(c0, v0, p, w, 3.0)
+    np.testing.assert_allclose(c, p, atol=1e-5)
+    np.testing.assert_allclose(v, 0.0, atol=1e-4)
+    # And the error of :func:`dcm_error` is xi - xi_ref for the same CoM offset from the trunk.
+    offset = np.array([-0.03, 0.01, 0.1])
+    trunk, ref = np.array([0.1, 0.02, 0.5]), np.array([0.08, 0.0, 0.5])
+    c_dot, v_ref = np.array([0.2, -0.1, 0.0]), np.array([0.06, 0.0, 0.0])
+    xi = dcm((trunk + offset)[0:2], c_dot[0:2], w)
+    xi_ref = dcm((ref + offset)[0:2], v_ref[0:2], w)
+    np.testing.assert_allclose(dcm_error(trunk, ref, c_dot, v_ref, w), xi - xi_ref, atol=1e-15)
+
+
+def test_placement_moves_the_target_by_the_gain_times_the_error_beyond_the_dead_band() -> None:
+    params = StepAdjustmentParams(enabled=True, gain=1.5, dead_band=0.01)
+    nominal, stance = np.array([0.20, -0.085]), np.array([0.10, 0.085])
+    error = np.array([0.05, -0.03])  # pushed forward and to the right (the swing side)
+    target = foot_placement(nominal, error, stance, -1.0, params)
+    np.testing.assert_allclose(target, nominal + 1.5 * np.array([0.04, -0.02]), atol=1e-15)
+    # Within the dead band: the nominal target, exactly.
+    quiet = foot_placement(nominal, np.array([0.009, -0.01]), stance, -1.0, params)
+    np.testing.assert_array_equal(quiet, nominal)
+    np.testing.assert_array_equal(dead_zone(np.array([-0.02, 0.005]), 0.01), [-0.01, 0.0])
+
+
+def test_placement_honours_its_limits() -> None:
+    params = StepAdjustmentParams(
+        enabled=True, max_shift_x=0.1, max_shift_y=0.08, max_step_x=0.25, min_width=0.12
+    )
+    stance = np.array([0.0, 0.085])
+    nominal = np.array([0.05, -0.085])  # the right foot swings (side -1)
+    # A huge forward, inward error: x shift clipped at 0.1; y clipped to min_width, no crossing.
+    target = foot_placement(nominal, np.array([1.0, 0.5]), stance, -1.0, params)
+    assert target[0] == pytest.approx(0.15)
+    assert stance[1] - target[1] == pytest.approx(0.12)
+    # Reach: a stance foot far behind limits x to max_step_x ahead of it.
+    target = foot_placement(np.array([0.3, -0.085]), np.array([1.0, 0.0]), stance, -1.0, params)
+    assert target[0] == pytest.approx(0.25)
+    # Outward: the shift clipped at max_shift_y, within max_width.
+    target = foot_placement(nominal, np.array([0.0, -1.0]), stance, -1.0, params)
+    assert target[1] == pytest.approx(-0.085 - 0.08)
+    wide = dataclasses.replace(params, max_width=0.2)
+    target = foot_placement(nominal, np.array([0.0, -1.0]), stance, -1.0, wide)
+    assert stance[1] - target[1] == pytest.approx(0.2)
+
+
+def test_bad_parameters_are_refused_by_name() -> None:
+    with pytest.raises(ValueError, match="gain"):
+        StepAdjustmentParams(gain=-1.0)
+    with pytest.raises(ValueError, match="min_width"):
+        StepAdjustmentParams(min_width=0.5, max_width=0.3)
+
+
+def test_acceleration_bounds_keep_the_lipm_cop_in_the_support() -> None:
+    """a in omega^2 (c - [p_max, p_min]): the CoP c - a / omega^2 of any clipped a is inside."""
+    w = lipm_omega(G, 0.6)
+    corners = np.array([[-0.05, 0.047, 0], [0.15, 0.047, 0], [-0.05, 0.123, 0], [0.15, 0.123, 0]])
+    com = np.array([0.03, 0.09, 0.6])
+    lo, hi = lipm_acceleration_bounds(com, w, corners, margin=0.01)
+    np.testing.assert_allclose(lo, w * w * (com[0:2] - [0.14, 0.113]))
+    np.testing.assert_allclose(hi, w * w * (com[0:2] - [-0.04, 0.057]))
+    rng = np.random.default_rng(1)
+    for a in rng.normal(0.0, 5.0, (50, 2)):
+        p = com[0:2] - np.clip(a, lo, hi) / w**2
+        assert np.all(p >= [-0.04 - 1e-12, 0.057 - 1e-12]) and np.all(p <= [0.14, 0.113])
+    assert beyond_support(np.array([0.03, 0.1]), corners) == 0.0
+    assert beyond_support(np.array([0.18, 0.02]), corners) == pytest.approx(math.hypot(0.03, 0.027))
+
+
+def test_adjuster_reference_takes_its_shares_of_the_shift_at_touchdown() -> None:
+    adjuster = StepAdjuster(StepAdjustmentParams(enabled=True, dead_band=0.0), G)
+    adjuster.error = np.array([0.04, -0.02])
+    shift = adjuster.swing_shift(np.array([0.2, -0.085]), np.array([0.1, 0.085]), -1.0)
+    np.testing.assert_allclose(shift, [0.04, -0.02])
+    adjuster.touchdown(1.0, "r")
+    np.testing.assert_allclose(adjuster.offset, [0.04, -0.01])  # x whole, y half
+    np.testing.assert_array_equal(adjuster.shift, 0.0)
+
+
+def test_early_touchdown_ends_single_support_and_waits_for_the_trunk() -> None:
+    """Step timing: the touchdown accepted with the trunk outside; no re-entry until back."""
+    logic = PhaseLogic()
+    corner_y = np.array([-0.123, -0.123, -0.047, -0.047, 0.047, 0.047, 0.123, 0.123])
+    down, up = np.full(8, 100.0), np.concatenate((np.full(4, 100.0), np.zeros(4)))
+    assert logic.update(0.0, -0.07, corner_y, up) == Phase.RIGHT
+    assert logic.update(0.1, -0.07, corner_y, down) == Phase.RIGHT  # trunk still outside
+    assert logic.update(0.2, -0.07, corner_y, down, accept_touchdown=True) == Phase.DOUBLE
+    assert logic.touchdowns == [(0.2, "l")]
+    assert logic.update(0.3, -0.07, corner_y, down) == Phase.DOUBLE  # not re-entered
+    assert logic.update(0.4, -0.03, corner_y, down) == Phase.DOUBLE  # back inside
+    assert logic.update(0.5, -0.07, corner_y, up) == Phase.RIGHT  # a new right support
+
+
+def test_controller_is_bit_identical_when_the_adjustment_does_nothing() -> None:
+    """Enabled with a dead band no error reaches and no bound: the same torques as off."""
+    model = RobotModel()
+    q = stand_configuration(model, foot_y=(-0.085 + 0.07, 0.085 + 0.07))  # trunk over right
+    v = np.zeros(model.model.nv)
+    v[0:2] = (0.05, -0.03)
+    forces = np.concatenate((np.full(4, 100.0), np.zeros(4)))  # right support
+    inert = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True, dead_band=1e3))
+    outputs = []
+    for params in (ControllerParams(), inert):
+        controller = WalkingController(WalkReference(sway=0.095), params=params)
+        for k in range(3):
+            out = controller.compute(0.5 + 0.001 * k, q, v, forces)
+        outputs.append(out)
+    assert outputs[0].phase == outputs[1].phase == Phase.RIGHT
+    np.testing.assert_array_equal(outputs[0].tau, outputs[1].tau)
+
+
+def test_a_push_the_robust_walk_falls_under_is_survived_with_step_adjustment() -> None:
+    """25 N s to the right (inward) in the first left support (baseline survives 17.5 N s).
+
+    forward-robust falls before 5 s; with ``ROBUST_PUSH`` the right foot steps wider (the
+    adjuster's logged shift) and the walk stands at 5 s with the trunk tilt below 25 deg.
+    """
+    push = {"push.impulse": "25", "push.direction": "270", "push.time": "3.0225"}
+    results = {}
+    for name, extra in (("base", {}), ("push", ROBUST_PUSH)):
+        s = with_overrides(scenario("forward-robust"), {**push, **extra, "run.duration": "5.0"})
+        controller, plant = s.build()
+        results[name] = (run(controller, plant, s.run, sensor=s.contact_sensor()), controller)
+    base, (pushed, controller) = results["base"][0], results["push"]
+    assert not base.ok and "fell" in base.message
+    assert pushed.ok, pushed.message
+    (_, side, dx, dy), *_ = controller.step_adjuster.steps
+    assert side == "r" and dy < -0.03  # the right foot stepped at least 3 cm wider
+    tilt = [math.degrees(math.acos(pin.Quaternion(q[3:7]).matrix()[2, 2])) for q in pushed.log["q"]]
+    assert max(tilt) < 25.0
