@@ -3,10 +3,11 @@
 The linear inverted pendulum (LIPM) of constant centre-of-mass height z_c has
 c_ddot = omega^2 (c - p), omega = sqrt(g / z_c), p the centre of pressure. Its divergent
 component of motion (DCM), the instantaneous capture point xi = c + c_dot / omega (Pratt
-et al., "Capture point: a step toward humanoid push recovery", Humanoids 2006, eq. (7);
-Englsberger et al., "Bipedal walking control based on capture point dynamics", IROS 2011,
-eq. (5)), obeys xi_dot = omega (xi - p): it diverges from the CoP, and stepping onto it
-brings the pendulum to rest. A push shifts xi by Delta v / omega at once.
+et al., "Capture point: a step toward humanoid push recovery", Humanoids 2006, the
+LIPM's capture point; Englsberger et al., "Bipedal walking control based on capture point
+dynamics", IROS 2011, its dynamics), obeys xi_dot = omega (xi - p): it diverges from
+the CoP, and stepping onto it brings the pendulum to rest. A push shifts xi by
+Delta v / omega at once.
 
 :class:`StepAdjuster` (owned by the controller, ``controller.step_adjustment``):
 
@@ -19,7 +20,11 @@ brings the pendulum to rest. A push shifts xi by Delta v / omega at once.
   (:func:`foot_placement`);
 - the trunk reference re-anchored at each touchdown to where the robot stepped: a
   reference offset, the controller's own, that takes the step's adjustment, so the trunk
-  law no longer pulls back to a reference outside the new support;
+  law no longer pulls back to a reference outside the new support (x: the whole shift;
+  y: half, the feet's midpoint, which the sway is centred on);
+- the horizontal demand of (4.10) bounded to what the LIPM gets from a CoP inside the
+  support (:func:`lipm_acceleration_bounds`), so that a push leaves a position error for
+  the step to take instead of a demand the stance foot cannot meet;
 - step timing (Khadiv et al., "Step timing adjustment: a step toward generating robust
   gaits", Humanoids 2016): where the capture point leaves the stance foot by
   ``early_margin``, the swing descends at once and the phase logic accepts its touchdown
@@ -38,7 +43,10 @@ import numpy as np
 
 @dataclass(frozen=True)
 class StepAdjustmentParams:
-    """Capture-point step adjustment; off by default (the thesis's fixed footholds)."""
+    """Capture-point step adjustment; off by default (the thesis's fixed footholds).
+
+    ``hybrid_walk.scenarios.ROBUST_PUSH`` turns on ``enabled`` and ``bound_acceleration``.
+    """
 
     enabled: bool = False
     #: k of the placement law: the target moves by k e [-]; k >= 1 places the foot at or
@@ -46,8 +54,10 @@ class StepAdjustmentParams:
     gain: float = 1.0
     #: z_c of omega = sqrt(g / z_c) [m]; 0: the measured CoM height each tick.
     com_height: float = 0.0
-    #: DCM errors within this band (per axis) leave the step as it is [m].
-    dead_band: float = 0.01
+    #: DCM errors within this band (per axis) leave the step as it is [m]: the nominal
+    #: walks' own errors reach 1.5 / 2.0 cm (x / y) after the first 3 s, 3.7 cm in y at
+    #: the start (the sway's reference starts at full speed); a 20 N s push gives 5.7 cm.
+    dead_band: float = 0.03
     #: Largest shift of the target from the nominal (6.1), forward/backward and sideways [m].
     max_shift_x: float = 0.2
     max_shift_y: float = 0.15
