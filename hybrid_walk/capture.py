@@ -86,6 +86,9 @@ class StepAdjustmentParams:
     #: QP (4.19) trades against the trunk's attitude.
     bound_acceleration: bool = False
     cop_margin: float = 0.01
+    #: Bound only the axes whose DCM error is beyond ``dead_band`` (a push), leaving the
+    #: nominal walk's demand as it is.
+    bound_when_pushed: bool = False
 
     def __post_init__(self) -> None:
         for name in (

@@ -219,7 +219,11 @@ class WalkingController:
             lo, hi = lipm_acceleration_bounds(
                 m.data.com[0], adjuster.omega, corners, adjuster.params.cop_margin
             )
-            nu[0:2] = np.clip(nu[0:2], lo, hi)
+            bounded = np.clip(nu[0:2], lo, hi)
+            if adjuster.params.bound_when_pushed:
+                pushed = np.abs(adjuster.error) > adjuster.params.dead_band
+                bounded = np.where(pushed, bounded, nu[0:2])
+            nu[0:2] = bounded
         if self.params.stance_feedforward:
             # H a + b with the base's part of a in Pinocchio's terms: (4.23) whole.
             generalized = m.H @ self._stance_acceleration(phase, base_acceleration(nu, R, v)) + m.b
