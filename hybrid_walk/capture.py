@@ -89,6 +89,10 @@ class StepAdjustmentParams:
     #: Bound only the axes whose DCM error is beyond ``dead_band`` (a push), leaving the
     #: nominal walk's demand as it is.
     bound_when_pushed: bool = False
+    #: In single support, bound y also when the DCM error points away from the swing foot
+    #: (outward), where no step can catch it; False leaves that demand whole, for the
+    #: stance foot and the trunk's rotation to do what they can.
+    bound_outward: bool = True
 
     def __post_init__(self) -> None:
         for name in (

@@ -223,6 +223,10 @@ class WalkingController:
             if adjuster.params.bound_when_pushed:
                 pushed = np.abs(adjuster.error) > adjuster.params.dead_band
                 bounded = np.where(pushed, bounded, nu[0:2])
+            if not adjuster.params.bound_outward and phase != Phase.DOUBLE:
+                toward_swing = 1.0 if SWING_SIDE[phase] == "l" else -1.0
+                if adjuster.error[1] * toward_swing < 0.0:
+                    bounded[1] = nu[1]
             nu[0:2] = bounded
         if self.params.stance_feedforward:
             # H a + b with the base's part of a in Pinocchio's terms: (4.23) whole.

@@ -404,10 +404,13 @@ ROBUST = {**ROBUST_SWING, **ROBUST_CONTROLLER}
 #: Issue 12's step adjustment (:mod:`hybrid_walk.capture`), on top of ``ROBUST``: the
 #: swing target moved by the capture point's error (Pratt et al. 2006; Englsberger et al.
 #: 2011), the trunk reference re-anchored to the footholds, and the horizontal demand of
-#: (4.10) bounded to what the support's centre of pressure can give (the LIPM's).
+#: (4.10) bounded to what the support's centre of pressure can give (the LIPM's), except
+#: outward in single support, where no step can catch the push (bounded there, an outward
+#: 15 N s push topples backward-push; left whole, it walks on, as backward-robust does).
 ROBUST_PUSH = {
     "controller.step_adjustment.enabled": "true",
     "controller.step_adjustment.bound_acceleration": "true",
+    "controller.step_adjustment.bound_outward": "false",
 }
 
 
