@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceleration_bounds
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.latency import LatencyParams, StatePredictor
@@ -82,6 +83,9 @@ class ControllerParams:
     #: Change (issue 12): terrain-relative references from a ground estimate of the
     #: stance feet's contact (:mod:`hybrid_walk.ground`); off by default (absolute z).
     ground: GroundParams = field(default_factory=GroundParams)
+    #: Change (issue 12): capture-point step adjustment, step timing and the trunk
+    #: reference re-anchored to the footholds (:mod:`hybrid_walk.capture`); off by default.
+    step_adjustment: StepAdjustmentParams = field(default_factory=StepAdjustmentParams)
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -188,6 +192,15 @@ class WalkingController:
         )
         #: The ground under the feet (``params.ground``), None when off.
         self.ground = GroundEstimate(self.params.ground) if self.params.ground.enabled else None
+        #: Capture-point step adjustment (``params.step_adjustment``), None when off.
+        self.step_adjuster: StepAdjuster | None = None
+        if self.params.step_adjustment.enabled:
+            if not hasattr(self.swing_law, "foot_reference"):
+                raise ValueError(
+                    "controller.step_adjustment needs a swing law with a foot target "
+                    f"(foot_reference), not {type(self.swing_law).__name__}"
+                )
+            self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -239,8 +252,15 @@ class WalkingController:
         R = m.data.oMi[1].rotation
         target = self.reference(t + lead)
         logic = self.phase_logic
-        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces)
-        if self.ground is not None:  # the trunk's height above the estimated ground
+        adjuster = self.step_adjuster
+        early = False
+        if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
+            target, early = self._adjust_step(t, target, R, v)
+        touchdowns = len(logic.touchdowns)
+        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early)
+        if adjuster is not None and len(logic.touchdowns) > touchdowns:
+            adjuster.touchdown(t, logic.touchdowns[-1][1])
+        if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
             target = self.ground.relative_target(target)
@@ -255,6 +275,20 @@ class WalkingController:
             error = pose_error(target, q[0:3], R)
             self.trunk_integral = integral = integrate_error(gains, self.trunk_integral, error, dt)
         nu = reference_acceleration(gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6], integral)
+        if adjuster is not None and adjuster.params.bound_acceleration:
+            corners = m.corner_in_world[CORNERS[phase]]
+            lo, hi = lipm_acceleration_bounds(
+                m.data.com[0], adjuster.omega, corners, adjuster.params.cop_margin
+            )
+            bounded = np.clip(nu[0:2], lo, hi)
+            if adjuster.params.bound_when_pushed:
+                pushed = np.abs(adjuster.error) > adjuster.params.dead_band
+                bounded = np.where(pushed, bounded, nu[0:2])
+            if not adjuster.params.bound_outward and phase != Phase.DOUBLE:
+                toward_swing = 1.0 if SWING_SIDE[phase] == "l" else -1.0
+                if adjuster.error[1] * toward_swing < 0.0:
+                    bounded[1] = nu[1]
+            nu[0:2] = bounded
         if self.params.stance_feedforward:
             # H a + b with the base's part of a in Pinocchio's terms: (4.23) whole.
             generalized = m.H @ self._stance_acceleration(phase, base_acceleration(nu, R, v)) + m.b
@@ -282,6 +316,8 @@ class WalkingController:
                 memory=self._swing_memory,
                 ground=self.ground,
             )
+            if adjuster is not None:
+                state = self._adjusted_swing(state, phase)
             before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)
             self.timing["swing"] += clock() - before_swing
@@ -323,6 +359,47 @@ class WalkingController:
             target=target,
         )
         return self._last
+
+    def _adjust_step(
+        self, t: float, target: TrunkTarget, R: np.ndarray, v: np.ndarray
+    ) -> tuple[TrunkTarget, bool]:
+        """The reference with the step adjuster's offset, its DCM error, the step timing's call.
+
+        Returns the re-anchored target and whether a touchdown may end the current single
+        support early (:meth:`StepAdjuster.wants_early_touchdown`).
+        """
+        m, adjuster = self.model, self.step_adjuster
+        assert adjuster is not None
+        if np.any(adjuster.offset != 0.0):
+            position = target.position.copy()
+            position[0:2] += adjuster.offset
+            target = dataclasses.replace(target, position=position)
+        com = m.data.com[0]
+        com_velocity = m.Jcom @ v
+        adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
+        phase = self.phase_logic.phase
+        if phase == Phase.DOUBLE:
+            return target, False
+        k = 0 if STANCE_SIDE[phase] == "r" else 1
+        xi = com[0:2] + com_velocity[0:2] / adjuster.omega
+        early = adjuster.wants_early_touchdown(
+            t, self.phase_logic.swing_start, xi, m.corner_in_world[4 * k : 4 * k + 4]
+        )
+        return target, early
+
+    def _adjusted_swing(self, state: SwingState, phase: Phase) -> SwingState:
+        """The swing state with the capture-point target shift and the step timing's descent."""
+        m, adjuster = self.model, self.step_adjuster
+        assert adjuster is not None
+        lateral = np.array([0.0, adjuster.offset[1]])
+        nominal = self.swing_law.foot_reference(  # type: ignore[attr-defined]
+            m, dataclasses.replace(state, foot_shift=lateral)
+        )[0]
+        k = 0 if STANCE_SIDE[phase] == "r" else 1
+        side = 1.0 if state.side == "l" else -1.0
+        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side)
+        descent = adjuster.early_since if adjuster.early else None
+        return dataclasses.replace(state, foot_shift=lateral + shift, descent_start=descent)
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
         """Column scales alpha of K' during a load transfer (``load_transfer_time``), or None.

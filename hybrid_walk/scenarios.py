@@ -419,6 +419,17 @@ ROBUST_LATENCY = {
 #: ground estimate from the stance feet's loaded corners, the landing ended on contact.
 #: For stairs add ``controller.ground.step_clearance`` (0.07 m for 5 cm risers).
 ROBUST_TERRAIN = {"controller.ground.enabled": "true"}
+#: Issue 12's step adjustment (:mod:`hybrid_walk.capture`), on top of ``ROBUST``: the
+#: swing target moved by the capture point's error (Pratt et al. 2006; Englsberger et al.
+#: 2011), the trunk reference re-anchored to the footholds, and the horizontal demand of
+#: (4.10) bounded to what the support's centre of pressure can give (the LIPM's), except
+#: outward in single support, where no step can catch the push (bounded there, an outward
+#: 15 N s push topples backward-push; left whole, it walks on, as backward-robust does).
+ROBUST_PUSH = {
+    "controller.step_adjustment.enabled": "true",
+    "controller.step_adjustment.bound_acceleration": "true",
+    "controller.step_adjustment.bound_outward": "false",
+}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:
@@ -523,6 +534,17 @@ def _scenarios() -> list[Scenario]:
                 with_overrides(base, ROBUST),
                 name=f"{base.name}-robust",
                 description=f"{base.name} with issue 12's soft landing and integral action",
+            )
+            for base in (
+                _walk("forward", fwd, HybridSwing(), "", improved=True),
+                _walk("backward", bwd, HybridSwing(), "", improved=True),
+            )
+        ),
+        *(
+            dataclasses.replace(
+                with_overrides(base, {**ROBUST, **ROBUST_PUSH}),
+                name=f"{base.name}-push",
+                description=f"{base.name}-robust with issue 12's capture-point step adjustment",
             )
             for base in (
                 _walk("forward", fwd, HybridSwing(), "", improved=True),
