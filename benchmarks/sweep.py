@@ -3,7 +3,7 @@
 The same 8 runs (``forward`` pushed in 8 directions, a few seconds each) through
 :func:`hybrid_walk.studies.sweep` on each executor, side by side in one run: two local
 Dask clusters of 2 workers, one with Dask's default settings and one with
-:data:`hybrid_walk.studies.DASK_WORKER_CONFIG` (the rounds
+:data:`hybrid_walk.studies.DASK_STUDY_CONFIG` (the rounds
 alternate the executors, so that the machine's load hits all alike). Each executor is
 started and warmed first (its workers have imported the package); the sweep's wall time
 then excludes start-up, which is printed apart. The rows must be identical.
@@ -23,11 +23,14 @@ from pathlib import Path
 from hybrid_walk import studies
 
 
-def _rows(path: Path) -> list[dict]:
+def _rows(path: Path) -> tuple[list[dict], float]:
+    """The rows without their wall times, and those summed (the runs' own cost) [s]."""
     import csv
 
     with path.open(newline="") as f:
-        return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+        rows = list(csv.DictReader(f))
+    busy = sum(float(r["wall_time"]) for r in rows)
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows], busy
 
 
 def main() -> None:
@@ -46,7 +49,7 @@ def main() -> None:
     start = time.perf_counter()
     options = dict(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1")
     default = LocalCluster(**options, dashboard_address=None)
-    with dask.config.set(studies.DASK_WORKER_CONFIG):
+    with dask.config.set(studies.DASK_STUDY_CONFIG):
         tuned = LocalCluster(**options, dashboard_address=None)
     makers = {
         "1 local worker": lambda: studies.LocalExecutor(1),
@@ -56,6 +59,7 @@ def main() -> None:
     }
     dask_start = (time.perf_counter() - start) / 2
     times: dict[str, list[float]] = {name: [] for name in makers}
+    busy: dict[str, list[float]] = {name: [] for name in makers}
     startup: dict[str, list[float]] = {name: [] for name in makers}
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -75,7 +79,8 @@ def main() -> None:
                 pool.close()
                 startup[name].append(t1 - t0)
                 times[name].append(t2 - t1)
-                rows[name] = _rows(out / "results.csv")
+                rows[name], run_time = _rows(out / "results.csv")
+                busy[name].append(run_time)
     default.close()
     tuned.close()
     one = statistics.median(times["1 local worker"])
@@ -87,16 +92,20 @@ def main() -> None:
         f"sweep of {args.runs} runs of {args.duration:g} s (forward, pushed), "
         f"{args.rounds} round(s)"
     )
-    print(f"{'executor':18s} {'sweep [s]':>10s} {'start-up [s]':>13s} {'speed-up':>9s}")
+    print(
+        f"{'executor':18s} {'sweep [s]':>10s} {'start-up [s]':>13s} {'speed-up':>9s} "
+        f"{'runs, summed [s]':>17s}"
+    )
     for name in makers:
         t = statistics.median(times[name])
         s = statistics.median(startup[name])
-        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f}")
+        b = statistics.median(busy[name])
+        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f} {b:17.2f}")
     print(f"2 workers / 1 worker: {one / two:.2f} x; Dask / local (2 workers): {dask / two:.3f}")
     print(f"Dask with its defaults / local (2 workers): {plain / two:.3f}")
     print(f"(Dask cluster start-up {dask_start:.2f} s; rows identical on all four: {same})")
     if args.json:
-        figures = {"times": times, "startup": startup, "speedup": one / two,
+        figures = {"times": times, "startup": startup, "runs_summed": busy, "speedup": one / two,
                    "dask_over_local": dask / two, "dask_defaults_over_local": plain / two,
                    "identical": same}  # fmt: skip
         args.json.write_text(json.dumps(figures, indent=1))

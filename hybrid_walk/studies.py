@@ -181,15 +181,17 @@ class LocalExecutor:
         return f"{self.workers} local worker process{'es' if self.workers > 1 else ''}"
 
 
-#: Dask settings for the workers of a walking study (``dask.config.set(DASK_WORKER_CONFIG)``
-#: before a ``LocalCluster``, or as ``DASK_...`` environment variables of ``dask worker``,
-#: see the README): Dask's statistical profiler (a stack sample every 10 ms, taking the
-#: GIL from the run) off, and the allocator's trim threshold that Dask's nanny sets for its
-#: workers (``MALLOC_TRIM_THRESHOLD_=65536``) unset, so that glibc's own adaptive threshold
-#: holds: a walk allocates and frees many small arrays a tick, and a low fixed threshold
-#: returns and re-requests the heap's top from the kernel over and over
-#: (benchmarks/sweep.py measures both against local processes).
-DASK_WORKER_CONFIG: dict[str, Any] = {
+#: Dask settings for a walking study's cluster (``dask.config.set(DASK_STUDY_CONFIG)``
+#: before a ``LocalCluster``, or ``examples/dask-study.yaml`` through ``DASK_CONFIG`` for
+#: ``dask scheduler`` and ``dask worker``, see the README): the scheduler hands each worker
+#: thread one run at a time (``worker-saturation`` 1.0; Dask's 1.1 rounds up to two per
+#: single-threaded worker, so that runs of unequal length, walks that fall early, queue
+#: behind one another), Dask's statistical profiler (a stack sample every 10 ms, taking
+#: the GIL from the run) is off, and the allocator trim threshold that Dask's nanny sets
+#: for its workers (``MALLOC_TRIM_THRESHOLD_=65536``) is unset, leaving glibc's adaptive
+#: one (benchmarks/sweep.py measures Dask with and without these against local processes).
+DASK_STUDY_CONFIG: dict[str, Any] = {
+    "distributed.scheduler.worker-saturation": 1.0,
     "distributed.worker.profile.enabled": False,
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }

@@ -49,12 +49,12 @@ def _worker_settings() -> tuple[str | None, bool]:
 
 
 def test_dask_worker_settings_file_matches_the_module() -> None:
-    """examples/dask-worker.yaml (for ``dask worker``) holds DASK_WORKER_CONFIG's settings."""
+    """examples/dask-study.yaml (for ``dask worker``) holds DASK_STUDY_CONFIG's settings."""
     yaml = pytest.importorskip("yaml")  # Dask's own dependency
 
-    text = (Path(__file__).parents[1] / "examples" / "dask-worker.yaml").read_text()
+    text = (Path(__file__).parents[1] / "examples" / "dask-study.yaml").read_text()
     flat = dict(_flatten(yaml.safe_load(text)))
-    assert flat == studies.DASK_WORKER_CONFIG
+    assert flat == studies.DASK_STUDY_CONFIG
 
 
 def _flatten(tree: dict, prefix: str = ""):
@@ -80,7 +80,7 @@ def test_rows_are_identical_on_one_two_workers_and_dask(tmp_path: Path) -> None:
         results[name] = rows_without_wall_time(tmp_path / name / "results.csv")
     import dask
 
-    with dask.config.set(studies.DASK_WORKER_CONFIG):  # the workers' settings reach them
+    with dask.config.set(studies.DASK_STUDY_CONFIG):  # the workers' settings reach them
         cluster = distributed.LocalCluster(
             n_workers=2,
             threads_per_worker=1,
