@@ -63,6 +63,7 @@ MODEL_VARIANTS = [
     ("baseline", "", {}),
     ("+ integral", "", ROBUST_CONTROLLER),
     ("robust", "-robust", {}),
+    ("push", "-push", {}),
 ]
 
 
@@ -143,7 +144,13 @@ def main() -> None:
     parser.add_argument("--only", choices=("walks", "model", "all"), default="all")
     parser.add_argument("--plant", choices=("sim", "mujoco"), default="sim")
     parser.add_argument("--json", type=Path)
+    parser.add_argument(
+        "--variants",
+        default="baseline,+ integral,robust",
+        help="model-error controllers, of: " + ", ".join(v[0] for v in MODEL_VARIANTS),
+    )
     args = parser.parse_args()
+    variants = [v for v in MODEL_VARIANTS if v[0] in args.variants.split(",")]
     out: dict = {"duration": args.duration, "plant": args.plant}
     if args.only in ("walks", "all"):
         jobs = [(label, name, ov, args.duration, {}, args.plant) for label, name, ov in WALKS]
@@ -155,7 +162,7 @@ def main() -> None:
         jobs, keys = [], []
         for plant, mismatch in PLANTS:
             for d in ("forward", "backward"):
-                for label, suffix, ov in MODEL_VARIANTS:
+                for label, suffix, ov in variants:
                     jobs.append((label, d + suffix, ov, args.duration, mismatch, args.plant))
                     keys.append((plant, d, label))
         rows = _run(jobs, args.workers)
@@ -163,7 +170,7 @@ def main() -> None:
             r["plant"] = plant
         out["model_error"] = rows
         print("\nModel error (plant only): trunk height error after 5 s [cm] / tilt [deg]")
-        labels = [label for label, _, _ in MODEL_VARIANTS]
+        labels = [label for label, _, _ in variants]
         cells = [f"{d} {label}" for d in ("forward", "backward") for label in labels]
         print(f"{'plant':20s} " + " ".join(f"{c:>22s}" for c in cells))
         by = {k: r for k, r in zip(keys, rows, strict=True)}
