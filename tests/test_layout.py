@@ -11,6 +11,11 @@ CASES = [
     # (import, modules that must not come with it)
     ("hybrid_walk", ["sim", "viz", "hybrid_walk.runner", "hybrid_walk.scenarios"]),
     ("hybrid_walk.controller", ["sim", "viz"]),
+    # issue 12's changes: controller-side, no plant, no scenarios.
+    *(
+        (m, ["sim", "viz", "hybrid_walk.scenarios", "hybrid_walk.controller"])
+        for m in ("hybrid_walk.capture", "hybrid_walk.ground", "hybrid_walk.latency")
+    ),
     ("sim", ["hybrid_walk.model", "hybrid_walk.controller", "viz"]),
     ("viz", ["sim", "hybrid_walk.controller"]),
     ("viz.studies", ["sim", "hybrid_walk.controller"]),
