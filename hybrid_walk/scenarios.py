@@ -430,6 +430,10 @@ ROBUST_PUSH = {
     "controller.step_adjustment.bound_acceleration": "true",
     "controller.step_adjustment.bound_outward": "false",
 }
+#: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
+#: step adjustment and the terrain-relative references. ``ROBUST_LATENCY`` is not in them:
+#: it is for a plant whose torques arrive late, with its delay.
+HOLD = {**ROBUST, **ROBUST_PUSH, **ROBUST_TERRAIN}
 
 
 def with_reading(s: Scenario, name: str) -> Scenario:
@@ -545,6 +549,17 @@ def _scenarios() -> list[Scenario]:
                 with_overrides(base, {**ROBUST, **ROBUST_PUSH}),
                 name=f"{base.name}-push",
                 description=f"{base.name}-robust with issue 12's capture-point step adjustment",
+            )
+            for base in (
+                _walk("forward", fwd, HybridSwing(), "", improved=True),
+                _walk("backward", bwd, HybridSwing(), "", improved=True),
+            )
+        ),
+        *(
+            dataclasses.replace(
+                with_overrides(base, HOLD),
+                name=f"{base.name}-hold",
+                description=f"{base.name}-push with issue 12's terrain-relative references",
             )
             for base in (
                 _walk("forward", fwd, HybridSwing(), "", improved=True),

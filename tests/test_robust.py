@@ -23,7 +23,14 @@ from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import StepReference, WalkReference
-from hybrid_walk.scenarios import ROBUST, SCENARIOS, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    ROBUST,
+    ROBUST_PUSH,
+    SCENARIOS,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.swing import (
     HybridSwing,
     SwingState,
@@ -234,13 +241,21 @@ def test_load_transfer_weights() -> None:
 # -- presets and walks -----------------------------------------------------------------
 def test_robust_presets_are_the_baselines_with_the_changes() -> None:
     for d in ("forward", "backward"):
-        robust = SCENARIOS[f"{d}-robust"]
-        again = with_overrides(SCENARIOS[d], ROBUST)
-        assert dataclasses.replace(robust, name=d, description=SCENARIOS[d].description) == again
+        for suffix, changes in (("robust", ROBUST), ("push", {**ROBUST, **ROBUST_PUSH}),
+                                ("hold", HOLD)):  # fmt: skip
+            preset = SCENARIOS[f"{d}-{suffix}"]
+            again = with_overrides(SCENARIOS[d], changes)
+            base = dataclasses.replace(preset, name=d, description=SCENARIOS[d].description)
+            assert base == again
+        hold = SCENARIOS[f"{d}-hold"].controller
+        assert hold.ground.enabled and hold.step_adjustment.enabled
+        assert hold.latency == SCENARIOS[d].controller.latency  # latency: only with a delay
     for name in ("forward", "backward", "forward-thesis", "backward-thesis", "forward-stiff"):
         s = SCENARIOS[name]
         assert s.swing.landing == "thesis" and s.controller.gains == TrunkGains()
         assert s.controller.load_transfer_time == 0.0
+        c = s.controller
+        assert not (c.ground.enabled or c.step_adjustment.enabled or c.latency.active)
     assert SCENARIOS["vg-forward"].controller.gains == TrunkGains()
 
 
