@@ -7,8 +7,9 @@ every plant step (2 kHz) and every other one (1 kHz, ``--every``), and prints:
 the per-tick cost of the model terms, the QP build, the QP solve, the swing law, the rest
 of the controller, and the plant step (medians over chunks of ticks), and the real-time
 factor (simulated seconds per wall second). ``--json PATH`` writes the figures.
-``--scenarios A,B,...`` instead runs those walks side by side with Clarabel, every step:
-the controller's cost of each preset against the others' (issue 12's tick budget).
+``--scenarios A,B,...`` instead runs those walks side by side with Clarabel, every step
+(``NAME@2``: every other step, 1 kHz): the controller's cost of each preset against the
+others' (issue 12's tick budget).
 
     python benchmarks/walk.py [--duration 40] [--json walk.json] [--scenarios forward,...]
 """
@@ -199,8 +200,10 @@ def main() -> None:
 
 def compare(names: list[str], duration: float, path: Path | None) -> None:
     """The walks ``names`` side by side, Clarabel, controller every step: cost per part."""
-    results = timed_walks([("clarabel", 1)] * len(names), duration, names=names)
-    print(f"{duration:g} s walks at h = 0.5 ms, Clarabel, 2 kHz; costs per plant step [us]")
+    every = [int(n.partition("@")[2] or 1) for n in names]  # NAME@2: the controller at 1 kHz
+    bare = [n.partition("@")[0] for n in names]
+    results = timed_walks([("clarabel", e) for e in every], duration, names=bare)
+    print(f"{duration:g} s walks at h = 0.5 ms, Clarabel; costs per plant step [us]")
     print(f"{'':18s}" + "".join(f"{n:>18s}" for n in names))
     for part in PARTS:
         print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:18.1f}" for r in results))

@@ -128,8 +128,16 @@ class GroundEstimate:
         if not self.params.slope:
             return centre[0:2].copy(), float(centre[2]), np.zeros(2)
         d = points - centre
-        A = d[:, 0:2]
-        gradient = np.linalg.lstsq(A, d[:, 2], rcond=None)[0]
+        # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
+        # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
+        a, b, z = d[:, 0], d[:, 1], d[:, 2]
+        saa, sab, sbb = float(a @ a), float(a @ b), float(b @ b)
+        det = saa * sbb - sab * sab
+        if not det > 1e-12 * max(saa * sbb, 1e-300):  # corners on a line: no plane
+            gradient = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0]
+        else:
+            saz, sbz = float(a @ z), float(b @ z)
+            gradient = np.array([(sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det])
         return centre[0:2].copy(), float(centre[2]), gradient
 
     def foot_height(self, side: str, x: float, y: float) -> float | None:
@@ -153,19 +161,23 @@ class GroundEstimate:
     def gradient(self) -> np.ndarray:
         """The support's plane gradient (dz/dx, dz/dy), mean over its feet."""
         grads = [p[2] for side in self._support if (p := self.planes[side]) is not None]
-        return np.mean(grads, axis=0) if grads else np.zeros(2)
+        if not grads:
+            return np.zeros(2)
+        return grads[0] if len(grads) == 1 else 0.5 * (grads[0] + grads[1])
 
     def rotation(self) -> np.ndarray:
         """A sole attitude parallel to the support's plane (identity on level ground).
 
         Its z axis is the plane's normal, its x axis world x projected on the plane.
         """
-        sx, sy = self.gradient()
-        n = np.array([-sx, -sy, 1.0])
-        n /= np.linalg.norm(n)
-        x = np.array([1.0, 0.0, 0.0]) - n[0] * n
-        x /= np.linalg.norm(x)
-        return np.column_stack((x, np.cross(n, x), n))
+        sx, sy = self.gradient().tolist()
+        k = 1.0 / math.sqrt(sx * sx + sy * sy + 1.0)
+        n0, n1, n2 = -sx * k, -sy * k, k  # the unit normal n
+        x0, x1, x2 = 1.0 - n0 * n0, -n0 * n1, -n0 * n2  # world x minus its normal part
+        r = 1.0 / math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        x0, x1, x2 = x0 * r, x1 * r, x2 * r
+        y0, y1, y2 = n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0  # n x x
+        return np.array([[x0, y0, n0], [x1, y1, n1], [x2, y2, n2]])
 
     @property
     def offset(self) -> float:

@@ -138,12 +138,13 @@ def test_metrics_terrain_is_the_plants(params) -> None:
                                atol=1e-12)  # fmt: skip
 
 
-def test_ground_estimate_is_off_in_every_preset() -> None:
+def test_ground_estimate_is_off_in_every_preset_but_the_hold_ones() -> None:
     assert ControllerParams().ground == GroundParams() and not GroundParams().enabled
     for s in SCENARIOS.values():
-        assert not s.controller.ground.enabled, s.name
+        on = s.name.endswith("-hold")
+        assert s.controller.ground.enabled == on, s.name
         controller, _ = dataclasses.replace(s, plant="sim").build()
-        assert controller.ground is None
+        assert (controller.ground is not None) == on
 
 
 def test_estimate_standing_on_a_slope_is_the_slope() -> None:
