@@ -144,6 +144,7 @@ def margins_figure(
     for ax in axes.flat[len(names) :]:
         ax.set_visible(False)
     for ax, name in zip(axes.flat, names, strict=False):
+        swept_keys = dict.fromkeys(v[0] for k, v in sweeps.items() if k[-1] == name)
         for key, (swept, rows) in sweeps.items():
             if key[-1] != name:
                 continue
@@ -154,7 +155,7 @@ def margins_figure(
             (line,) = ax.plot(x, t, "-", lw=1, label=" ".join(key[:-1]))
             ax.plot(x[ok], t[ok], "o", color=line.get_color())
             ax.plot(x[~ok], t[~ok], "o", mfc="none", color=line.get_color())
-            ax.set_xlabel(swept, fontsize="small")
+            ax.set_xlabel(" / ".join(swept_keys), fontsize="small")  # e.g. each plant's own
         ax.set_ylim(0.0, 1.05 * duration)
         ax.set_title(name, fontsize="medium")
         ax.set_ylabel("walked [s]", fontsize="small")
