@@ -436,6 +436,19 @@ ROBUST_PUSH = {
 HOLD = {**ROBUST, **ROBUST_PUSH, **ROBUST_TERRAIN}
 
 
+#: Issue 12's presets, each ``forward``/``backward`` plus its changes: (name suffix,
+#: overrides, description with ``{}`` for the base's name).
+CHANGE_PRESETS = (
+    ("robust", ROBUST, "{} with issue 12's soft landing and integral action"),
+    (
+        "push",
+        {**ROBUST, **ROBUST_PUSH},
+        "{}-robust with issue 12's capture-point step adjustment",
+    ),
+    ("hold", HOLD, "{}-push with issue 12's terrain-relative references"),
+)
+
+
 def with_reading(s: Scenario, name: str) -> Scenario:
     """The scenario with the reading ``name`` of READINGS (keys it does not have skipped).
 
@@ -535,32 +548,11 @@ def _scenarios() -> list[Scenario]:
         ),
         *(
             dataclasses.replace(
-                with_overrides(base, ROBUST),
-                name=f"{base.name}-robust",
-                description=f"{base.name} with issue 12's soft landing and integral action",
+                with_overrides(base, changes),
+                name=f"{base.name}-{suffix}",
+                description=description.format(base.name),
             )
-            for base in (
-                _walk("forward", fwd, HybridSwing(), "", improved=True),
-                _walk("backward", bwd, HybridSwing(), "", improved=True),
-            )
-        ),
-        *(
-            dataclasses.replace(
-                with_overrides(base, {**ROBUST, **ROBUST_PUSH}),
-                name=f"{base.name}-push",
-                description=f"{base.name}-robust with issue 12's capture-point step adjustment",
-            )
-            for base in (
-                _walk("forward", fwd, HybridSwing(), "", improved=True),
-                _walk("backward", bwd, HybridSwing(), "", improved=True),
-            )
-        ),
-        *(
-            dataclasses.replace(
-                with_overrides(base, HOLD),
-                name=f"{base.name}-hold",
-                description=f"{base.name}-push with issue 12's terrain-relative references",
-            )
+            for suffix, changes, description in CHANGE_PRESETS
             for base in (
                 _walk("forward", fwd, HybridSwing(), "", improved=True),
                 _walk("backward", bwd, HybridSwing(), "", improved=True),
