@@ -170,10 +170,7 @@ def main() -> None:
     print(f"\nforward walk, {args.duration} s at h = 0.5 ms; costs per plant step [us]")
     print(f"{'solver':18s}" + "".join(f"{r['solver']:>12s}" for r in results))
     print(f"{'control [Hz]':18s}" + "".join(f"{r['control_rate_hz']:12.0f}" for r in results))
-    for part in PARTS:
-        print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:12.1f}" for r in results))
-    print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:12.2f}" for r in results))
-    print(f"{'  median tick':18s}" + "".join(f"{r['rtf_median_tick']:12.2f}" for r in results))
+    _print_costs(results, 12)
     print(f"{'outcome':18s}" + "".join(f"{r['outcome']:>12s}" for r in results))
     ratio = results[0]["per_tick_us"]["tick"] / results[1]["per_tick_us"]["tick"]
     print(f"tick ratio clarabel / {best}, controller every step: {ratio:.2f}")
@@ -198,6 +195,14 @@ def main() -> None:
         print(f"wrote {args.json}")
 
 
+def _print_costs(results: list[dict], width: int) -> None:
+    """The rows of costs per part [us] and real-time factors, a column of ``width`` per walk."""
+    for part in PARTS:
+        print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:{width}.1f}" for r in results))
+    print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:{width}.2f}" for r in results))
+    print(f"{'  median tick':18s}" + "".join(f"{r['rtf_median_tick']:{width}.2f}" for r in results))
+
+
 def compare(names: list[str], duration: float, path: Path | None) -> None:
     """The walks ``names`` side by side, Clarabel, controller every step: cost per part."""
     every = [int(n.partition("@")[2] or 1) for n in names]  # NAME@2: the controller at 1 kHz
@@ -205,10 +210,7 @@ def compare(names: list[str], duration: float, path: Path | None) -> None:
     results = timed_walks([("clarabel", e) for e in every], duration, names=bare)
     print(f"{duration:g} s walks at h = 0.5 ms, Clarabel; costs per plant step [us]")
     print(f"{'':18s}" + "".join(f"{n:>18s}" for n in names))
-    for part in PARTS:
-        print(f"{part:18s}" + "".join(f"{r['per_tick_us'][part]:18.1f}" for r in results))
-    print(f"{'real-time factor':18s}" + "".join(f"{r['rtf']:18.2f}" for r in results))
-    print(f"{'  median tick':18s}" + "".join(f"{r['rtf_median_tick']:18.2f}" for r in results))
+    _print_costs(results, 18)
     print(f"{'outcome':18s}" + "".join(f"{r['outcome'][:17]:>18s}" for r in results))
     base = results[0]["per_tick_us"]["tick"] - results[0]["per_tick_us"]["plant"]
     for r in results[1:]:
