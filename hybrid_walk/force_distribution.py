@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 import qpsolvers
 import scipy.sparse as sp
 
@@ -42,10 +43,25 @@ class ForceQPParams:
     #: Change: each corner's planned normal force at least this [N] (0: (4.15) as written),
     #: so that the plan keeps the whole sole loaded rather than tipping it on an edge.
     min_normal_force: float = 0.0
+    #: Change (issue 12): weights of (4.19)'s wrench rows, (force x, y, z [1/N], moment
+    #: x, y, z [1/(N m)]) in the base frame's axes, taken about ``moment_point``; ones: the
+    #: thesis's plain least squares.
+    wrench_weights: tuple[float, ...] = (1.0,) * 6
+    #: Where (4.19)'s moment rows are taken: "base" (the trunk frame's origin, the thesis)
+    #: or "com" (the whole-body centre of mass: force and moment rows then are the rates of
+    #: the linear and the centroidal angular momentum, weighed apart).
+    moment_point: str = "base"
 
     def __post_init__(self) -> None:
         if not self.mu > 0.0:
             raise ValueError(f"friction coefficient mu must be positive, got {self.mu}")
+        weights = np.asarray(self.wrench_weights, dtype=float)
+        if weights.shape != (6,) or not np.all(np.isfinite(weights)) or np.any(weights <= 0):
+            raise ValueError(
+                f"qp.wrench_weights must be 6 finite numbers > 0, got {self.wrench_weights!r}"
+            )
+        if self.moment_point not in ("base", "com"):
+            raise ValueError(f"qp.moment_point must be 'base' or 'com', got {self.moment_point!r}")
         if self.solver not in qpsolvers.available_solvers:
             raise ValueError(
                 f"QP solver '{self.solver}' is not installed; available: "
@@ -70,6 +86,21 @@ class ForceSolution:
     solve_time: float  # [s], wall, of the solver call
     status: int = SOLVED
     build_time: float = 0.0  # [s], wall, of writing this tick's data into the problem
+
+
+def weighted_rows(
+    K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(4.19)'s rows taken about the point ``lever`` and weighted: T K', T w.
+
+    T = W X*, X* the dual action of the frame at r = ``lever`` (from the base origin,
+    base-frame axes [m]) on wrenches, n_r = n_o - r x F; W = diag(``weights``) (6,).
+    Minimizing |T (K' f - w)|^2 then trades the force rows against the moment rows about
+    r, instead of about the base origin.
+    """
+    X = pin.SE3(np.eye(3), np.asarray(lever, dtype=float)).inverse().toDualActionMatrix()
+    T = np.asarray(weights, dtype=float)[:, None] * X
+    return T @ K_base, T @ wrench
 
 
 #: Rows of :func:`friction_pyramid` per corner, (4.15) first, and the rows of (4.15).

@@ -430,6 +430,15 @@ ROBUST_PUSH = {
     "controller.step_adjustment.bound_acceleration": "true",
     "controller.step_adjustment.bound_outward": "false",
 }
+#: Issue 12's stance strategy (``forward-stance``, ``backward-stance``, on top of
+#: ``ROBUST_PUSH``): (4.19)'s rows taken about the whole-body CoM, its moments (the rate of
+#: the centroidal angular momentum) weighed 10 x the horizontal force rows, so that a push
+#: beyond what the CoP can hold costs the CoM's horizontal demand (the step takes it)
+#: rather than the trunk's attitude.
+ROBUST_STANCE = {
+    "controller.qp.moment_point": "com",
+    "controller.qp.wrench_weights": "0.1,0.1,1,1,1,1",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment and the terrain-relative references. ``ROBUST_LATENCY`` is not in them:
 #: it is for a plant whose torques arrive late, with its delay.
@@ -446,6 +455,11 @@ CHANGE_PRESETS = (
         "{}-robust with issue 12's capture-point step adjustment",
     ),
     ("hold", HOLD, "{}-push with issue 12's terrain-relative references"),
+    (
+        "stance",
+        {**ROBUST, **ROBUST_PUSH, **ROBUST_STANCE},
+        "{}-push with issue 12's stance strategy (the attitude before the CoM's push)",
+    ),
 )
 
 

@@ -16,6 +16,7 @@ from hybrid_walk.force_distribution import (
     check_solution,
     friction_pyramid,
     solve_force_qp,
+    weighted_rows,
 )
 from hybrid_walk.model import RobotModel
 
@@ -163,3 +164,63 @@ def test_bad_inputs_and_failures(robot, monkeypatch) -> None:
     f = solution.forces.reshape(-1, 3)
     assert f[:, 2].min() >= 0.0 and (np.abs(f[:, 0:2]) <= MU_EFF * f[:, 2:3] + 1e-12).all()
     assert f[:, 2].sum() == pytest.approx(843.0, rel=1e-9)
+
+
+def test_weighted_rows_take_moments_about_the_point() -> None:
+    """T K', T w of :func:`weighted_rows` against the closed form n_r = n_o - r x F."""
+    rng = np.random.default_rng(21)
+    K_base = rng.normal(size=(6, 12))
+    wrench = rng.normal(size=6)
+    lever = rng.uniform(-0.3, 0.3, 3)
+    weights = rng.uniform(0.1, 2.0, 6)
+    K_t, w_t = weighted_rows(K_base, wrench, lever, weights)
+    for A, B in ((K_t, K_base), (w_t[:, None], wrench[:, None])):
+        moment = B[3:6] - np.cross(lever, B[0:3], axis=0)
+        np.testing.assert_allclose(A, weights[:, None] * np.vstack((B[0:3], moment)), atol=1e-12)
+
+
+def test_centroidal_weights_trade_force_for_moment(robot) -> None:
+    """An unreachable wrench: the weighted QP as the same QP built by hand, its priorities kept.
+
+    A horizontal force that one foot's CoP cannot balance about the CoM: with the moment
+    rows (about the CoM) weighted 10 x the horizontal force rows, the moment residual
+    about the CoM is smaller and the force residual larger than with the thesis's unit
+    weights. The solution matches a dense QP (P = K'^T T^T T K') solved by another
+    backend, built from the closed-form moment transfer, not from :func:`weighted_rows`.
+    """
+    rng = np.random.default_rng(22)
+    robot.update(standing_state(robot, rng), np.zeros(robot.model.nv))
+    K_base = robot.J_corners[12:24, 0:6].T  # left foot
+    R = robot.data.oMi[1].rotation
+    lever = (robot.data.com[0] - robot.q[0:3]) @ R
+    weight = robot.mass * 9.81
+    force = R.T @ np.array([0.4 * weight, 0.0, weight])  # 0.4 g forward: beyond the CoP
+    wrench = np.r_[force, np.cross(lever, force)]  # no moment about the CoM
+    weights = np.array([0.1, 0.1, 1.0, 1.0, 1.0, 1.0])
+    plain = ForceDistributor(ForceQPParams()).solve(K_base, wrench).forces
+    weighted = ForceDistributor(ForceQPParams(wrench_weights=tuple(weights), moment_point="com"))
+    f = weighted.solve(*weighted_rows(K_base, wrench, lever, weights)).forces
+
+    def about_com(f: np.ndarray) -> np.ndarray:
+        r = K_base @ f - wrench
+        return np.r_[r[0:3], r[3:6] - np.cross(lever, r[0:3])]
+
+    assert np.linalg.norm(about_com(f)[3:]) < 0.2 * np.linalg.norm(about_com(plain)[3:])
+    assert np.linalg.norm(about_com(f)[0:2]) > np.linalg.norm(about_com(plain)[0:2])
+    skew = np.array([[0, -lever[2], lever[1]], [lever[2], 0, -lever[0]], [-lever[1], lever[0], 0]])
+    T = np.diag(weights) @ np.block([[np.eye(3), np.zeros((3, 3))], [-skew, np.eye(3)]])
+    A, b = T @ K_base, T @ wrench
+    P = A.T @ A + 1e-6 * np.eye(12)
+    G, h = friction_pyramid(4, 0.7, np.sqrt(2.0) / 2.0)
+    solver = OTHER_SOLVERS[0] if OTHER_SOLVERS else "clarabel"
+    reference = qpsolvers.solve_qp(P, -A.T @ b, G, h, solver=solver)
+    np.testing.assert_allclose(f, reference, atol=1e-3 * weight)
+
+
+def test_wrench_weights_are_checked() -> None:
+    with pytest.raises(ValueError, match="qp.wrench_weights"):
+        ForceQPParams(wrench_weights=(1.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="qp.wrench_weights"):
+        ForceQPParams(wrench_weights=(1.0, 1.0, 1.0, 1.0, 1.0, 0.0))
+    with pytest.raises(ValueError, match="qp.moment_point"):
+        ForceQPParams(moment_point="hip")

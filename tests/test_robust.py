@@ -27,6 +27,7 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST,
     ROBUST_PUSH,
+    ROBUST_STANCE,
     SCENARIOS,
     scenario,
     with_overrides,
@@ -241,8 +242,9 @@ def test_load_transfer_weights() -> None:
 # -- presets and walks -----------------------------------------------------------------
 def test_robust_presets_are_the_baselines_with_the_changes() -> None:
     for d in ("forward", "backward"):
-        for suffix, changes in (("robust", ROBUST), ("push", {**ROBUST, **ROBUST_PUSH}),
-                                ("hold", HOLD)):  # fmt: skip
+        push = {**ROBUST, **ROBUST_PUSH}
+        for suffix, changes in (("robust", ROBUST), ("push", push), ("hold", HOLD),
+                                ("stance", {**push, **ROBUST_STANCE})):  # fmt: skip
             preset = SCENARIOS[f"{d}-{suffix}"]
             again = with_overrides(SCENARIOS[d], changes)
             base = dataclasses.replace(preset, name=d, description=SCENARIOS[d].description)
@@ -256,6 +258,7 @@ def test_robust_presets_are_the_baselines_with_the_changes() -> None:
         assert s.controller.load_transfer_time == 0.0
         c = s.controller
         assert not (c.ground.enabled or c.step_adjustment.enabled or c.latency.active)
+        assert c.qp.moment_point == "base" and c.qp.wrench_weights == (1.0,) * 6
     assert SCENARIOS["vg-forward"].controller.gains == TrunkGains()
 
 
@@ -306,3 +309,23 @@ def test_robust_walks_forty_seconds(name: str) -> None:
     assert max(st.landing_speed for st in landed) <= 0.02
     assert np.mean([st.peak_force for st in landed]) < 24.0
     assert f.height_error_max < 0.005 and f.tilt_max < np.radians(0.7)
+
+
+def test_the_stance_strategy_keeps_the_trunk_upright_under_a_push() -> None:
+    """40 N s backward in the first left support of the forward walk (a step can catch it).
+
+    ``forward-push`` survives it, but (4.19)'s plain least squares gives up the attitude
+    for the horizontal force the CoP cannot give: the trunk tilts beyond 8 deg. With
+    ``ROBUST_STANCE``'s moment rows about the CoM weighted first, the tilt stays below 3
+    deg (the tilt from the log's quaternions, an independent read of the same run).
+    """
+    push = {"push.impulse": "40", "push.direction": "180", "push.time": "3.0225"}
+    tilts = {}
+    for name in ("forward-push", "forward-stance"):
+        s = with_overrides(scenario(name), {**push, "run.duration": "5.0"})
+        result = s.execute()
+        assert result.ok, result.message
+        R = [pin.Quaternion(q[3:7]).matrix() for q in result.log["q"]]
+        tilts[name] = max(math.degrees(math.acos(min(1.0, r[2, 2]))) for r in R)
+    assert tilts["forward-push"] > 8.0
+    assert tilts["forward-stance"] < 3.0
