@@ -229,7 +229,7 @@ def test_a_run_in_a_study_starts_no_server_and_writes_no_page(tmp_path: Path) ->
 
 
 def test_outcome_map_and_survival_plot_show_the_rows() -> None:
-    from viz.studies import outcome_map, survival_figure
+    from viz.studies import outcome_map, survival_comparison, survival_figure
 
     rows = [
         {"a": "1", "b": "10", "outcome": "ok", "end_time": "2.0"},
@@ -248,6 +248,13 @@ def test_outcome_map_and_survival_plot_show_the_rows() -> None:
     (line,) = survival_figure(survival).axes[0].lines
     np.testing.assert_allclose(line.get_ydata(), [20.0, 15.0, 35.0, 17.5, 20.0])
     np.testing.assert_allclose(line.get_xdata()[:4], np.radians([0, 90, 180, 270]))
+    double = [dict(r, phase="double", survived_impulse=30.0) for r in survival]
+    after = [dict(r, survived_impulse=r["survived_impulse"] + 5.0) for r in survival]
+    axes = survival_comparison({"before": survival + double, "after": after}).axes
+    assert [ax.get_title() for ax in axes] == ["single support", "double support"]
+    before_line, after_line = axes[0].lines
+    np.testing.assert_allclose(after_line.get_ydata(), [25.0, 20.0, 40.0, 22.5, 25.0])
+    assert before_line.get_label() == "before" and len(axes[1].lines) == 1
 
 
 def test_study_file_and_options_make_the_same_sweep(tmp_path: Path) -> None:

@@ -7,7 +7,7 @@ that these figures need neither the simulator nor the controller.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +62,49 @@ def write_survival(rows: Sequence[dict[str, Any]], path: str | Path, title: str 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     survival_figure(rows, title).savefig(path, dpi=110)
+    return path
+
+
+def survival_comparison(maps: Mapping[str, Sequence[dict[str, Any]]], title: str = "") -> Figure:
+    """Survival maps side by side: one polar axis per support phase, a closed line per map.
+
+    ``maps`` maps a label (e.g. the preset's name) to its ``survival.csv`` rows; the
+    lines of one axis are the maps' survived impulses [N s] against push direction.
+    """
+    phases = list(dict.fromkeys(str(r["phase"]) for rows in maps.values() for r in rows))
+    fig = Figure(figsize=(5.0 * len(phases), 5.2))
+    FigureCanvasAgg(fig)
+    for i, phase in enumerate(phases):
+        ax = fig.add_subplot(1, len(phases), i + 1, projection="polar")
+        for label, rows in maps.items():
+            mine = sorted(
+                (r for r in rows if str(r["phase"]) == phase),
+                key=lambda r: float(r["direction_deg"]),
+            )
+            if not mine:
+                continue
+            angle = np.radians([float(r["direction_deg"]) for r in mine])
+            survived = [_number(r["survived_impulse"]) for r in mine]
+            ax.plot(np.r_[angle, angle[:1] + 2 * np.pi], [*survived, survived[0]], "o-",
+                    label=label)  # fmt: skip
+        ax.set_theta_zero_location("E")
+        ax.set_title(f"{phase} support", fontsize="medium")
+        ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.15), fontsize="small")
+    fig.suptitle(
+        title or "largest survived push impulse [N s]; 0° = +x (forward), 90° = +y (left)",
+        fontsize="medium",
+    )
+    fig.tight_layout()
+    return fig
+
+
+def write_survival_comparison(
+    maps: Mapping[str, Sequence[dict[str, Any]]], path: str | Path, title: str = ""
+) -> Path:
+    """Write :func:`survival_comparison` as PNG; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    survival_comparison(maps, title).savefig(path, dpi=110)
     return path
 
 
