@@ -30,10 +30,11 @@ the support, by 0.25 sin(angle) (2.2 cm at 5 deg), and the legs take the slope a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from hybrid_walk.edges import EdgeMemory, EdgeParams
 from hybrid_walk.references import TrunkTarget
 
 #: Corner rows of each foot in the controller's corner arrays (right 1..4, left 1..4).
@@ -53,9 +54,31 @@ class GroundParams:
     #: least this, and the foot's forward target advances with its height (the toes stay
     #: clear of a riser while it rises). 0: off.
     step_clearance: float = 0.0
+    #: Swing clearance against the ground ahead (:meth:`GroundEstimate.height_ahead`): the
+    #: height bound and the landing law's height are taken above the higher of the plane
+    #: under the foot and under where it is going, so walking up a slope the foot keeps
+    #: clear of the ground it has still to pass over (False: the plane under the foot).
+    ahead: bool = False
+    #: k_a [1/s^2]: with ``ahead``, (7.10)'s lift g_z is raised by k_a times the rise of
+    #: the ground ahead over the ground under the foot (0 on level ground or downhill).
+    ahead_stiffness: float = 100.0
+    #: A foot's fitted plane steeper than this [deg] is an edge under the sole (a foot
+    #: straddling a stair's edge), not a slope (:meth:`GroundEstimate.edge_plane`); None: off.
+    max_slope: float | None = None
+    #: Stair edges felt by the swing foot and footholds kept clear of them
+    #: (:mod:`hybrid_walk.edges`); off by default.
+    edges: EdgeParams = field(default_factory=EdgeParams)
 
     def __post_init__(self) -> None:
-        for name in ("min_force", "time_constant", "search_speed", "step_clearance"):
+        if self.max_slope is not None and not (0.0 < self.max_slope < 90.0):
+            raise ValueError(f"ground.max_slope must be in (0, 90) deg, got {self.max_slope}")
+        for name in (
+            "min_force",
+            "time_constant",
+            "search_speed",
+            "step_clearance",
+            "ahead_stiffness",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"ground.{name} must be finite and >= 0, got {value}")
@@ -85,6 +108,9 @@ class GroundEstimate:
         self.loaded = np.zeros(8, dtype=bool)  # corners loaded at the last update
         self._last_t: float | None = None
         self._support: tuple[str, ...] = ("r", "l")
+        self._swing_start = 0.0  # [s] entry into the current single support
+        #: The edges felt by the swing foot (``params.edges``), None when off.
+        self.edges = EdgeMemory(self.params.edges) if self.params.edges.enabled else None
 
     def update(
         self,
@@ -107,7 +133,17 @@ class GroundEstimate:
         for side, rows in FOOT_CORNERS.items():
             if self.loaded[rows].all():
                 self.planes[side] = self._fit(corners[rows])
+        if support != self._support and len(support) == 1:
+            self._swing_start = t
         self._support = support
+        if self.edges is not None and len(support) == 1:
+            rows = FOOT_CORNERS["l" if support[0] == "r" else "r"]
+            swing = corners[rows]
+            ground = [self.foot_height(support[0], x, y) for x, y in swing[:, 0:2].tolist()]
+            if ground[0] is not None:
+                self.edges.observe(
+                    t, self._swing_start, swing, normal_forces[rows], np.array(ground)
+                )
         target = self.support_height(trunk_xy[0], trunk_xy[1])
         if target is None:
             return
@@ -138,7 +174,24 @@ class GroundEstimate:
         else:
             saz, sbz = float(a @ z), float(b @ z)
             gradient = np.array([(sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det])
+        if self.params.max_slope is not None and math.hypot(gradient[0], gradient[1]) > math.tan(
+            math.radians(self.params.max_slope)
+        ):
+            return self.edge_plane(points)
         return centre[0:2].copy(), float(centre[2]), gradient
+
+    @staticmethod
+    def edge_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        """The plane of a foot across an edge: level, at its highest loaded corner.
+
+        A sole whose corners stand on two levels (toe on a tread, heel on the one below,
+        or the reverse) fits a ramp of atan(rise / foot length), 14 deg for 5 cm under a
+        20 cm sole, that is not there. Planes steeper than ``max_slope`` are taken for
+        such an edge: the ground is level there (stairs' treads are), and of the two
+        levels the higher is the one the next swing must clear.
+        """
+        centre = points.mean(axis=0)
+        return centre[0:2].copy(), float(points[:, 2].max()), np.zeros(2)
 
     def foot_height(self, side: str, x: float, y: float) -> float | None:
         """The plane of foot ``side`` at (x, y) [m], or None before it first stood."""
@@ -148,15 +201,35 @@ class GroundEstimate:
         centre, z, s = plane
         return z + s[0] * (x - centre[0]) + s[1] * (y - centre[1])
 
+    def height_ahead(self, x: float, y: float, dx: float, dy: float) -> float:
+        """The highest ground over the segment from (x, y) to (x + dx, y + dy) [m].
+
+        The support's plane (:meth:`height`) is linear along the segment, so its highest
+        point is one of the two ends: max(g(x, y), g(x + dx, y + dy)). Walking up a slope
+        that is the ground at the foot's target (the rise still to be passed over: tan(a)
+        times the distance left); walking down, or on level ground, the ground under it.
+        The clearance is then that of the swing path over the estimated terrain, not of
+        the ground under the foot alone: the one-step-ahead form of the terrain-relative
+        swing heights of the proprioceptive rough-terrain controllers (Focchi et al.
+        2020, above, the swing height above the plane of the stance feet).
+        """
+        return max(self.height(x, y), self.height(x + dx, y + dy))
+
     def support_height(self, x: float, y: float) -> float | None:
         """Mean over the support's feet (those with a plane) of their planes at (x, y) [m]."""
         heights = [h for side in self._support if (h := self.foot_height(side, x, y)) is not None]
         return sum(heights) / len(heights) if heights else None
 
     def height(self, x: float, y: float) -> float:
-        """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any)."""
+        """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
+
+        With ``edges``, beyond the last edge felt at least the height touched there.
+        """
         h = self.support_height(x, y)
-        return 0.0 if h is None else h
+        h = 0.0 if h is None else h
+        if self.edges is not None and (floor := self.edges.floor(x)) is not None:
+            h = max(h, floor)  # beyond a felt edge: at least the height touched there
+        return h
 
     def gradient(self) -> np.ndarray:
         """The support's plane gradient (dz/dx, dz/dy), mean over its feet."""

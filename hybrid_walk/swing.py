@@ -13,6 +13,7 @@ from typing import Any, Protocol
 import numpy as np
 from scipy.linalg.lapack import dgesv, dposv
 
+from hybrid_walk.edges import clear_of_edge
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.references import TrunkTarget
@@ -291,6 +292,19 @@ class HybridSwing:
             p[0:2] += state.foot_shift
         p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
         ground = state.ground
+        along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: the foot's x
+        if ground is not None and ground.edges is not None and ground.edges.edge is not None:
+            # The sole's contact span (heel to toe corners, along x) kept clear of the edge.
+            x = clear_of_edge(
+                p[0],
+                ground.edges.edge,
+                -min(along),
+                max(along),
+                ground.edges.params.margin,
+                state.direction,
+            )
+            if x != p[0]:
+                p[0], p_dot[0] = x, 0.0
         if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
             p[2] = ground.height(p[0], p[1])
             if ground.params.step_clearance > 0.0:
@@ -298,12 +312,46 @@ class HybridSwing:
                 start = state.memory[f"clearance_{state.side}"][1]
                 p[0] = start + share * (p[0] - start)
                 p_dot[0] *= share
+                edges = ground.edges
+                if edges is not None and edges.swing == state.swing_start:
+                    # Step reflex: the toe ran into a riser in this swing; the foot goes
+                    # no farther in until its sole is 0.8 of the clearance above the
+                    # support (the bound's spring settles near the clearance itself).
+                    k = SIDE_INDEX[state.side]
+                    sole = model.sole_in_world[k]
+                    base = ground.support_height(sole[0], sole[1])
+                    if base is not None and sole[2] - base < 0.8 * ground.params.step_clearance:
+                        reach = max(along) if edges.side > 0 else -min(along)
+                        held = edges.edge - edges.side * (reach + 0.5 * edges.params.margin)
+                        if (p[0] - held) * edges.side > 0.0:
+                            p[0], p_dot[0] = held, 0.0
         if self.height_profile > 0.0:
             s = (state.t - state.swing_start) / self.swing_duration
             if 0.0 <= s <= 1.0:
                 p[2] = self.height_profile * np.sin(np.pi * s)
                 p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
         return p, p_dot
+
+    def _ground_below(
+        self, model: RobotModel, state: SwingState, x: float, y: float, xy_dot: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """The ground estimate a point (x, y) of the swing foot is kept above, and its speed.
+
+        The plane under the point; with ``ground.ahead`` the highest ground on its way to
+        the swing target (:meth:`~hybrid_walk.ground.GroundEstimate.height_ahead`), the
+        point carried by the target's offset from the sole. Returns that height [m] and
+        the horizontal velocity [m/s] along which its rate s . (x', y') is taken: the
+        point's own, or the target's when the ground there is the higher.
+        """
+        ground = state.ground
+        under = ground.height(x, y)
+        if not ground.params.ahead:
+            return under, xy_dot
+        k = SIDE_INDEX[state.side]
+        p_ref, p_ref_dot = self.foot_reference(model, state)
+        dx, dy = (p_ref[0:2] - model.sole_in_world[k, 0:2]).tolist()
+        there = ground.height(x + dx, y + dy)
+        return (under, xy_dot) if under >= there else (there, p_ref_dot[0:2])
 
     def _clearance_share(self, model: RobotModel, state: SwingState) -> float:
         """Share of (6.1)'s forward step the foot may take: its rise over the clearance.
@@ -379,24 +427,60 @@ class HybridSwing:
         descent = t_clock + self.gz_hold
         if state.descent_start is not None:
             descent = min(descent, state.descent_start)
+        ground = state.ground
+        over = None if ground is None else self._over_edge(model, state, descent)
+        if over is not None:
+            descent = over
         if self.landing == "profile" and state.t >= descent:
             return np.array([0.0, 0.0, self.landing_gz(model, state, descent)])
-        gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
+        if over is not None and state.t >= t_clock + self.gz_hold:
+            gz = self.gz_high  # the hold goes on: the foot has not yet passed the edge
+        else:
+            gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
         bound = self.max_height
-        ground = state.ground
         if ground is not None and ground.params.step_clearance > 0.0:
             bound = max(bound or 0.0, ground.params.step_clearance)
         if bound is not None:
             k = SIDE_INDEX[state.side]
             z = model.sole_in_world[k, 2]
-            if ground is not None:  # the bound above the ground estimate under the sole
-                z -= ground.height(model.sole_in_world[k, 0], model.sole_in_world[k, 1])
             z_dot = model.J_soles[6 * k + 2] @ model.v
-            if ground is not None:  # and its rate: z' - s . (x', y')
-                z_dot -= ground.gradient() @ (model.J_soles[6 * k : 6 * k + 2] @ model.v)
+            if ground is not None:  # the bound above the ground estimate under the sole
+                x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
+                xy_dot = model.J_soles[6 * k : 6 * k + 2] @ model.v
+                below, xy_dot = self._ground_below(model, state, x, y, xy_dot)
+                if ground.params.ahead:
+                    # (7.10)'s lift raised by a virtual spring on the rise still ahead,
+                    # k_a (g_ahead - g_under): up a slope the foot lifts with the ground.
+                    gz += ground.params.ahead_stiffness * (below - ground.height(x, y))
+                z -= below
+                z_dot -= ground.gradient() @ xy_dot  # and its rate: z' - s . (x', y')
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
+
+    def _over_edge(self, model: RobotModel, state: SwingState, descent: float) -> float | None:
+        """The descent's start in a swing that felt an edge [s] (inf until over it), or None.
+
+        After a step reflex (:mod:`hybrid_walk.edges`) the foot comes down only once its
+        sole, heel to toe, has passed the edge by half the margin in the walking
+        direction (a swing's descent begins over its foothold); until then (7.10)'s hold
+        goes on, so a foot that felt the riser while descending rises again. None where
+        no edge was felt in this swing (the descent as before).
+        """
+        edges = state.ground.edges
+        if edges is None or edges.swing != state.swing_start or edges.side != state.direction:
+            return None
+        key = f"edge_{state.side}"
+        memory = state.memory.get(key)
+        if memory is None or memory[0] != state.swing_start:  # [swing start, descent]
+            memory = state.memory[key] = [state.swing_start, math.inf]
+        if memory[1] == math.inf:
+            along = [c[2] for c in model.robot.corners]
+            x = model.sole_in_world[SIDE_INDEX[state.side], 0]
+            near = (x - min(along)) if edges.side < 0 else (x + min(along))  # the near end
+            if edges.side * (near - edges.edge) >= 0.5 * edges.params.margin:
+                memory[1] = max(state.t, descent)
+        return memory[1]
 
     def landing_gz(self, model: RobotModel, state: SwingState, descent_start: float) -> float:
         """:func:`landing_gravity` at the swing foot's lowest corner, thesis sign [m/s^2].

@@ -1,0 +1,121 @@
+"""Stair edges learned from the swing foot's contact, and footholds kept clear of them (issue 12).
+
+The controller is given no terrain map. On stairs its footholds come from the clock
+((6.1): the trunk reference plus an offset), so with 0.24 m strides on 0.3 m treads a
+foot sooner or later lands across an edge, toe on the upper tread and heel on the lower
+one, and stands on a 14 deg ramp that is not there. The edge can be felt before that:
+the swing foot's toe runs into the riser (the step reflex of reactive legged
+controllers, which treat a swing-leg collision as the sign of a step: Barasuol et al.,
+"A reactive controller framework for quadrupedal locomotion on challenging terrain",
+ICRA 2013; Focchi et al. 2020, cited in :mod:`hybrid_walk.ground`). Here a swing corner
+that senses a contact force while it is above the support's ground plane by more than
+``rise_min`` marks a surface there (a riser, or a higher tread): :class:`EdgeMemory`
+keeps the position of the first one in each swing, and the swing target of (6.1) is
+moved the least distance in the walking direction that puts the whole sole, heel to
+toe, ``margin`` clear of it (:func:`clear_of_edge`): a longer step onto the tread
+beyond. It is the contact-triggered form of the step-length adaptation to terrain that
+capture-point walkers make with a map (Englsberger et al., "Bipedal walking control
+based on capture point dynamics", IROS 2011: the step can go to any foothold the DCM
+reaches, so it can be moved to a safe one).
+
+Off by default (``controller.ground.edges.enabled = False``): the swing target is then
+the one of (6.1) (with the step adjustment's shift), as before.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EdgeParams:
+    """Edges felt by the swing foot (``controller.ground.edges.*``); off by default."""
+
+    enabled: bool = False
+    #: A swing corner touching this far above the support's plane reveals a step [m].
+    rise_min: float = 0.01
+    #: |sensed normal force| of a swing corner that counts as a touch [N] (on a riser the
+    #: sensed z component is the friction of the corner sliding on it, either sign).
+    contact_force: float = 5.0
+    #: Clearance of the sole's contact span (heel to toe corners) from a known edge [m].
+    margin: float = 0.04
+
+    def __post_init__(self) -> None:
+        for name in ("rise_min", "contact_force", "margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"ground.edges.{name} must be finite and >= 0, got {value}")
+
+
+def clear_of_edge(
+    x: float, edge: float, back: float, front: float, margin: float, direction: float = 1.0
+) -> float:
+    """The foot-centre x, moved along ``direction``, whose contact span clears ``edge`` [m].
+
+    The sole touches the ground over [x - back, x + front] (its heel and toe corners,
+    the foot along +x). If that span, widened by ``margin``, contains the edge, the
+    centre moves on in the walking direction (+1: +x, -1: -x) until it clears it:
+    to edge + margin + back (heel beyond the edge) walking forward, to
+    edge - margin - front (toe before it) walking backward; otherwise ``x`` is
+    returned unchanged. The step grows rather than shrinks: a shorter one would land
+    the foot behind the other (no progress), and the next one would meet the edge again.
+    """
+    if x + front <= edge - margin or x - back >= edge + margin:
+        return x
+    return edge + margin + back if direction >= 0.0 else edge - margin - front
+
+
+class EdgeMemory:
+    """The last edge the swing foot felt: its x [m] and the rise there [m], or None."""
+
+    def __init__(self, params: EdgeParams | None = None) -> None:
+        self.params = EdgeParams() if params is None else params
+        self.edge: float | None = None  # world x of the surface felt [m]
+        self.rise = 0.0  # its height above the support plane [m]
+        self.top = 0.0  # its world height [m]: the ground beyond the edge is at least this
+        self.side = 1.0  # +1: the surface lies at x > edge (a toe touched), -1: at x < edge
+        self.swing: object = None  # the swing in which it was felt
+        #: Every edge felt, (t, x, rise), for the log and tests.
+        self.felt: list[tuple[float, float, float]] = []
+
+    def observe(
+        self,
+        t: float,
+        swing: object,
+        corners: np.ndarray,
+        forces: np.ndarray,
+        ground: np.ndarray,
+    ) -> bool:
+        """Look for a touch above the support: swing corners (4, 3), forces (4,), ground (4,).
+
+        ``ground`` is the support's plane under each corner [m]; ``swing`` names the
+        current swing (its start time). A corner whose |force| exceeds ``contact_force``
+        while it is more than ``rise_min`` above its ground marks an edge at its x (the
+        mean over such corners), once per swing: the first touch is the riser the toe
+        runs into (at the edge), a later one may be the tread beyond it. Returns True if
+        an edge was taken.
+        """
+        p = self.params
+        touching = (np.abs(forces) > p.contact_force) & (corners[:, 2] - ground > p.rise_min)
+        if not touching.any() or self.swing == swing:
+            return False
+        self.swing = swing
+        self.edge = float(corners[touching, 0].mean())
+        self.rise = float((corners[touching, 2] - ground[touching]).max())
+        self.top = float(corners[touching, 2].max())
+        self.side = 1.0 if self.edge >= float(corners[:, 0].mean()) else -1.0
+        self.felt.append((t, self.edge, self.rise))
+        return True
+
+    def floor(self, x: float) -> float | None:
+        """The least ground height beyond the edge at x [m], or None on its near side.
+
+        Beyond the edge (on the side its surface was felt) the ground is at least as
+        high as the point touched: the swing's references there are taken above it.
+        """
+        if self.edge is None or (x - self.edge) * self.side <= 0.0:
+            return None
+        return self.top
