@@ -110,6 +110,45 @@ class EdgeMemory:
         self.felt.append((t, self.edge, self.rise))
         return True
 
+    def foothold(
+        self,
+        x: float,
+        lift_x: float,
+        swing: object,
+        direction: float,
+        back: float,
+        front: float,
+    ) -> tuple[float, bool]:
+        """The swing target x [m] and whether the swing crosses the edge.
+
+        ``x`` is the nominal target, ``lift_x`` the sole's x at lift-off, ``swing`` the
+        current swing, ``back``/``front`` the sole's contact span behind/ahead of its
+        centre [m]. An edge felt in this very swing ends it before the riser (the toe
+        ``margin`` / 2 short of it: the foot is low and near; the next swing crosses it
+        knowing where it is). Otherwise a target across the edge is moved clear of it
+        (:func:`clear_of_edge`), and the swing crosses if the foot lifted before it.
+        """
+        edge, side, margin = self.edge, self.side, self.params.margin
+        if edge is None or side != direction:
+            return x, False
+        if self.swing == swing:
+            return self.short_of(back, front), False
+        x = clear_of_edge(x, edge, back, front, margin, direction)
+        lift_end = lift_x + (front if side > 0 else -back)  # the lifted sole's far end
+        return x, side * (x - edge) > 0.0 and side * (lift_end - edge) < 0.0
+
+    def short_of(self, back: float, front: float) -> float:
+        """The foot-centre x [m] whose far end stops ``margin`` / 2 short of the edge."""
+        assert self.edge is not None
+        reach = front if self.side > 0 else back
+        return self.edge - self.side * (reach + 0.5 * self.params.margin)
+
+    def passed(self, x: float, back: float, front: float) -> bool:
+        """True once a sole at x [m] lies wholly beyond the edge, by ``margin`` / 2."""
+        assert self.edge is not None
+        near = x - back if self.side > 0 else x + front
+        return self.side * (near - self.edge) >= 0.5 * self.params.margin
+
     def floor(self, x: float) -> float | None:
         """The least ground height beyond the edge at x [m], or None on its near side.
 

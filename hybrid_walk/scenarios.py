@@ -430,6 +430,22 @@ ROBUST_PUSH = {
     "controller.step_adjustment.bound_acceleration": "true",
     "controller.step_adjustment.bound_outward": "false",
 }
+#: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
+#: ``controller.ground.ahead``), on top of ``HOLD``: the height bound is taken above the
+#: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
+#: raised by ``ahead_stiffness`` times that rise, with (7.10)'s hold at 0.6 s: walking
+#: backward up 5 deg the foot lifts clear of the ground still ahead (``backward-hold``
+#: falls at 10 s without, 17.6 s with the ground ahead alone, 16.5 s with the hold alone).
+ROBUST_SLOPE = {"controller.ground.ahead": "true", "swing.gz_hold": "0.6"}
+#: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
+#: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
+#: by the swing foot, with footholds clear of them. Experimental: it does not climb the
+#: 5 x 5 cm stairs (see the README's terrain section); not part of any preset.
+STAIRS_EDGES = {
+    "controller.ground.step_clearance": "0.07",
+    "controller.ground.max_slope": "10",
+    "controller.ground.edges.enabled": "true",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment and the terrain-relative references. ``ROBUST_LATENCY`` is not in them:
 #: it is for a plant whose torques arrive late, with its delay.

@@ -13,7 +13,6 @@ from typing import Any, Protocol
 import numpy as np
 from scipy.linalg.lapack import dgesv, dposv
 
-from hybrid_walk.edges import clear_of_edge
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.references import TrunkTarget
@@ -292,45 +291,52 @@ class HybridSwing:
             p[0:2] += state.foot_shift
         p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
         ground = state.ground
-        along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: the foot's x
-        if ground is not None and ground.edges is not None and ground.edges.edge is not None:
-            # The sole's contact span (heel to toe corners, along x) kept clear of the edge.
-            x = clear_of_edge(
-                p[0],
-                ground.edges.edge,
-                -min(along),
-                max(along),
-                ground.edges.params.margin,
-                state.direction,
-            )
-            if x != p[0]:
-                p[0], p_dot[0] = x, 0.0
         if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
-            p[2] = ground.height(p[0], p[1])
-            if ground.params.step_clearance > 0.0:
+            clearance = ground.params.step_clearance > 0.0
+            if clearance:
                 share = self._clearance_share(model, state)
                 start = state.memory[f"clearance_{state.side}"][1]
+                if ground.edges is not None:
+                    p[0], p_dot[0] = self._edge_target(model, state, p[0], p_dot[0], start)
+            p[2] = ground.height(p[0], p[1])
+            if clearance:
                 p[0] = start + share * (p[0] - start)
                 p_dot[0] *= share
-                edges = ground.edges
-                if edges is not None and edges.swing == state.swing_start:
-                    # Step reflex: the toe ran into a riser in this swing; the foot goes
-                    # no farther in until its sole is 0.8 of the clearance above the
-                    # support (the bound's spring settles near the clearance itself).
-                    k = SIDE_INDEX[state.side]
-                    sole = model.sole_in_world[k]
-                    base = ground.support_height(sole[0], sole[1])
-                    if base is not None and sole[2] - base < 0.8 * ground.params.step_clearance:
-                        reach = max(along) if edges.side > 0 else -min(along)
-                        held = edges.edge - edges.side * (reach + 0.5 * edges.params.margin)
-                        if (p[0] - held) * edges.side > 0.0:
-                            p[0], p_dot[0] = held, 0.0
         if self.height_profile > 0.0:
             s = (state.t - state.swing_start) / self.swing_duration
             if 0.0 <= s <= 1.0:
                 p[2] = self.height_profile * np.sin(np.pi * s)
                 p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
         return p, p_dot
+
+    def _edge_target(
+        self, model: RobotModel, state: SwingState, x: float, x_dot: float, lift_x: float
+    ) -> tuple[float, float]:
+        """(6.1)'s target x and rate with the edges felt (:mod:`hybrid_walk.edges`).
+
+        The target moves clear of a known edge (:meth:`EdgeMemory.foothold`); a swing
+        that crosses it keeps its sole short of the edge until the sole is 0.8 of
+        ``ground.step_clearance`` above the support (the height bound's spring settles
+        near the clearance), so the toe passes over the riser instead of into it.
+        Records the crossing for :meth:`_over_edge`.
+        """
+        edges = state.ground.edges
+        along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: along the foot
+        back, front = -min(along), max(along)
+        target, crossing = edges.foothold(
+            x, lift_x, state.swing_start, state.direction, back, front
+        )
+        state.memory[f"edge_{state.side}"] = [state.swing_start, crossing]
+        if target != x:
+            x, x_dot = target, 0.0
+        if crossing:
+            k = SIDE_INDEX[state.side]
+            sole = model.sole_in_world[k]
+            base = state.ground.support_height(sole[0], sole[1])
+            low = base is not None and sole[2] - base < 0.8 * state.ground.params.step_clearance
+            if low and not edges.passed(float(sole[0]), back, front):
+                x, x_dot = edges.short_of(back, front), 0.0
+        return x, x_dot
 
     def _ground_below(
         self, model: RobotModel, state: SwingState, x: float, y: float, xy_dot: np.ndarray
@@ -459,28 +465,25 @@ class HybridSwing:
         return np.array([0.0, 0.0, gz])
 
     def _over_edge(self, model: RobotModel, state: SwingState, descent: float) -> float | None:
-        """The descent's start in a swing that felt an edge [s] (inf until over it), or None.
+        """The descent's start in a swing that crosses an edge [s] (inf until over), or None.
 
-        After a step reflex (:mod:`hybrid_walk.edges`) the foot comes down only once its
-        sole, heel to toe, has passed the edge by half the margin in the walking
-        direction (a swing's descent begins over its foothold); until then (7.10)'s hold
-        goes on, so a foot that felt the riser while descending rises again. None where
-        no edge was felt in this swing (the descent as before).
+        A swing across a known edge (:meth:`_edge_target`) comes down only once its sole,
+        heel to toe, has passed the edge by half the margin (a swing's descent begins
+        over its foothold); until then (7.10)'s hold goes on. None for any other swing
+        (the descent as before).
         """
         edges = state.ground.edges
-        if edges is None or edges.swing != state.swing_start or edges.side != state.direction:
+        plan = state.memory.get(f"edge_{state.side}")
+        if edges is None or plan is None or plan[0] != state.swing_start or not plan[1]:
             return None
-        key = f"edge_{state.side}"
-        memory = state.memory.get(key)
-        if memory is None or memory[0] != state.swing_start:  # [swing start, descent]
-            memory = state.memory[key] = [state.swing_start, math.inf]
-        if memory[1] == math.inf:
+        if len(plan) == 2:
+            plan.append(math.inf)  # the descent's start, once over the edge
+        if plan[2] == math.inf:
             along = [c[2] for c in model.robot.corners]
-            x = model.sole_in_world[SIDE_INDEX[state.side], 0]
-            near = (x - min(along)) if edges.side < 0 else (x + min(along))  # the near end
-            if edges.side * (near - edges.edge) >= 0.5 * edges.params.margin:
-                memory[1] = max(state.t, descent)
-        return memory[1]
+            x = float(model.sole_in_world[SIDE_INDEX[state.side], 0])
+            if edges.passed(x, -min(along), max(along)):
+                plan[2] = max(state.t, descent)
+        return plan[2]
 
     def landing_gz(self, model: RobotModel, state: SwingState, descent_start: float) -> float:
         """:func:`landing_gravity` at the swing foot's lowest corner, thesis sign [m/s^2].

@@ -1,0 +1,198 @@
+"""Terrain beyond the ground plane (issue 12): the ground ahead, edge planes, stair edges.
+
+Closed forms: the highest ground over a swing's path on a plane; the swing lift raised by
+the rise ahead, at the bound's equilibrium; a sole straddling a stair edge (its fitted
+ramp atan(rise / length) rejected for the level of its upper corners, a real slope
+kept); footholds moved clear of an edge; the edge memory against constructed contact
+patterns. The defaults are off in every preset; one closed-loop walk backward up 5 deg.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from hybrid_walk.edges import EdgeMemory, EdgeParams, clear_of_edge
+from hybrid_walk.ground import GroundEstimate, GroundParams
+from hybrid_walk.metrics import walk_figures
+from hybrid_walk.model import RobotModel
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import WalkReference
+from hybrid_walk.scenarios import ROBUST_SLOPE, SCENARIOS, scenario, with_overrides
+from hybrid_walk.swing import HybridSwing, SwingState
+
+BACK, FRONT = 0.0503, 0.1503  # Mari-2's sole: heel and toe corners from its centre [m]
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel()
+
+
+def _sole(x: float, y: float, heel_z: float, toe_z: float) -> np.ndarray:
+    """Four corners (heel, toe, heel, toe) of a sole centred at (x, y), as Mari-2's."""
+    return np.array(
+        [
+            [x - BACK, y + 0.038, heel_z],
+            [x + FRONT, y + 0.038, toe_z],
+            [x - BACK, y - 0.038, heel_z],
+            [x + FRONT, y - 0.038, toe_z],
+        ]
+    )
+
+
+def _stand(ground: GroundEstimate, z0: float, slope: float, support=("r",)) -> None:
+    """The right sole on the plane z = z0 + slope x (centred at x = 0), loaded."""
+    right = _sole(0.0, -0.085, z0 - slope * BACK, z0 + slope * FRONT)
+    left = _sole(0.3, 0.085, 1.0, 1.0)  # far above: not loaded
+    forces = np.r_[np.full(4, 50.0), np.zeros(4)]
+    ground.update(0.0, support, np.vstack((right, left)), forces, np.zeros(2))
+
+
+def test_height_ahead_is_the_highest_end_of_the_path() -> None:
+    ground = GroundEstimate(GroundParams(enabled=True, ahead=True))
+    slope = -math.tan(math.radians(5.0))  # rising toward -x: walking backward, uphill
+    _stand(ground, 0.02, slope)
+    x, dx = -0.1, -0.24
+    up = ground.height_ahead(x, 0.0, dx, 0.0)  # backward, uphill: the ground at the target
+    assert up == pytest.approx(0.02 + slope * (x + dx), abs=1e-12)
+    down = ground.height_ahead(x, 0.0, -dx, 0.0)  # forward, downhill: the ground under it
+    assert down == pytest.approx(0.02 + slope * x, abs=1e-12)
+    assert up - down == pytest.approx(slope * dx, abs=1e-12)  # tan(5 deg) 0.24 m: 2.1 cm
+
+
+def test_swing_lift_rises_with_the_ground_ahead(robot) -> None:
+    """A sole at rest max_height above the ground at its target, uphill: g_z = g (and the
+    damper on the target's climb);
+    above the ground under it alone, the bound would pull it down, g - k (rise ahead)."""
+    q = stand_configuration(robot)
+    q[robot.joint_q_index("l_knee")] -= 0.3
+    q[robot.joint_q_index("l_hip_pitch")] += 0.15
+    robot.update(q, np.zeros(robot.model.nv))
+    sole = robot.sole_in_world[1]
+    law = HybridSwing(max_height=0.04, gz_high=50.0)  # (7.10)'s lift far above the bound
+    target = WalkReference()(0.1)
+    probe = SwingState("l", 0.1, 0.0, True, target, 1.0, 0.0, 5e-4, {})
+    p_ref, p_ref_dot = law.foot_reference(robot, probe)
+    slope = -0.15 if p_ref[0] < sole[0] else 0.15  # rising toward the target
+    rise = slope * (p_ref[0] - sole[0])
+    assert rise > 0.004
+    gravity = robot.robot.gravity
+    # Above the ground at the target, the height's rate is z' - s x'_target: the target
+    # moves with the trunk reference (6 cm/s), so the bound's damper adds c s x'_target.
+    moving = law.height_damping * slope * p_ref_dot[0]
+    assert abs(moving) > 0.05
+    cases = ((True, gravity + moving), (False, gravity - law.height_stiffness * rise))
+    for ahead, expected in cases:
+        ground = GroundEstimate(GroundParams(enabled=True, ahead=ahead))
+        # The plane 4 cm + rise below the sole under it, so 4 cm below it at the target.
+        z0 = sole[2] - 0.04 - rise - slope * sole[0]
+        _stand(ground, z0, slope)
+        assert ground.foot_height("r", 0.0, 0.0) == pytest.approx(z0, abs=1e-12)
+        state = dataclasses.replace(probe, ground=ground, memory={})
+        # The target's z is on the plane: the rise ahead seen from the sole.
+        p, _ = law.foot_reference(robot, state)
+        assert p[2] - ground.height(sole[0], sole[1]) == pytest.approx(rise, abs=1e-12)
+        assert law.gravity(robot, state)[2] == pytest.approx(expected, abs=1e-9)
+
+
+def test_edge_plane_rejects_a_straddled_sole() -> None:
+    """Toe on a 5 cm tread, heel on the one below: the fit reads atan(0.05 / 0.2) = 14 deg;
+    with max_slope it is the level of the upper corners. A 5 deg slope is kept."""
+    forces = np.r_[np.full(4, 50.0), np.zeros(4)]
+    far = _sole(0.3, 0.085, 1.0, 1.0)
+    straddle = np.vstack((_sole(0.0, -0.085, 0.0, 0.05), far))
+    plain = GroundEstimate(GroundParams(enabled=True))
+    plain.update(0.0, ("r",), straddle, forces, np.zeros(2))
+    assert plain.gradient()[0] == pytest.approx(0.05 / (BACK + FRONT), abs=1e-12)
+    assert math.degrees(math.atan(plain.gradient()[0])) == pytest.approx(14.0, abs=0.1)
+    edge = GroundEstimate(GroundParams(enabled=True, max_slope=10.0))
+    edge.update(0.0, ("r",), straddle, forces, np.zeros(2))
+    np.testing.assert_array_equal(edge.gradient(), [0.0, 0.0])
+    assert edge.foot_height("r", 0.7, -0.3) == pytest.approx(0.05, abs=1e-15)
+    t5 = math.tan(math.radians(5.0))
+    slope = np.vstack((_sole(0.0, -0.085, -t5 * BACK, t5 * FRONT), far))
+    edge.update(0.1, ("r",), slope, forces, np.zeros(2))
+    assert edge.gradient()[0] == pytest.approx(t5, abs=1e-12)
+
+
+def test_footholds_move_clear_of_an_edge() -> None:
+    edge, m = 0.5, 0.04
+    # Straddling: the heel moves beyond the edge walking forward, the toe before it backward.
+    assert clear_of_edge(0.45, edge, BACK, FRONT, m, 1.0) == pytest.approx(edge + m + BACK)
+    assert clear_of_edge(0.45, edge, BACK, FRONT, m, -1.0) == pytest.approx(edge - m - FRONT)
+    # Within the margin counts as straddling; clear of it, the target stays.
+    assert clear_of_edge(edge - FRONT - 0.01, edge, BACK, FRONT, m, 1.0) > edge + BACK
+    assert clear_of_edge(edge - FRONT - m, edge, BACK, FRONT, m, 1.0) == edge - FRONT - m
+    assert clear_of_edge(edge + BACK + m, edge, BACK, FRONT, m, -1.0) == edge + BACK + m
+    for x in np.linspace(0.2, 0.8, 61):
+        moved = clear_of_edge(float(x), edge, BACK, FRONT, m, 1.0)
+        assert moved + FRONT <= edge - m + 1e-12 or moved - BACK >= edge + m - 1e-12
+        assert moved >= x  # forward: never a shorter step
+
+
+def test_edge_memory_takes_the_first_touch_above_the_support() -> None:
+    memory = EdgeMemory(EdgeParams(enabled=True))
+    ground = np.zeros(4)
+    # Toe corners against a riser 3 cm up, sensing friction downward (negative z force).
+    toe_at_riser = _sole(0.35, 0.085, 0.03, 0.03)
+    forces = np.array([0.0, -20.0, 0.0, -8.0])
+    # At the support's level (a scuff) or unloaded: no edge.
+    assert not memory.observe(1.0, 1.0, _sole(0.35, 0.085, 0.005, 0.005), forces, ground)
+    assert not memory.observe(1.0, 1.0, toe_at_riser, np.zeros(4), ground)
+    assert memory.edge is None and memory.floor(1.0) is None
+    assert memory.observe(1.1, 1.0, toe_at_riser, forces, ground)
+    assert memory.edge == pytest.approx(0.35 + FRONT)
+    assert memory.side == 1.0 and memory.rise == pytest.approx(0.03)
+    assert memory.floor(memory.edge + 0.01) == pytest.approx(0.03)
+    assert memory.floor(memory.edge - 0.01) is None
+    # A later touch in the same swing (the tread beyond) does not move it; a new swing does.
+    beyond = _sole(0.6, 0.085, 0.05, 0.05)
+    assert not memory.observe(1.2, 1.0, beyond, np.full(4, 30.0), ground)
+    assert memory.edge == pytest.approx(0.35 + FRONT)
+    assert memory.observe(3.0, 2.9, beyond, np.full(4, 30.0), ground)
+    assert memory.edge == pytest.approx(0.6 + (FRONT - BACK) / 2)
+    # The swing target: clear of the edge, and a swing that felt it in flight stops short.
+    assert memory.foothold(0.3, 0.1, 4.0, 1.0, BACK, FRONT) == (0.3, False)  # before it
+    assert memory.foothold(0.9, 0.3, 4.0, 1.0, BACK, FRONT) == (0.9, True)  # across it
+    assert memory.foothold(0.55, 0.3, 4.0, -1.0, BACK, FRONT) == (0.55, False)  # backward
+    x, crossing = memory.foothold(memory.edge, 0.3, 4.0, 1.0, BACK, FRONT)
+    assert crossing and x - BACK == pytest.approx(memory.edge + memory.params.margin)
+    x, crossing = memory.foothold(memory.edge, 0.3, 2.9, 1.0, BACK, FRONT)
+    assert not crossing and x + FRONT == pytest.approx(memory.edge - memory.params.margin / 2)
+
+
+def test_new_terrain_parameters_are_off_in_every_preset() -> None:
+    assert not GroundParams().ahead and GroundParams().max_slope is None
+    assert not GroundParams().edges.enabled
+    for s in SCENARIOS.values():
+        g = s.controller.ground
+        assert not g.ahead and g.max_slope is None and not g.edges.enabled, s.name
+        controller, _ = dataclasses.replace(s, plant="sim").build()
+        assert controller.ground is None or controller.ground.edges is None
+
+
+def test_bad_terrain_parameters_are_named() -> None:
+    with pytest.raises(ValueError, match="max_slope"):
+        GroundParams(max_slope=95.0)
+    with pytest.raises(ValueError, match="ahead_stiffness"):
+        GroundParams(ahead_stiffness=-1.0)
+    with pytest.raises(ValueError, match="margin"):
+        EdgeParams(margin=float("nan"))
+
+
+def test_walk_backward_up_5_deg_lifts_clear_of_the_ground_ahead() -> None:
+    """12 s backward up 5 deg: with ROBUST_SLOPE every step clean and standing, where
+    backward-hold falls at about 10 s (its foot clears the rising ground by 1.2 cm)."""
+    s = with_overrides(
+        scenario("backward-hold"),
+        {"terrain.kind": "slope", "terrain.angle": "-5", "run.duration": "12", **ROBUST_SLOPE},
+    )
+    result = s.execute()
+    assert result.ok
+    f = walk_figures(result.log, s.direction)
+    assert f.touchdowns >= 5 and f.clean_steps == f.touchdowns
+    assert min(step.apex for step in f.steps if step.touchdown) > 0.015
