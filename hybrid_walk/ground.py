@@ -62,6 +62,10 @@ class GroundParams:
     #: k_a [1/s^2]: with ``ahead``, (7.10)'s lift g_z is raised by k_a times the rise of
     #: the ground ahead over the ground under the foot (0 on level ground or downhill).
     ahead_stiffness: float = 100.0
+    #: With ``ahead``: (7.10)'s hold goes on (for at most another ``swing.gz_hold``) while
+    #: the ground at the swing target is more than this above the ground under the foot
+    #: [m]; 0: the hold ends on its clock.
+    ahead_rise: float = 0.0
     #: A foot's fitted plane steeper than this [deg] is an edge under the sole (a foot
     #: straddling a stair's edge), not a slope (:meth:`GroundEstimate.edge_plane`); None: off.
     max_slope: float | None = None
@@ -78,6 +82,7 @@ class GroundParams:
             "search_speed",
             "step_clearance",
             "ahead_stiffness",
+            "ahead_rise",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

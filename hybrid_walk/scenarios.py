@@ -433,10 +433,12 @@ ROBUST_PUSH = {
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), on top of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
-#: raised by ``ahead_stiffness`` times that rise, with (7.10)'s hold at 0.6 s: walking
-#: backward up 5 deg the foot lifts clear of the ground still ahead (``backward-hold``
-#: falls at 10 s without, 17.6 s with the ground ahead alone, 16.5 s with the hold alone).
-ROBUST_SLOPE = {"controller.ground.ahead": "true", "swing.gz_hold": "0.6"}
+#: raised by ``ahead_stiffness`` times that rise, and (7.10)'s hold goes on while the
+#: ground at the target is more than 1 cm above the ground under the foot: walking
+#: backward up 5 deg the foot lifts clear of the ground still ahead and comes down over
+#: its foothold (``backward-hold`` falls at 10 s without, 17.6 s with the bound and lift
+#: alone). On level ground and downhill the rise ahead is nil: it changes little there.
+ROBUST_SLOPE = {"controller.ground.ahead": "true", "controller.ground.ahead_rise": "0.01"}
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
 #: by the swing foot, with footholds clear of them. Experimental: it does not climb the

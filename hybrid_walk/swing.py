@@ -435,6 +435,8 @@ class HybridSwing:
             descent = min(descent, state.descent_start)
         ground = state.ground
         over = None if ground is None else self._over_edge(model, state, descent)
+        if over is None and ground is not None and ground.params.ahead_rise > 0.0:
+            over = self._ahead_descent(model, state, descent)
         if over is not None:
             descent = over
         if self.landing == "profile" and state.t >= descent:
@@ -463,6 +465,27 @@ class HybridSwing:
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
+
+    def _ahead_descent(self, model: RobotModel, state: SwingState, descent: float) -> float:
+        """The descent's start with ``ground.ahead_rise`` [s]: (7.10)'s hold goes on uphill.
+
+        From the hold's end, the foot keeps (7.10)'s lift (under the height bound) while
+        the ground at its target is more than ``ahead_rise`` above the ground under it,
+        for at most another ``gz_hold``: up a slope it comes down over its foothold, not
+        onto the rising ground short of it. Level ground or downhill: the hold's end.
+        """
+        key = f"ahead_{state.side}"
+        memory = state.memory.get(key)
+        if memory is None or memory[0] != state.swing_start:  # [swing start, descent]
+            memory = state.memory[key] = [state.swing_start, math.inf]
+        if memory[1] == math.inf and state.t >= descent:
+            ground = state.ground
+            k = SIDE_INDEX[state.side]
+            x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
+            rise = self._ground_below(model, state, x, y, _ZERO3[0:2])[0] - ground.height(x, y)
+            if rise <= ground.params.ahead_rise or state.t >= descent + self.gz_hold:
+                memory[1] = state.t
+        return memory[1]
 
     def _over_edge(self, model: RobotModel, state: SwingState, descent: float) -> float | None:
         """The descent's start in a swing that crosses an edge [s] (inf until over), or None.
