@@ -476,15 +476,17 @@ class HybridSwing:
         """
         key = f"ahead_{state.side}"
         memory = state.memory.get(key)
-        if memory is None or memory[0] != state.swing_start:  # [swing start, descent]
-            memory = state.memory[key] = [state.swing_start, math.inf]
+        if memory is None or memory[0] != state.swing_start:  # [swing start, descent, held]
+            memory = state.memory[key] = [state.swing_start, math.inf, False]
         if memory[1] == math.inf and state.t >= descent:
             ground = state.ground
             k = SIDE_INDEX[state.side]
             x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
             rise = self._ground_below(model, state, x, y, _ZERO3[0:2])[0] - ground.height(x, y)
             if rise <= ground.params.ahead_rise or state.t >= descent + self.gz_hold:
-                memory[1] = state.t
+                memory[1] = state.t if memory[2] else descent  # not held: the clock's end
+            else:
+                memory[2] = True
         return memory[1]
 
     def _over_edge(self, model: RobotModel, state: SwingState, descent: float) -> float | None:

@@ -4,7 +4,8 @@ Closed forms: the highest ground over a swing's path on a plane; the swing lift 
 the rise ahead, at the bound's equilibrium; a sole straddling a stair edge (its fitted
 ramp atan(rise / length) rejected for the level of its upper corners, a real slope
 kept); footholds moved clear of an edge; the edge memory against constructed contact
-patterns. The defaults are off in every preset; one closed-loop walk backward up 5 deg.
+patterns. The defaults are off in every preset; one closed-loop walk backward up 5 deg
+(slow: 12 s).
 """
 
 from __future__ import annotations
@@ -184,6 +185,7 @@ def test_bad_terrain_parameters_are_named() -> None:
         EdgeParams(margin=float("nan"))
 
 
+@pytest.mark.slow
 def test_walk_backward_up_5_deg_lifts_clear_of_the_ground_ahead() -> None:
     """12 s backward up 5 deg: with ROBUST_SLOPE every step clean and standing, where
     backward-hold falls at about 10 s (its foot clears the rising ground by 1.2 cm)."""
