@@ -55,9 +55,10 @@ class GroundParams:
     #: clear of a riser while it rises). 0: off.
     step_clearance: float = 0.0
     #: Swing clearance against the ground ahead (:meth:`GroundEstimate.height_ahead`): the
-    #: height bound and the landing law's height are taken above the higher of the plane
-    #: under the foot and under where it is going, so walking up a slope the foot keeps
-    #: clear of the ground it has still to pass over (False: the plane under the foot).
+    #: height bound of (7.10)'s lift is taken above the higher of the plane under the foot
+    #: and under its target, so walking up a slope the foot keeps clear of the ground it
+    #: has still to pass over (False: the plane under the foot). The landing law stays
+    #: above the plane under the foot.
     ahead: bool = False
     #: k_a [1/s^2]: with ``ahead``, (7.10)'s lift g_z is raised by k_a times the rise of
     #: the ground ahead over the ground under the foot (0 on level ground or downhill).
