@@ -292,10 +292,14 @@ class HybridSwing:
         p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
         ground = state.ground
         if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
-            p[2] = ground.height(p[0], p[1])
-            if ground.params.step_clearance > 0.0:
+            clearance = ground.params.step_clearance > 0.0
+            if clearance:
                 share = self._clearance_share(model, state)
                 start = state.memory[f"clearance_{state.side}"][1]
+                if ground.edges is not None:
+                    p[0], p_dot[0] = self._edge_target(model, state, p[0], p_dot[0], start)
+            p[2] = ground.height(p[0], p[1])
+            if clearance:
                 p[0] = start + share * (p[0] - start)
                 p_dot[0] *= share
         if self.height_profile > 0.0:
@@ -304,6 +308,56 @@ class HybridSwing:
                 p[2] = self.height_profile * np.sin(np.pi * s)
                 p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
         return p, p_dot
+
+    def _edge_target(
+        self, model: RobotModel, state: SwingState, x: float, x_dot: float, lift_x: float
+    ) -> tuple[float, float]:
+        """(6.1)'s target x and rate with the edges felt (:mod:`hybrid_walk.edges`).
+
+        The target moves clear of a known edge (:meth:`EdgeMemory.foothold`); a swing
+        that crosses it keeps its sole short of the edge until the sole is 0.8 of
+        ``ground.step_clearance`` above the support (the height bound's spring settles
+        near the clearance), so the toe passes over the riser instead of into it.
+        Records the crossing for :meth:`_over_edge`.
+        """
+        edges = state.ground.edges
+        along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: along the foot
+        back, front = -min(along), max(along)
+        target, crossing = edges.foothold(
+            x, lift_x, state.swing_start, state.direction, back, front
+        )
+        state.memory[f"edge_{state.side}"] = [state.swing_start, crossing]
+        if target != x:
+            x, x_dot = target, 0.0
+        if crossing:
+            k = SIDE_INDEX[state.side]
+            sole = model.sole_in_world[k]
+            base = state.ground.support_height(sole[0], sole[1])
+            low = base is not None and sole[2] - base < 0.8 * state.ground.params.step_clearance
+            if low and not edges.passed(float(sole[0]), back, front):
+                x, x_dot = edges.short_of(back, front), 0.0
+        return x, x_dot
+
+    def _ground_below(
+        self, model: RobotModel, state: SwingState, x: float, y: float, xy_dot: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """The ground estimate a point (x, y) of the swing foot is kept above, and its speed.
+
+        The plane under the point; with ``ground.ahead`` the highest ground on its way to
+        the swing target (:meth:`~hybrid_walk.ground.GroundEstimate.height_ahead`), the
+        point carried by the target's offset from the sole. Returns that height [m] and
+        the horizontal velocity [m/s] along which its rate s . (x', y') is taken: the
+        point's own, or the target's when the ground there is the higher.
+        """
+        ground = state.ground
+        under = ground.height(x, y)
+        if not ground.params.ahead:
+            return under, xy_dot
+        k = SIDE_INDEX[state.side]
+        p_ref, p_ref_dot = self.foot_reference(model, state)
+        dx, dy = (p_ref[0:2] - model.sole_in_world[k, 0:2]).tolist()
+        there = ground.height(x + dx, y + dy)
+        return (under, xy_dot) if under >= there else (there, p_ref_dot[0:2])
 
     def _clearance_share(self, model: RobotModel, state: SwingState) -> float:
         """Share of (6.1)'s forward step the foot may take: its rise over the clearance.
@@ -379,24 +433,82 @@ class HybridSwing:
         descent = t_clock + self.gz_hold
         if state.descent_start is not None:
             descent = min(descent, state.descent_start)
+        ground = state.ground
+        over = None if ground is None else self._over_edge(model, state, descent)
+        if over is None and ground is not None and ground.params.ahead_rise > 0.0:
+            over = self._ahead_descent(model, state, descent)
+        if over is not None:
+            descent = over
         if self.landing == "profile" and state.t >= descent:
             return np.array([0.0, 0.0, self.landing_gz(model, state, descent)])
-        gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
+        if over is not None and state.t >= t_clock + self.gz_hold:
+            gz = self.gz_high  # the hold goes on: the foot has not yet passed the edge
+        else:
+            gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
         bound = self.max_height
-        ground = state.ground
         if ground is not None and ground.params.step_clearance > 0.0:
             bound = max(bound or 0.0, ground.params.step_clearance)
         if bound is not None:
             k = SIDE_INDEX[state.side]
             z = model.sole_in_world[k, 2]
-            if ground is not None:  # the bound above the ground estimate under the sole
-                z -= ground.height(model.sole_in_world[k, 0], model.sole_in_world[k, 1])
             z_dot = model.J_soles[6 * k + 2] @ model.v
-            if ground is not None:  # and its rate: z' - s . (x', y')
-                z_dot -= ground.gradient() @ (model.J_soles[6 * k : 6 * k + 2] @ model.v)
+            if ground is not None:  # the bound above the ground estimate under the sole
+                x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
+                xy_dot = model.J_soles[6 * k : 6 * k + 2] @ model.v
+                below, xy_dot = self._ground_below(model, state, x, y, xy_dot)
+                if ground.params.ahead:
+                    # (7.10)'s lift raised by a virtual spring on the rise still ahead,
+                    # k_a (g_ahead - g_under): up a slope the foot lifts with the ground.
+                    gz += ground.params.ahead_stiffness * (below - ground.height(x, y))
+                z -= below
+                z_dot -= ground.gradient() @ xy_dot  # and its rate: z' - s . (x', y')
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
             gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
+
+    def _ahead_descent(self, model: RobotModel, state: SwingState, descent: float) -> float:
+        """The descent's start with ``ground.ahead_rise`` [s]: (7.10)'s hold goes on uphill.
+
+        From the hold's end, the foot keeps (7.10)'s lift (under the height bound) while
+        the ground at its target is more than ``ahead_rise`` above the ground under it,
+        for at most another ``gz_hold``: up a slope it comes down over its foothold, not
+        onto the rising ground short of it. Level ground or downhill: the hold's end.
+        """
+        key = f"ahead_{state.side}"
+        memory = state.memory.get(key)
+        if memory is None or memory[0] != state.swing_start:  # [swing start, descent, held]
+            memory = state.memory[key] = [state.swing_start, math.inf, False]
+        if memory[1] == math.inf and state.t >= descent:
+            ground = state.ground
+            k = SIDE_INDEX[state.side]
+            x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
+            rise = self._ground_below(model, state, x, y, _ZERO3[0:2])[0] - ground.height(x, y)
+            if rise <= ground.params.ahead_rise or state.t >= descent + self.gz_hold:
+                memory[1] = state.t if memory[2] else descent  # not held: the clock's end
+            else:
+                memory[2] = True
+        return memory[1]
+
+    def _over_edge(self, model: RobotModel, state: SwingState, descent: float) -> float | None:
+        """The descent's start in a swing that crosses an edge [s] (inf until over), or None.
+
+        A swing across a known edge (:meth:`_edge_target`) comes down only once its sole,
+        heel to toe, has passed the edge by half the margin (a swing's descent begins
+        over its foothold); until then (7.10)'s hold goes on. None for any other swing
+        (the descent as before).
+        """
+        edges = state.ground.edges
+        plan = state.memory.get(f"edge_{state.side}")
+        if edges is None or plan is None or plan[0] != state.swing_start or not plan[1]:
+            return None
+        if len(plan) == 2:
+            plan.append(math.inf)  # the descent's start, once over the edge
+        if plan[2] == math.inf:
+            along = [c[2] for c in model.robot.corners]
+            x = float(model.sole_in_world[SIDE_INDEX[state.side], 0])
+            if edges.passed(x, -min(along), max(along)):
+                plan[2] = max(state.t, descent)
+        return plan[2]
 
     def landing_gz(self, model: RobotModel, state: SwingState, descent_start: float) -> float:
         """:func:`landing_gravity` at the swing foot's lowest corner, thesis sign [m/s^2].
