@@ -211,12 +211,16 @@ def lipm_acceleration_bounds(
     c_ddot = omega^2 (c - p) with p in the box of the support's corners (M, >= 2)
     shrunk by ``margin`` [m] (to its centre if the box is narrower than 2 margin).
     """
-    lo_p = corners[:, 0:2].min(axis=0) + margin
-    hi_p = corners[:, 0:2].max(axis=0) - margin
-    middle = 0.5 * (corners[:, 0:2].min(axis=0) + corners[:, 0:2].max(axis=0))
-    lo_p, hi_p = np.minimum(lo_p, middle), np.maximum(hi_p, middle)
     w2 = omega * omega
-    return w2 * (com[0:2] - hi_p), w2 * (com[0:2] - lo_p)
+    lo, hi = np.empty(2), np.empty(2)
+    for axis in (0, 1):  # on floats: a third of the cost of the same on (2,) arrays
+        edges = corners[:, axis].tolist()
+        low, high = min(edges), max(edges)
+        middle = 0.5 * (low + high)
+        c = float(com[axis])
+        lo[axis] = w2 * (c - max(high - margin, middle))
+        hi[axis] = w2 * (c - min(low + margin, middle))
+    return lo, hi
 
 
 class StepAdjuster:

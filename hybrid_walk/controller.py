@@ -270,17 +270,19 @@ class WalkingController:
             return dataclasses.replace(last, tau=last.tau.copy(), phase=phase, target=target)
         # (4.10), (4.11): trunk reference acceleration and the wrench the ground must give.
         gains = self.params.gains
-        integral = None
+        integral = error = None
         if gains.has_integral:
             error = pose_error(target, q[0:3], R)
             self.trunk_integral = integral = integrate_error(gains, self.trunk_integral, error, dt)
-        nu = reference_acceleration(gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6], integral)
+        nu = reference_acceleration(
+            gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6], integral, error
+        )
         if adjuster is not None and adjuster.params.bound_acceleration:
             corners = m.corner_in_world[CORNERS[phase]]
             lo, hi = lipm_acceleration_bounds(
                 m.data.com[0], adjuster.omega, corners, adjuster.params.cop_margin
             )
-            bounded = np.clip(nu[0:2], lo, hi)
+            bounded = np.minimum(np.maximum(nu[0:2], lo), hi)  # np.clip, a third of its cost
             if adjuster.params.bound_when_pushed:
                 pushed = np.abs(adjuster.error) > adjuster.params.dead_band
                 bounded = np.where(pushed, bounded, nu[0:2])
@@ -304,7 +306,7 @@ class WalkingController:
         swing_g = np.zeros(3)
         if phase != Phase.DOUBLE:
             swing = SWING_SIDE[phase]
-            state = SwingState(
+            fields = dict(
                 side=swing,
                 t=t,
                 swing_start=logic.swing_start,
@@ -316,8 +318,10 @@ class WalkingController:
                 memory=self._swing_memory,
                 ground=self.ground,
             )
-            if adjuster is not None:
-                state = self._adjusted_swing(state, phase)
+            if adjuster is None:
+                state = SwingState(**fields)
+            else:
+                state = self._adjusted_swing(fields, phase)
             before_swing = clock()
             swing_tau, swing_g = self.swing_law(m, state)
             self.timing["swing"] += clock() - before_swing
@@ -370,7 +374,7 @@ class WalkingController:
         """
         m, adjuster = self.model, self.step_adjuster
         assert adjuster is not None
-        if np.any(adjuster.offset != 0.0):
+        if adjuster.offset.any():
             position = target.position.copy()
             position[0:2] += adjuster.offset
             target = dataclasses.replace(target, position=position)
@@ -380,6 +384,8 @@ class WalkingController:
         phase = self.phase_logic.phase
         if phase == Phase.DOUBLE:
             return target, False
+        if adjuster.params.early_margin is None:  # no step timing
+            return target, False
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         xi = com[0:2] + com_velocity[0:2] / adjuster.omega
         early = adjuster.wants_early_touchdown(
@@ -387,19 +393,23 @@ class WalkingController:
         )
         return target, early
 
-    def _adjusted_swing(self, state: SwingState, phase: Phase) -> SwingState:
-        """The swing state with the capture-point target shift and the step timing's descent."""
+    def _adjusted_swing(self, fields: dict, phase: Phase) -> SwingState:
+        """The swing state of ``fields`` with the capture-point shift and the step timing's descent.
+
+        The shift is placed from the nominal target of a first state with the reference's
+        lateral offset only (two constructions: a third of the cost of dataclasses.replace).
+        """
         m, adjuster = self.model, self.step_adjuster
         assert adjuster is not None
         lateral = np.array([0.0, adjuster.offset[1]])
         nominal = self.swing_law.foot_reference(  # type: ignore[attr-defined]
-            m, dataclasses.replace(state, foot_shift=lateral)
+            m, SwingState(**fields, foot_shift=lateral)
         )[0]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
-        side = 1.0 if state.side == "l" else -1.0
+        side = 1.0 if fields["side"] == "l" else -1.0
         shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side)
         descent = adjuster.early_since if adjuster.early else None
-        return dataclasses.replace(state, foot_shift=lateral + shift, descent_start=descent)
+        return SwingState(**fields, foot_shift=lateral + shift, descent_start=descent)
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
         """Column scales alpha of K' during a load transfer (``load_transfer_time``), or None.

@@ -79,6 +79,8 @@ class GroundEstimate:
             "r": None,
             "l": None,
         }
+        #: The same planes as floats (x_c, y_c, z_c, s_x, s_y), for heights at Python cost.
+        self._coefficients: dict[str, tuple[float, ...]] = {}
         self.filtered: float | None = None  # g_f [m]
         self.rate = 0.0  # dg_f/dt [m/s]
         self.origin = 0.0  # g_0 [m]
@@ -106,7 +108,9 @@ class GroundEstimate:
         self.loaded = normal_forces > self.params.min_force
         for side, rows in FOOT_CORNERS.items():
             if self.loaded[rows].all():
-                self.planes[side] = self._fit(corners[rows])
+                self.planes[side] = plane = self._fit(corners[rows])
+                centre, z, s = plane
+                self._coefficients[side] = (*centre.tolist(), z, *s.tolist())
         self._support = support
         target = self.support_height(trunk_xy[0], trunk_xy[1])
         if target is None:
@@ -124,7 +128,7 @@ class GroundEstimate:
         )
 
     def _fit(self, points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-        centre = points.mean(axis=0)
+        centre = points.sum(axis=0) / len(points)  # points.mean(axis=0), a third of its cost
         if not self.params.slope:
             return centre[0:2].copy(), float(centre[2]), np.zeros(2)
         d = points - centre
@@ -142,11 +146,11 @@ class GroundEstimate:
 
     def foot_height(self, side: str, x: float, y: float) -> float | None:
         """The plane of foot ``side`` at (x, y) [m], or None before it first stood."""
-        plane = self.planes[side]
+        plane = self._coefficients.get(side)
         if plane is None:
             return None
-        centre, z, s = plane
-        return z + s[0] * (x - centre[0]) + s[1] * (y - centre[1])
+        x_c, y_c, z, s_x, s_y = plane  # floats: the same arithmetic as on the arrays
+        return z + s_x * (x - x_c) + s_y * (y - y_c)
 
     def support_height(self, x: float, y: float) -> float | None:
         """Mean over the support's feet (those with a plane) of their planes at (x, y) [m]."""

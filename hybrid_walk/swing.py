@@ -356,9 +356,9 @@ class HybridSwing:
             e = J_leg.T @ y
         else:
             lu, _, e, info = dgesv(J_leg, rhs)
-            pivots = np.abs(lu.diagonal())
+            pivots = np.abs(lu.diagonal()).tolist()
             # The LU's pivot ratio: a free singularity test (1 / ratio bounds cond from below).
-            if info != 0 or pivots.min() < 1e-8 * pivots.max():
+            if info != 0 or min(pivots) < 1e-8 * max(pivots):
                 raise np.linalg.LinAlgError(
                     f"swing Jacobian of leg '{state.side}' is singular at t = {state.t:.4f} s "
                     "(straight knee?): use HybridSwing(damping=...)"

@@ -38,6 +38,7 @@ class TrunkGains:
     _K1: np.ndarray = field(init=False, repr=False, compare=False)
     _Ki: np.ndarray = field(init=False, repr=False, compare=False)
     _limit: np.ndarray = field(init=False, repr=False, compare=False)
+    _has_integral: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_K0", _diag6(self.K0, "K0"))
@@ -47,11 +48,12 @@ class TrunkGains:
             if value.shape != (6,) or not np.all(np.isfinite(value)) or np.any(value < 0):
                 raise ValueError(f"TrunkGains.{name} must be 6 finite numbers >= 0, got {value!r}")
             object.__setattr__(self, "_" + ("limit" if name == "integral_limit" else name), value)
+        object.__setattr__(self, "_has_integral", bool(np.any(self._Ki)))  # asked every tick
 
     @property
     def has_integral(self) -> bool:
         """True if any integral gain is set."""
-        return bool(np.any(self._Ki))
+        return self._has_integral
 
 
 # vee(P - P^T) / 2 as a map on P's entries (row-major): (P21 - P12, P02 - P20, P10 - P01) / 2.
@@ -83,7 +85,8 @@ def integrate_error(
     soon as the error changes sign (Astrom and Hagglund, "Advanced PID control", 2006,
     ch. 3.5, clamping).
     """
-    return np.clip(integral + gains._Ki * error * dt, -gains._limit, gains._limit)
+    # np.clip's result, at a third of its cost on a 6-vector.
+    return np.minimum(np.maximum(integral + gains._Ki * error * dt, -gains._limit), gains._limit)
 
 
 def reference_acceleration(
@@ -94,13 +97,16 @@ def reference_acceleration(
     velocity: np.ndarray,
     angular_velocity: np.ndarray,
     integral: np.ndarray | None = None,
+    error: np.ndarray | None = None,
 ) -> np.ndarray:
     """Trunk reference acceleration nu of (4.10), world: (linear [m/s^2], angular [rad/s^2]).
 
     Arguments are the trunk's actual pose and world-frame twist (3.2); ``integral`` is
-    the integral term Ki int e dt (:func:`integrate_error`), added to (4.10) if given.
+    the integral term Ki int e dt (:func:`integrate_error`), added to (4.10) if given;
+    ``error`` the pose error of (4.5) if already computed (:func:`pose_error`).
     """
-    error = pose_error(target, position, rotation)
+    if error is None:
+        error = pose_error(target, position, rotation)
     error_rate = np.concatenate(
         (target.velocity - velocity, target.angular_velocity - angular_velocity)
     )
