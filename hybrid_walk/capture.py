@@ -155,6 +155,11 @@ def dead_zone(e: np.ndarray, band: float) -> np.ndarray:
     return np.sign(e) * np.maximum(np.abs(e) - band, 0.0)
 
 
+def _clamp(x: float, bound: float) -> float:
+    """The value x clamped to [-bound, bound]."""
+    return min(bound, max(-bound, x))
+
+
 def foot_placement(
     nominal: np.ndarray,
     error: np.ndarray,
@@ -177,18 +182,22 @@ def foot_placement(
     outside those limits is only clipped where the shift moves it (the thesis's walk
     keeps its own footholds when e is within the dead band).
     """
-    shift = params.gain * dead_zone(np.asarray(error, dtype=float), params.dead_band)
-    shift[0] = min(params.max_shift_x, max(-params.max_shift_x, shift[0]))
-    shift[1] = min(params.max_shift_y, max(-params.max_shift_y, shift[1]))
-    target = np.asarray(nominal, dtype=float)[0:2] + shift
-    if shift[0] != 0.0:
+    # On floats (each step as dead_zone's and the clips' on arrays): a third of their cost.
+    band = params.dead_band
+    ex, ey = np.asarray(error, dtype=float)[0:2].tolist()
+    shift_x = params.gain * math.copysign(max(abs(ex) - band, 0.0), ex)  # dead_zone(e)
+    shift_y = params.gain * math.copysign(max(abs(ey) - band, 0.0), ey)
+    shift_x, shift_y = _clamp(shift_x, params.max_shift_x), _clamp(shift_y, params.max_shift_y)
+    nominal_x, nominal_y = np.asarray(nominal, dtype=float)[0:2].tolist()
+    x, y = nominal_x + shift_x, nominal_y + shift_y
+    stance_x, stance_y = float(stance[0]), float(stance[1])
+    if shift_x != 0.0:
         reach = params.max_step_x
-        target[0] = min(stance[0] + reach, max(stance[0] - reach, target[0]))
-    if shift[1] != 0.0:
-        width = side * (target[1] - stance[1])
-        width = min(params.max_width, max(params.min_width, width))
-        target[1] = stance[1] + side * width
-    return target
+        x = min(stance_x + reach, max(stance_x - reach, x))
+    if shift_y != 0.0:
+        width = min(params.max_width, max(params.min_width, side * (y - stance_y)))
+        y = stance_y + side * width
+    return np.array([x, y])
 
 
 def beyond_support(xi: np.ndarray, corners: np.ndarray) -> float:

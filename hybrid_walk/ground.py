@@ -106,8 +106,9 @@ class GroundEstimate:
             trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
         """
         self.loaded = normal_forces > self.params.min_force
+        loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
-            if self.loaded[rows].all():
+            if all(loaded[rows]):
                 self.planes[side] = plane = self._fit(corners[rows])
                 centre, z, s = plane
                 self._coefficients[side] = (*centre.tolist(), z, *s.tolist())
@@ -134,7 +135,7 @@ class GroundEstimate:
         d = points - centre
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
-        a, b, z = d[:, 0], d[:, 1], d[:, 2]
+        a, b, z = d.T
         saa, sab, sbb = float(a @ a), float(a @ b), float(b @ b)
         det = saa * sbb - sab * sab
         if not det > 1e-12 * max(saa * sbb, 1e-300):  # corners on a line: no plane

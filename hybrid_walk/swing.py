@@ -427,7 +427,7 @@ class HybridSwing:
             rate -= ground.gradient() @ (model.J_corners[3 * c : 3 * c + 2] @ model.v)
             # Contact-triggered: on the ground once a corner feels it; below the estimate
             # (a step down) an unloaded foot keeps descending, at up to the search speed.
-            in_air = not ground.loaded[4 * k : 4 * k + 4].any() and (
+            in_air = not any(ground.loaded[4 * k : 4 * k + 4].tolist()) and (
                 abs(height) > self.landing_contact_height
             )
             if in_air and height < 0.0:
