@@ -129,21 +129,28 @@ class GroundEstimate:
         )
 
     def _fit(self, points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-        centre = points.sum(axis=0) / len(points)  # points.mean(axis=0), a third of its cost
+        # The centre: numpy's mean (the corners summed in order, then divided) on floats.
+        rows = points.tolist()
+        cx, cy, cz = rows[0]
+        for x, y, z in rows[1:]:
+            cx, cy, cz = cx + x, cy + y, cz + z
+        n = len(rows)
+        cx, cy, cz = cx / n, cy / n, cz / n
         if not self.params.slope:
-            return centre[0:2].copy(), float(centre[2]), np.zeros(2)
-        d = points - centre
+            return np.array([cx, cy]), cz, np.zeros(2)
+        d = points - np.array([cx, cy, cz])
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
-        a, b, z = d.T
-        saa, sab, sbb = float(a @ a), float(a @ b), float(b @ b)
+        # (ndarray.dot: the same BLAS product as @, at half its call's cost.)
+        a, b, z = d[:, 0], d[:, 1], d[:, 2]
+        saa, sab, sbb = float(a.dot(a)), float(a.dot(b)), float(b.dot(b))
         det = saa * sbb - sab * sab
         if not det > 1e-12 * max(saa * sbb, 1e-300):  # corners on a line: no plane
             gradient = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0]
         else:
-            saz, sbz = float(a @ z), float(b @ z)
+            saz, sbz = float(a.dot(z)), float(b.dot(z))
             gradient = np.array([(sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det])
-        return centre[0:2].copy(), float(centre[2]), gradient
+        return np.array([cx, cy]), cz, gradient
 
     def foot_height(self, side: str, x: float, y: float) -> float | None:
         """The plane of foot ``side`` at (x, y) [m], or None before it first stood."""
