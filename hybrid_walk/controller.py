@@ -275,7 +275,7 @@ class WalkingController:
             error = pose_error(target, q[0:3], R)
             self.trunk_integral = integral = integrate_error(gains, self.trunk_integral, error, dt)
         nu = reference_acceleration(
-            gains, target, q[0:3], R, R @ v[0:3], R @ v[3:6], integral, error
+            gains, target, q[0:3], R, R.dot(v[0:3]), R.dot(v[3:6]), integral, error
         )
         if adjuster is not None and adjuster.params.bound_acceleration:
             corners = m.corner_in_world[CORNERS[phase]]
@@ -379,7 +379,7 @@ class WalkingController:
             position[0:2] += adjuster.offset
             target = dataclasses.replace(target, position=position)
         com = m.data.com[0]
-        com_velocity = m.Jcom @ v
+        com_velocity = m.Jcom.dot(v)
         adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
         phase = self.phase_logic.phase
         if phase == Phase.DOUBLE:

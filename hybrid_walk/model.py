@@ -348,7 +348,7 @@ class RobotModel:
         b = self.b if gravity is None else self.bias_with_gravity(gravity)
         if self._world_term is None:  # once per update: the stance and swing rows share it
             v = self.v
-            self._world_term = self.H[:, 0:3] @ cross3(v[0:3], v[3:6])
+            self._world_term = self.H[:, 0:3].dot(cross3(v[0:3], v[3:6]))  # .dot: @, cheaper
         return b + self._world_term
 
     # -- velocity conventions -----------------------------------------------------------

@@ -64,8 +64,9 @@ _HALF_VEE[[0, 1, 2], [5, 6, 1]] = -0.5
 
 def orientation_error(R: np.ndarray, R_ref: np.ndarray) -> np.ndarray:
     """Small-angle orientation error 0.5 (n x n_ref + s x s_ref + a x a_ref) (4.5), world."""
-    # sum_i R e_i x R_ref e_i = vee(R_ref R^T - R R_ref^T)
-    return _HALF_VEE @ (R_ref @ R.T).ravel()
+    # sum_i R e_i x R_ref e_i = vee(R_ref R^T - R R_ref^T); ndarray.dot in this module's
+    # per-tick products: the same BLAS calls as @, at half their calls' cost.
+    return _HALF_VEE.dot(R_ref.dot(R.T).ravel())
 
 
 def pose_error(target: TrunkTarget, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -111,7 +112,7 @@ def reference_acceleration(
         (target.velocity - velocity, target.angular_velocity - angular_velocity)
     )
     feedforward = np.concatenate((target.acceleration, target.angular_acceleration))
-    nu = feedforward + gains._K0 @ error + gains._K1 @ error_rate
+    nu = feedforward + gains._K0.dot(error) + gains._K1.dot(error_rate)
     return nu if integral is None else nu + integral
 
 
@@ -120,7 +121,7 @@ def base_acceleration(nu_world: np.ndarray, R: np.ndarray, v: np.ndarray) -> np.
 
     nu_pin = T nu + Tdot v_w = (R^T nu_lin - w_b x v_b, R^T nu_ang), base frame.
     """
-    nu = (nu_world.reshape(2, 3) @ R).ravel()  # R^T on both halves
+    nu = nu_world.reshape(2, 3).dot(R).ravel()  # R^T on both halves
     nu[0:3] -= cross3(v[3:6], v[0:3])
     return nu
 
