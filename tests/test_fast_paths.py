@@ -1,0 +1,203 @@
+"""The controller tick's cheap paths equal the array forms they replace, bit for bit.
+
+The tick's per-call bookkeeping on 2- and 3-vectors runs on Python floats, its clips as
+np.minimum / np.maximum and its products as ndarray.dot (benchmarks/walk.py --scenarios
+for the cost). Each is held here against the NumPy form it replaced (written out as the
+reference) with exact equality, on seeded random inputs including the cases at the
+limits, so that every preset's walk stays bit-identical (benchmarks/fingerprint.py
+compares whole walks across branches).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hybrid_walk.capture import StepAdjustmentParams, foot_placement, lipm_acceleration_bounds
+from hybrid_walk.ground import GroundEstimate, GroundParams
+from hybrid_walk.phase import Phase
+from hybrid_walk.references import TrunkTarget
+from hybrid_walk.scenarios import scenario, with_overrides
+from hybrid_walk.swing import SwingState
+from hybrid_walk.trunk_control import (
+    TrunkGains,
+    integrate_error,
+    orientation_error,
+    pose_error,
+    reference_acceleration,
+)
+
+RNG_SEED = 12
+
+
+def _foot_placement_arrays(nominal, error, stance, side, params):
+    """The array form of foot_placement (before its float rewrite)."""
+    e = np.asarray(error, dtype=float)
+    shift = params.gain * (np.sign(e) * np.maximum(np.abs(e) - params.dead_band, 0.0))
+    shift[0] = min(params.max_shift_x, max(-params.max_shift_x, shift[0]))
+    shift[1] = min(params.max_shift_y, max(-params.max_shift_y, shift[1]))
+    target = np.asarray(nominal, dtype=float)[0:2] + shift
+    if shift[0] != 0.0:
+        reach = params.max_step_x
+        target[0] = min(stance[0] + reach, max(stance[0] - reach, target[0]))
+    if shift[1] != 0.0:
+        width = side * (target[1] - stance[1])
+        width = min(params.max_width, max(params.min_width, width))
+        target[1] = stance[1] + side * width
+    return target
+
+
+def _lipm_bounds_arrays(com, omega, corners, margin):
+    """The array form of lipm_acceleration_bounds (before its float rewrite)."""
+    lo_p = corners[:, 0:2].min(axis=0) + margin
+    hi_p = corners[:, 0:2].max(axis=0) - margin
+    middle = 0.5 * (corners[:, 0:2].min(axis=0) + corners[:, 0:2].max(axis=0))
+    lo_p, hi_p = np.minimum(lo_p, middle), np.maximum(hi_p, middle)
+    w2 = omega * omega
+    return w2 * (com[0:2] - hi_p), w2 * (com[0:2] - lo_p)
+
+
+def test_foot_placement_is_its_array_form() -> None:
+    """Inside and beyond the dead band, at the shift, reach and width limits: equal bits."""
+    rng = np.random.default_rng(RNG_SEED)
+    params = StepAdjustmentParams(enabled=True, gain=1.3)
+    limited = 0
+    for _ in range(2000):
+        nominal = rng.normal(scale=0.2, size=2)
+        error = rng.normal(scale=0.1, size=2)
+        stance = rng.normal(scale=0.2, size=2)
+        side = float(rng.choice([-1.0, 1.0]))
+        fast = foot_placement(nominal, error, stance, side, params)
+        slow = _foot_placement_arrays(nominal, error, stance, side, params)
+        np.testing.assert_array_equal(fast, slow)
+        limited += bool(np.any(np.abs(error) < params.dead_band)) + bool(
+            np.any(np.abs(error) > params.dead_band + params.max_shift_y)
+        )
+    assert limited > 500  # both the dead band and the clips were reached
+
+
+def test_lipm_bounds_are_their_array_form() -> None:
+    """Boxes wider and narrower than twice the margin (then shrunk to the middle)."""
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(2000):
+        corners = rng.normal(scale=rng.choice([0.004, 0.1]), size=(int(rng.choice([4, 8])), 3))
+        com = rng.normal(scale=0.1, size=3)
+        omega, margin = rng.uniform(3.0, 6.0), rng.choice([0.0, 0.01])
+        for fast, slow in zip(
+            lipm_acceleration_bounds(com, omega, corners, margin),
+            _lipm_bounds_arrays(com, omega, corners, margin),
+            strict=True,
+        ):
+            np.testing.assert_array_equal(fast, slow)
+
+
+def test_ground_planes_on_floats_are_the_array_planes() -> None:
+    """The fit's centre is numpy's mean; heights are the planes' array arithmetic."""
+    rng = np.random.default_rng(RNG_SEED)
+    for slope in (True, False):
+        ground = GroundEstimate(GroundParams(enabled=True, slope=slope))
+        for _ in range(300):
+            corners = rng.normal(scale=0.1, size=(8, 3))
+            forces = np.where(rng.random(8) < 0.8, 50.0, 0.0)
+            ground.update(0.0, ("r", "l"), corners, forces, np.zeros(3))
+            for side, rows in (("r", slice(0, 4)), ("l", slice(4, 8))):
+                plane = ground.planes[side]
+                if plane is None:
+                    continue
+                centre, z, s = plane
+                if forces[rows].min() > 0.0:  # refitted now: against the mean and lstsq
+                    mean = corners[rows].mean(axis=0)
+                    np.testing.assert_array_equal(np.r_[centre, z], mean)
+                    if slope:
+                        d = corners[rows] - mean
+                        lstsq = np.linalg.lstsq(d[:, 0:2], d[:, 2], rcond=None)[0]
+                        np.testing.assert_allclose(s, lstsq, rtol=1e-9, atol=1e-12)
+                x, y = rng.normal(scale=0.3, size=2)
+                expected = z + s[0] * (x - centre[0]) + s[1] * (y - centre[1])
+                assert ground.foot_height(side, x, y) == expected
+
+
+def test_trunk_law_products_are_the_matmul_forms() -> None:
+    """Pose error passed in, clip as min / max, ndarray.dot for @: equal bits."""
+    rng = np.random.default_rng(RNG_SEED)
+    gains = TrunkGains(Ki=(10.0, 20.0, 1000.0, 2000.0, 2000.0, 0.0))
+    K0, K1 = gains._K0, gains._K1
+    for _ in range(500):
+        R = np.asfortranarray(pin.exp3(rng.normal(size=3)))  # Eigen's layout, as oMi's
+        target = TrunkTarget(
+            position=rng.normal(size=3),
+            velocity=rng.normal(size=3),
+            acceleration=rng.normal(size=3),
+            rotation=pin.exp3(rng.normal(scale=0.1, size=3)),
+            angular_velocity=rng.normal(size=3),
+            angular_acceleration=rng.normal(size=3),
+        )
+        p, v, w = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        error = pose_error(target, p, R)
+        vee = (target.rotation @ R.T).ravel()
+        expected = 0.5 * np.array([vee[7] - vee[5], vee[2] - vee[6], vee[3] - vee[1]])
+        np.testing.assert_allclose(orientation_error(R, target.rotation), expected, atol=1e-15)
+        rate = np.r_[target.velocity - v, target.angular_velocity - w]
+        feedforward = np.r_[target.acceleration, target.angular_acceleration]
+        nu = feedforward + K0 @ error + K1 @ rate
+        np.testing.assert_array_equal(reference_acceleration(gains, target, p, R, v, w), nu)
+        np.testing.assert_array_equal(
+            reference_acceleration(gains, target, p, R, v, w, error=error), nu
+        )
+        integral = rng.normal(scale=2.0, size=6)
+        np.testing.assert_array_equal(
+            integrate_error(gains, integral, error, 0.01),
+            np.clip(integral + gains._Ki * error * 0.01, -gains._limit, gains._limit),
+        )
+
+
+def test_adjusted_swing_state_is_the_replaced_state() -> None:
+    """The swing state of the step adjustment, built twice, is the one of two replaces."""
+    s = with_overrides(scenario("forward-hold"), {"run.duration": "2.0"})
+    controller, plant = s.build()
+    compared = 0
+    while plant.t < 2.0:
+        out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
+        plant.step(out.tau)
+        if out.phase == Phase.DOUBLE:
+            continue
+        logic, adjuster = controller.phase_logic, controller.step_adjuster
+        adjuster.early, adjuster.early_since = bool(compared % 2), plant.t  # both descents
+        fields = dict(
+            side="l" if out.phase == Phase.RIGHT else "r",
+            t=plant.t,
+            swing_start=logic.swing_start,
+            first_step_done=logic.first_step_done,
+            target=out.target,
+            direction=controller.direction,
+            last_touchdown=logic.last_touchdown,
+            dt=plant.dt,
+            memory=controller._swing_memory,
+            ground=controller.ground,
+        )
+        fast = controller._adjusted_swing(dict(fields), out.phase)
+        # The form it replaced: the state, then dataclasses.replace twice.
+        state = SwingState(**fields)
+        lateral = np.array([0.0, adjuster.offset[1]])
+        nominal = controller.swing_law.foot_reference(
+            controller.model, dataclasses.replace(state, foot_shift=lateral)
+        )[0]
+        k = 0 if out.phase == Phase.RIGHT else 1
+        side = 1.0 if state.side == "l" else -1.0
+        shift = adjuster.swing_shift(nominal[0:2], controller.model.sole_in_world[k, 0:2], side)
+        descent = adjuster.early_since if adjuster.early else None
+        slow = dataclasses.replace(state, foot_shift=lateral + shift, descent_start=descent)
+        np.testing.assert_array_equal(fast.foot_shift, slow.foot_shift)
+        assert dataclasses.replace(fast, foot_shift=None) == dataclasses.replace(
+            slow, foot_shift=None
+        )
+        adjuster.early = False
+        compared += 1
+    assert compared > 500
+
+
+if __name__ == "__main__":
+    pytest.main([__file__])
