@@ -43,20 +43,20 @@ WALKS: dict[str, tuple[str, dict[str, str]]] = {
 }
 WALKS.update(
     {
-        "forward-hold, 1 kHz": ("forward-hold", {"run.control_every": "2"}),
-        "forward-hold, push single 0 deg": (
+        "forward-hold@2": ("forward-hold", {"run.control_every": "2"}),
+        "forward-hold+push-single-0": (
             "forward-hold",
             {"push.impulse": "20", "push.phase": "single", "push.step": "2"},
         ),
-        "backward-hold, push single -90 deg": (
+        "backward-hold+push-single-90": (
             "backward-hold",
             {"push.impulse": "20", "push.direction": "-90", "push.phase": "single"},
         ),
-        "forward-push, push double 180 deg": (
+        "forward-push+push-double-180": (
             "forward-push",
             {"push.impulse": "30", "push.direction": "180", "push.phase": "double"},
         ),
-        "forward-hold, step timing, push": (
+        "forward-hold+early+push": (
             "forward-hold",
             {
                 "controller.step_adjustment.early_margin": "0.01",
@@ -64,11 +64,11 @@ WALKS.update(
                 "push.time": "3.1",
             },
         ),
-        "forward-hold, slope 3 deg": (
+        "forward-hold+slope-3": (
             "forward-hold",
             {"terrain.kind": "slope", "terrain.angle": "3"},
         ),
-        "forward-hold, stairs": (
+        "forward-hold+stairs": (
             "forward-hold",
             {"terrain.kind": "stairs", "controller.ground.step_clearance": "0.07"},
         ),
