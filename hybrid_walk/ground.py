@@ -108,6 +108,8 @@ class GroundEstimate:
             "r": None,
             "l": None,
         }
+        #: The same planes as floats (x_c, y_c, z_c, s_x, s_y), for heights at Python cost.
+        self._coefficients: dict[str, tuple[float, ...]] = {}
         self.filtered: float | None = None  # g_f [m]
         self.rate = 0.0  # dg_f/dt [m/s]
         self.origin = 0.0  # g_0 [m]
@@ -136,9 +138,12 @@ class GroundEstimate:
             trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
         """
         self.loaded = normal_forces > self.params.min_force
+        loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
-            if self.loaded[rows].all():
-                self.planes[side] = self._fit(corners[rows])
+            if all(loaded[rows]):
+                self.planes[side] = plane = self._fit(corners[rows])
+                centre, z, s = plane
+                self._coefficients[side] = (*centre.tolist(), z, *s.tolist())
         if support != self._support and len(support) == 1:
             self._swing_start = t
         self._support = support
@@ -166,25 +171,32 @@ class GroundEstimate:
         )
 
     def _fit(self, points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-        centre = points.mean(axis=0)
+        # The centre: numpy's mean (the corners summed in order, then divided) on floats.
+        rows = points.tolist()
+        cx, cy, cz = rows[0]
+        for x, y, z in rows[1:]:
+            cx, cy, cz = cx + x, cy + y, cz + z
+        n = len(rows)
+        cx, cy, cz = cx / n, cy / n, cz / n
         if not self.params.slope:
-            return centre[0:2].copy(), float(centre[2]), np.zeros(2)
-        d = points - centre
+            return np.array([cx, cy]), cz, np.zeros(2)
+        d = points - np.array([cx, cy, cz])
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
+        # (ndarray.dot: the same BLAS product as @, at half its call's cost.)
         a, b, z = d[:, 0], d[:, 1], d[:, 2]
-        saa, sab, sbb = float(a @ a), float(a @ b), float(b @ b)
+        saa, sab, sbb = float(a.dot(a)), float(a.dot(b)), float(b.dot(b))
         det = saa * sbb - sab * sab
         if not det > 1e-12 * max(saa * sbb, 1e-300):  # corners on a line: no plane
             gradient = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0]
         else:
-            saz, sbz = float(a @ z), float(b @ z)
+            saz, sbz = float(a.dot(z)), float(b.dot(z))
             gradient = np.array([(sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det])
         if self.params.max_slope is not None and math.hypot(gradient[0], gradient[1]) > math.tan(
             math.radians(self.params.max_slope)
         ):
             return self.edge_plane(points)
-        return centre[0:2].copy(), float(centre[2]), gradient
+        return np.array([cx, cy]), cz, gradient
 
     @staticmethod
     def edge_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
@@ -201,11 +213,11 @@ class GroundEstimate:
 
     def foot_height(self, side: str, x: float, y: float) -> float | None:
         """The plane of foot ``side`` at (x, y) [m], or None before it first stood."""
-        plane = self.planes[side]
+        plane = self._coefficients.get(side)
         if plane is None:
             return None
-        centre, z, s = plane
-        return z + s[0] * (x - centre[0]) + s[1] * (y - centre[1])
+        x_c, y_c, z, s_x, s_y = plane  # floats: the same arithmetic as on the arrays
+        return z + s_x * (x - x_c) + s_y * (y - y_c)
 
     def height_ahead(self, x: float, y: float, dx: float, dy: float) -> float:
         """The highest ground over the segment from (x, y) to (x + dx, y + dy) [m].

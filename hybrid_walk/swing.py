@@ -410,9 +410,9 @@ class HybridSwing:
             e = J_leg.T @ y
         else:
             lu, _, e, info = dgesv(J_leg, rhs)
-            pivots = np.abs(lu.diagonal())
+            pivots = np.abs(lu.diagonal()).tolist()
             # The LU's pivot ratio: a free singularity test (1 / ratio bounds cond from below).
-            if info != 0 or pivots.min() < 1e-8 * pivots.max():
+            if info != 0 or min(pivots) < 1e-8 * max(pivots):
                 raise np.linalg.LinAlgError(
                     f"swing Jacobian of leg '{state.side}' is singular at t = {state.t:.4f} s "
                     "(straight knee?): use HybridSwing(damping=...)"
@@ -539,7 +539,7 @@ class HybridSwing:
             rate -= ground.gradient() @ (model.J_corners[3 * c : 3 * c + 2] @ model.v)
             # Contact-triggered: on the ground once a corner feels it; below the estimate
             # (a step down) an unloaded foot keeps descending, at up to the search speed.
-            in_air = not ground.loaded[4 * k : 4 * k + 4].any() and (
+            in_air = not any(ground.loaded[4 * k : 4 * k + 4].tolist()) and (
                 abs(height) > self.landing_contact_height
             )
             if in_air and height < 0.0:
