@@ -183,16 +183,25 @@ class LocalExecutor:
 
 #: Dask settings for a walking study's cluster (``dask.config.set(DASK_STUDY_CONFIG)``
 #: before a ``LocalCluster``, or ``examples/dask-study.yaml`` through ``DASK_CONFIG`` for
-#: ``dask scheduler`` and ``dask worker``, see the README): the scheduler hands each worker
-#: thread one run at a time (``worker-saturation`` 1.0; Dask's 1.1 rounds up to two per
+#: ``dask scheduler`` and ``dask worker``, see the README). A run is one Python thread
+#: holding the GIL for seconds; every wake-up of the worker's other threads takes the GIL
+#: from it (after ``sys.getswitchinterval()``, 5 ms) and, on a loaded machine, costs it a
+#: trip through the OS run queue to get it back. So: the event loop's health check
+#: (``admin.tick.interval``, Dask's 20 ms: 50 wake-ups a second, most of the worker's
+#: GIL hand-overs, benchmarks/dask_runs.py) every 1 s, the memory checks for spilling and
+#: pausing (``worker.memory.monitor-interval``, 100 ms) every 1 s, the system monitor
+#: (CPU, memory, network for the dashboard, 500 ms) every 2 s, and Dask's statistical
+#: profiler (a stack sample every 10 ms) off. The scheduler hands each worker thread one
+#: run at a time (``worker-saturation`` 1.0; Dask's 1.1 rounds up to two per
 #: single-threaded worker, so that runs of unequal length, walks that fall early, queue
-#: behind one another), Dask's statistical profiler (a stack sample every 10 ms, taking
-#: the GIL from the run) is off, and the allocator trim threshold that Dask's nanny sets
-#: for its workers (``MALLOC_TRIM_THRESHOLD_=65536``) is unset, leaving glibc's adaptive
-#: one (benchmarks/sweep.py measures Dask with and without these against local processes).
+#: behind one another), and the allocator trim threshold that Dask's nanny sets for its
+#: workers (``MALLOC_TRIM_THRESHOLD_=65536``) is unset, leaving glibc's adaptive one.
 DASK_STUDY_CONFIG: dict[str, Any] = {
     "distributed.scheduler.worker-saturation": 1.0,
     "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 

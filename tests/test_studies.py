@@ -38,13 +38,20 @@ def rows_without_wall_time(path: Path) -> list[dict[str, str]]:
         return [{k: v for k, v in row.items() if k != "wall_time"} for row in csv.DictReader(f)]
 
 
-def _worker_settings() -> tuple[str | None, bool]:
+def _worker_settings(dask_worker) -> tuple[str | None, bool, dict[str, float]]:
+    """What a Dask worker runs with: its trim threshold, profiler, periodic wake-ups [ms]."""
     import os
 
     import dask
 
-    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get(
-        "distributed.worker.profile.enabled"
+    wakeups = {
+        name: dask_worker.periodic_callbacks[name].callback_time
+        for name in ("tick", "memory_monitor", "monitor")
+    }
+    return (
+        os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+        dask.config.get("distributed.worker.profile.enabled"),
+        wakeups,
     )
 
 
@@ -92,7 +99,8 @@ def test_rows_are_identical_on_one_two_workers_and_dask(tmp_path: Path) -> None:
         pool = studies.executor(scheduler=cluster.scheduler_address)
         try:
             seen = pool.client.run(_worker_settings)
-            assert list(seen.values()) == [(None, False)] * 2
+            wakeups = {"tick": 1000, "memory_monitor": 1000, "monitor": 2000}
+            assert list(seen.values()) == [(None, False, wakeups)] * 2
             sweep("forward", tmp_path / "dask", GRID, fixed=FIXED, pool=pool, progress=False)
         finally:
             pool.close()
