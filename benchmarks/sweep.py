@@ -6,7 +6,10 @@ Dask clusters of 2 workers, one with Dask's default settings and one with
 :data:`hybrid_walk.studies.DASK_STUDY_CONFIG` (the rounds
 alternate the executors, so that the machine's load hits all alike). Each executor is
 started and warmed first (its workers have imported the package); the sweep's wall time
-then excludes start-up, which is printed apart. The rows must be identical.
+then excludes start-up, which is printed apart. The rows must be identical. The local
+pools run in this process's own environment (a Dask nanny also sets its workers' variables,
+``OMP_NUM_THREADS=1`` and others, in the process that starts it: undone here once the
+clusters are up). benchmarks/dask_runs.py breaks a run's time down inside the workers.
 
     python benchmarks/sweep.py [--runs 8] [--duration 3] [--rounds 1] [--json PATH]
 """
@@ -44,13 +47,20 @@ def main() -> None:
 
     grid = {"push.direction": [360.0 * k / args.runs for k in range(args.runs)]}
     fixed = {"push.impulse": 15.0, "push.time": 1.0, "run.duration": args.duration}
+    import os
+
     import dask
 
+    env = dict(os.environ)
     start = time.perf_counter()
     options = dict(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1")
-    default = LocalCluster(**options, dashboard_address=None)
-    with dask.config.set(studies.DASK_STUDY_CONFIG):
-        tuned = LocalCluster(**options, dashboard_address=None)
+    clusters = []
+    for config in ({}, studies.DASK_STUDY_CONFIG):
+        with dask.config.set(config):
+            clusters.append(LocalCluster(**options, dashboard_address=None))
+        os.environ.clear()  # each nanny's variables for its own workers only
+        os.environ.update(env)
+    default, tuned = clusters
     makers = {
         "1 local worker": lambda: studies.LocalExecutor(1),
         "2 local workers": lambda: studies.LocalExecutor(2),
@@ -94,13 +104,14 @@ def main() -> None:
     )
     print(
         f"{'executor':18s} {'sweep [s]':>10s} {'start-up [s]':>13s} {'speed-up':>9s} "
-        f"{'runs, summed [s]':>17s}"
+        f"{'runs, summed [s]':>17s} {'sweeps, each round [s]':>24s}"
     )
     for name in makers:
         t = statistics.median(times[name])
         s = statistics.median(startup[name])
         b = statistics.median(busy[name])
-        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f} {b:17.2f}")
+        each = "/".join(f"{x:.1f}" for x in times[name])
+        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f} {b:17.2f} {each:>24s}")
     print(f"2 workers / 1 worker: {one / two:.2f} x; Dask / local (2 workers): {dask / two:.3f}")
     print(f"Dask with its defaults / local (2 workers): {plain / two:.3f}")
     print(f"(Dask cluster start-up {dask_start:.2f} s; rows identical on all four: {same})")
