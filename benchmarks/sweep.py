@@ -9,7 +9,9 @@ started and warmed first (its workers have imported the package); the sweep's wa
 then excludes start-up, which is printed apart. The rows must be identical. The local
 pools run in this process's own environment (a Dask nanny also sets its workers' variables,
 ``OMP_NUM_THREADS=1`` and others, in the process that starts it: undone here once the
-clusters are up). benchmarks/dask_runs.py breaks a run's time down inside the workers.
+clusters are up). The CPU column: this process (the schedulers and nannies) and all
+processes under it, during the sweep; benchmarks/dask_runs.py breaks a run's time down
+inside the workers.
 
     python benchmarks/sweep.py [--runs 8] [--duration 3] [--rounds 1] [--json PATH]
 """
@@ -34,6 +36,22 @@ def _rows(path: Path) -> tuple[list[dict], float]:
         rows = list(csv.DictReader(f))
     busy = sum(float(r["wall_time"]) for r in rows)
     return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows], busy
+
+
+def _cpu_times() -> dict[int, float]:
+    """CPU time [s] of this process (which holds the Dask schedulers and nannies) and of
+    every process under it (the workers), by process id."""
+    import psutil  # Dask's dependency
+
+    me = psutil.Process()
+    times = {}
+    for p in [me, *me.children(recursive=True)]:
+        try:
+            t = p.cpu_times()
+        except psutil.NoSuchProcess:
+            continue
+        times[p.pid] = t.user + t.system
+    return times
 
 
 def main() -> None:
@@ -71,6 +89,7 @@ def main() -> None:
     times: dict[str, list[float]] = {name: [] for name in makers}
     busy: dict[str, list[float]] = {name: [] for name in makers}
     startup: dict[str, list[float]] = {name: [] for name in makers}
+    cpu: dict[str, list[float]] = {name: [] for name in makers}
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.rounds):
@@ -83,9 +102,12 @@ def main() -> None:
                     fixed=warm, pool=pool, progress=False,
                 )  # fmt: skip
                 t1 = time.perf_counter()
+                cpu0 = _cpu_times()
                 out = Path(tmp) / f"{r}-{name}"
                 studies.sweep("forward", out, grid, fixed=fixed, pool=pool, progress=False)
                 t2 = time.perf_counter()
+                cpu1 = _cpu_times()
+                cpu[name].append(sum(cpu1[p] - cpu0[p] for p in cpu0.keys() & cpu1.keys()))
                 pool.close()
                 startup[name].append(t1 - t0)
                 times[name].append(t2 - t1)
@@ -104,19 +126,27 @@ def main() -> None:
     )
     print(
         f"{'executor':18s} {'sweep [s]':>10s} {'start-up [s]':>13s} {'speed-up':>9s} "
-        f"{'runs, summed [s]':>17s} {'sweeps, each round [s]':>24s}"
+        f"{'runs, summed [s]':>17s} {'CPU, all [s]':>13s} {'sweeps, each round [s]':>24s}"
     )
     for name in makers:
         t = statistics.median(times[name])
         s = statistics.median(startup[name])
         b = statistics.median(busy[name])
         each = "/".join(f"{x:.1f}" for x in times[name])
-        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f} {b:17.2f} {each:>24s}")
+        c = statistics.median(cpu[name])
+        print(f"{name:18s} {t:10.2f} {s:13.2f} {one / t:9.2f} {b:17.2f} {c:13.2f} {each:>24s}")
     print(f"2 workers / 1 worker: {one / two:.2f} x; Dask / local (2 workers): {dask / two:.3f}")
     print(f"Dask with its defaults / local (2 workers): {plain / two:.3f}")
+    local_cpu = statistics.median(cpu["2 local workers"])
+    print(
+        f"CPU of the sweep, all processes, over local (2 workers): Dask "
+        f"{statistics.median(cpu['Dask, 2 workers']) / local_cpu:.3f}, Dask defaults "
+        f"{statistics.median(cpu['Dask, defaults']) / local_cpu:.3f}"
+    )
     print(f"(Dask cluster start-up {dask_start:.2f} s; rows identical on all four: {same})")
     if args.json:
-        figures = {"times": times, "startup": startup, "runs_summed": busy, "speedup": one / two,
+        figures = {"times": times, "startup": startup, "runs_summed": busy, "cpu": cpu,
+                   "speedup": one / two,
                    "dask_over_local": dask / two, "dask_defaults_over_local": plain / two,
                    "identical": same}  # fmt: skip
         args.json.write_text(json.dumps(figures, indent=1))
