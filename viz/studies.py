@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 PHASE_COLORS = {"single": "tab:orange", "double": "tab:blue"}
 
@@ -72,11 +73,12 @@ def survival_comparison(maps: Mapping[str, Sequence[dict[str, Any]]], title: str
     lines of one axis are the maps' survived impulses [N s] against push direction.
     """
     phases = list(dict.fromkeys(str(r["phase"]) for rows in maps.values() for r in rows))
-    fig = Figure(figsize=(5.0 * len(phases), 5.2))
+    fig = Figure(figsize=(5.0 * len(phases), 5.6))
     FigureCanvasAgg(fig)
+    top = max((_number(r["survived_impulse"]) for rows in maps.values() for r in rows), default=1.0)
     for i, phase in enumerate(phases):
         ax = fig.add_subplot(1, len(phases), i + 1, projection="polar")
-        for label, rows in maps.items():
+        for k, (label, rows) in enumerate(maps.items()):
             mine = sorted(
                 (r for r in rows if str(r["phase"]) == phase),
                 key=lambda r: float(r["direction_deg"]),
@@ -86,15 +88,19 @@ def survival_comparison(maps: Mapping[str, Sequence[dict[str, Any]]], title: str
             angle = np.radians([float(r["direction_deg"]) for r in mine])
             survived = [_number(r["survived_impulse"]) for r in mine]
             ax.plot(np.r_[angle, angle[:1] + 2 * np.pi], [*survived, survived[0]], "o-",
-                    label=label)  # fmt: skip
+                    color=f"C{k}", label=label)  # fmt: skip
         ax.set_theta_zero_location("E")
-        ax.set_title(f"{phase} support", fontsize="medium")
-        ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.15), fontsize="small")
+        ax.set_ylim(0.0, 1.1 * top)
+        ax.set_title(f"{phase} support", fontsize="medium", pad=14)
+    handles = [
+        Line2D([], [], color=f"C{k}", marker="o", label=label) for k, label in enumerate(maps)
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=len(maps), fontsize="small")
     fig.suptitle(
         title or "largest survived push impulse [N s]; 0° = +x (forward), 90° = +y (left)",
         fontsize="medium",
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.07, 1.0, 0.95))
     return fig
 
 
