@@ -458,9 +458,10 @@ STAIRS_EDGES = {
     "controller.ground.edges.enabled": "true",
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
-#: step adjustment and the terrain-relative references. ``ROBUST_LATENCY`` is not in them:
-#: it is for a plant whose torques arrive late, with its delay.
-HOLD = {**ROBUST, **ROBUST_PUSH, **ROBUST_TERRAIN}
+#: step adjustment, the stance strategy, the terrain-relative references and the ground
+#: ahead. ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late,
+#: with its delay; ``STAIRS_EDGES`` is not either (experimental).
+HOLD = {**ROBUST, **ROBUST_PUSH, **ROBUST_STANCE, **ROBUST_TERRAIN, **ROBUST_SLOPE}
 
 
 #: Issue 12's presets, each ``forward``/``backward`` plus its changes: (name suffix,
@@ -472,12 +473,12 @@ CHANGE_PRESETS = (
         {**ROBUST, **ROBUST_PUSH},
         "{}-robust with issue 12's capture-point step adjustment",
     ),
-    ("hold", HOLD, "{}-push with issue 12's terrain-relative references"),
     (
         "stance",
         {**ROBUST, **ROBUST_PUSH, **ROBUST_STANCE},
         "{}-push with issue 12's stance strategy (the attitude before the CoM's push)",
     ),
+    ("hold", HOLD, "{}-stance with issue 12's terrain-relative references"),
 )
 
 

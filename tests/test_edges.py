@@ -166,12 +166,14 @@ def test_edge_memory_takes_the_first_touch_above_the_support() -> None:
     assert not crossing and x + FRONT == pytest.approx(memory.edge - memory.params.margin / 2)
 
 
-def test_new_terrain_parameters_are_off_in_every_preset() -> None:
+def test_new_terrain_parameters_are_off_but_in_the_hold_presets() -> None:
+    """Off by default and everywhere but ``-hold`` (``ROBUST_SLOPE``); the edges nowhere."""
     assert not GroundParams().ahead and GroundParams().max_slope is None
     assert not GroundParams().edges.enabled
     for s in SCENARIOS.values():
         g = s.controller.ground
-        assert not g.ahead and g.max_slope is None and not g.edges.enabled, s.name
+        assert g.ahead == s.name.endswith("-hold"), s.name
+        assert g.max_slope is None and not g.edges.enabled, s.name
         controller, _ = dataclasses.replace(s, plant="sim").build()
         assert controller.ground is None or controller.ground.edges is None
 
