@@ -26,6 +26,36 @@ def _number(x: Any) -> float:
         return math.nan
 
 
+def _phase_loop(
+    rows: Sequence[dict[str, Any]], phase: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A phase's rows by direction as a closed polar loop: angle [rad], survived, fell [N s].
+
+    The first direction is repeated at the end (+ 2 pi); a blank impulse is NaN.
+    """
+    mine = sorted(
+        (r for r in rows if str(r["phase"]) == phase), key=lambda r: float(r["direction_deg"])
+    )
+    if not mine:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    angle = np.radians([float(r["direction_deg"]) for r in mine])
+    survived = np.array([_number(r["survived_impulse"]) for r in mine])
+    fell = np.array([_number(r["fell_impulse"]) for r in mine])
+    return (
+        np.r_[angle, angle[:1] + 2 * np.pi],
+        np.r_[survived, survived[:1]],
+        np.r_[fell, fell[:1]],
+    )
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as PNG at ``path`` (its folder made); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def survival_figure(rows: Sequence[dict[str, Any]], title: str = "") -> Figure:
     """Polar plot: survived impulse [N s] against push direction, one closed line per phase.
 
@@ -36,17 +66,10 @@ def survival_figure(rows: Sequence[dict[str, Any]], title: str = "") -> Figure:
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="polar")
     for phase in dict.fromkeys(str(r["phase"]) for r in rows):
-        mine = sorted(
-            (r for r in rows if str(r["phase"]) == phase), key=lambda r: float(r["direction_deg"])
-        )
-        angle = np.radians([float(r["direction_deg"]) for r in mine])
-        survived = np.array([_number(r["survived_impulse"]) for r in mine])
-        fell = np.array([_number(r["fell_impulse"]) for r in mine])
-        fell = np.where(np.isnan(fell), survived, fell)
-        closed = np.r_[angle, angle[:1] + 2 * np.pi]
+        angle, survived, fell = _phase_loop(rows, phase)
         color = PHASE_COLORS.get(phase, None)
-        ax.plot(closed, np.r_[survived, survived[:1]], "o-", color=color, label=f"{phase} support")
-        ax.fill_between(closed, np.r_[survived, survived[:1]], np.r_[fell, fell[:1]],
+        ax.plot(angle, survived, "o-", color=color, label=f"{phase} support")
+        ax.fill_between(angle, survived, np.where(np.isnan(fell), survived, fell),
                         color=color, alpha=0.2, linewidth=0)  # fmt: skip
     ax.set_theta_zero_location("E")  # 0 deg = +x (forward) to the right, 90 deg = +y up
     heading = title or "largest survived push impulse [N s]"
@@ -60,10 +83,7 @@ def survival_figure(rows: Sequence[dict[str, Any]], title: str = "") -> Figure:
 
 def write_survival(rows: Sequence[dict[str, Any]], path: str | Path, title: str = "") -> Path:
     """Write :func:`survival_figure` as PNG; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    survival_figure(rows, title).savefig(path, dpi=110)
-    return path
+    return _save(survival_figure(rows, title), path)
 
 
 def survival_comparison(maps: Mapping[str, Sequence[dict[str, Any]]], title: str = "") -> Figure:
@@ -79,16 +99,9 @@ def survival_comparison(maps: Mapping[str, Sequence[dict[str, Any]]], title: str
     for i, phase in enumerate(phases):
         ax = fig.add_subplot(1, len(phases), i + 1, projection="polar")
         for k, (label, rows) in enumerate(maps.items()):
-            mine = sorted(
-                (r for r in rows if str(r["phase"]) == phase),
-                key=lambda r: float(r["direction_deg"]),
-            )
-            if not mine:
-                continue
-            angle = np.radians([float(r["direction_deg"]) for r in mine])
-            survived = [_number(r["survived_impulse"]) for r in mine]
-            ax.plot(np.r_[angle, angle[:1] + 2 * np.pi], [*survived, survived[0]], "o-",
-                    color=f"C{k}", label=label)  # fmt: skip
+            angle, survived, _ = _phase_loop(rows, phase)
+            if len(angle):
+                ax.plot(angle, survived, "o-", color=f"C{k}", label=label)
         ax.set_theta_zero_location("E")
         ax.set_ylim(0.0, 1.1 * top)
         ax.set_title(f"{phase} support", fontsize="medium", pad=14)
@@ -108,10 +121,7 @@ def write_survival_comparison(
     maps: Mapping[str, Sequence[dict[str, Any]]], path: str | Path, title: str = ""
 ) -> Path:
     """Write :func:`survival_comparison` as PNG; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    survival_comparison(maps, title).savefig(path, dpi=110)
-    return path
+    return _save(survival_comparison(maps, title), path)
 
 
 def outcome_map(rows: Sequence[dict[str, Any]], x_key: str, y_key: str, title: str = "") -> Figure:
@@ -162,10 +172,7 @@ def write_map(
     rows: Sequence[dict[str, Any]], x_key: str, y_key: str, path: str | Path, title: str = ""
 ) -> Path:
     """Write :func:`outcome_map` as PNG; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    outcome_map(rows, x_key, y_key, title).savefig(path, dpi=110)
-    return path
+    return _save(outcome_map(rows, x_key, y_key, title), path)
 
 
 def _levels(values: Sequence[Any]) -> list[Any]:
@@ -220,7 +227,4 @@ def write_margins(
     duration: float,
 ) -> Path:
     """Write :func:`margins_figure` as PNG; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    margins_figure(sweeps, duration).savefig(path, dpi=110)
-    return path
+    return _save(margins_figure(sweeps, duration), path)
