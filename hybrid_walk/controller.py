@@ -21,7 +21,7 @@ from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceler
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams, weighted_rows
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.latency import LatencyParams, StatePredictor
-from hybrid_walk.mari2 import MARI2
+from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
 from hybrid_walk.references import TrunkTarget
@@ -119,8 +119,6 @@ class ControlOutput:
 
 #: The force columns of K' of each foot in double support (3 per corner, right first).
 CORNER_COLUMNS = {"r": slice(0, 12), "l": slice(12, 24)}
-#: The corners of each foot in the sensed normal forces (right 1..4, left 1..4).
-FOOT_CORNERS = {"r": slice(0, 4), "l": slice(4, 8)}
 #: The corners (right 1..4, left 1..4) of each support.
 CORNERS = {Phase.DOUBLE: slice(0, 8), Phase.RIGHT: slice(0, 4), Phase.LEFT: slice(4, 8)}
 

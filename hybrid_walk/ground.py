@@ -35,10 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid_walk.edges import EdgeMemory, EdgeParams
+from hybrid_walk.mari2 import FOOT_CORNERS
 from hybrid_walk.references import TrunkTarget
-
-#: Corner rows of each foot in the controller's corner arrays (right 1..4, left 1..4).
-FOOT_CORNERS = {"r": slice(0, 4), "l": slice(4, 8)}
 
 
 @dataclass(frozen=True)

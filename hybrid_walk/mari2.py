@@ -177,6 +177,11 @@ def corner_frames(side: str) -> list[str]:
     return [f"{side}_corner_{k}" for k in range(1, 5)]
 
 
+#: Each foot's rows in the 8-corner arrays (positions, forces, the log's ``corner_force``):
+#: the feet in ``SIDES`` order, each foot's corners 1..4 (:func:`corner_frames`).
+FOOT_CORNERS: dict[str, slice] = {s: slice(4 * k, 4 * k + 4) for k, s in enumerate(SIDES)}
+
+
 def dh_transform(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
     """Conventional D-H transform Rz(theta) Tz(d) Tx(a) Rx(alpha), 4x4."""
     ct, st = np.cos(theta), np.sin(theta)

@@ -29,6 +29,7 @@ import pinocchio as pin
 from scipy.signal import butter, sosfiltfilt
 
 from hybrid_walk.log import RunLog
+from hybrid_walk.mari2 import FOOT_CORNERS
 from hybrid_walk.perturbations import TerrainParams, terrain_height
 from hybrid_walk.phase import Phase
 from hybrid_walk.references import StepReference
@@ -163,8 +164,7 @@ def _roll_pitch(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def foot_normal_force(log: RunLog, side: str) -> np.ndarray:
     """Total normal force under one foot [N] per sample."""
-    corners = slice(0, 4) if side == "r" else slice(4, 8)
-    return log["corner_force"][:, corners, 2].sum(axis=1)
+    return log["corner_force"][:, FOOT_CORNERS[side], 2].sum(axis=1)
 
 
 def steps(log: RunLog, window: float = 0.03) -> list[Step]:
