@@ -40,6 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_walk.checks import require_nonnegative
+
 
 @dataclass(frozen=True)
 class StepAdjustmentParams:
@@ -95,23 +97,24 @@ class StepAdjustmentParams:
     bound_outward: bool = True
 
     def __post_init__(self) -> None:
-        for name in (
-            "gain",
-            "com_height",
-            "dead_band",
-            "max_shift_x",
-            "max_shift_y",
-            "max_step_x",
-            "max_width",
-            "min_width",
-            "early_min_swing",
-            "cop_margin",
-            "reanchor_x",
-            "reanchor_y",
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"step_adjustment.{name} must be finite and >= 0, got {value}")
+        require_nonnegative(
+            self,
+            "step_adjustment",
+            (
+                "gain",
+                "com_height",
+                "dead_band",
+                "max_shift_x",
+                "max_shift_y",
+                "max_step_x",
+                "max_width",
+                "min_width",
+                "early_min_swing",
+                "cop_margin",
+                "reanchor_x",
+                "reanchor_y",
+            ),
+        )
         if self.min_width > self.max_width:
             raise ValueError(
                 f"step_adjustment.min_width ({self.min_width}) must be <= "

@@ -24,10 +24,11 @@ the one of (6.1) (with the step adjustment's shift), as before.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from hybrid_walk.checks import require_nonnegative
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,7 @@ class EdgeParams:
     margin: float = 0.04
 
     def __post_init__(self) -> None:
-        for name in ("rise_min", "contact_force", "margin"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"ground.edges.{name} must be finite and >= 0, got {value}")
+        require_nonnegative(self, "ground.edges", ("rise_min", "contact_force", "margin"))
 
 
 def clear_of_edge(

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hybrid_walk.checks import require_nonnegative
 from hybrid_walk.edges import EdgeMemory, EdgeParams
 from hybrid_walk.mari2 import FOOT_CORNERS
 from hybrid_walk.references import TrunkTarget
@@ -75,17 +76,18 @@ class GroundParams:
     def __post_init__(self) -> None:
         if self.max_slope is not None and not (0.0 < self.max_slope < 90.0):
             raise ValueError(f"ground.max_slope must be in (0, 90) deg, got {self.max_slope}")
-        for name in (
-            "min_force",
-            "time_constant",
-            "search_speed",
-            "step_clearance",
-            "ahead_stiffness",
-            "ahead_rise",
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"ground.{name} must be finite and >= 0, got {value}")
+        require_nonnegative(
+            self,
+            "ground",
+            (
+                "min_force",
+                "time_constant",
+                "search_speed",
+                "step_clearance",
+                "ahead_stiffness",
+                "ahead_rise",
+            ),
+        )
         if self.time_constant == 0.0:
             raise ValueError("ground.time_constant must be > 0 s")
 
