@@ -321,8 +321,7 @@ class HybridSwing:
         Records the crossing for :meth:`_over_edge`.
         """
         edges = state.ground.edges
-        along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: along the foot
-        back, front = -min(along), max(along)
+        back, front = _sole_span(model)
         target, crossing = edges.foothold(
             x, lift_x, state.swing_start, state.direction, back, front
         )
@@ -504,9 +503,8 @@ class HybridSwing:
         if len(plan) == 2:
             plan.append(math.inf)  # the descent's start, once over the edge
         if plan[2] == math.inf:
-            along = [c[2] for c in model.robot.corners]
             x = float(model.sole_in_world[SIDE_INDEX[state.side], 0])
-            if edges.passed(x, -min(along), max(along)):
+            if edges.passed(x, *_sole_span(model)):
                 plan[2] = max(state.t, descent)
         return plan[2]
 
@@ -586,6 +584,12 @@ class HybridSwing:
             e, e_dot = self.joint_errors(model, state)
             tau = self._arrays["Kp"] * e + self._arrays["Kd"] * e_dot
         return tau + virtual_gravity_torques(model, state.side, g), g
+
+
+def _sole_span(model: RobotModel) -> tuple[float, float]:
+    """The sole's contact span behind and ahead of its frame, heel and toe corners [m]."""
+    along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: along the foot
+    return -min(along), max(along)
 
 
 def _finite_difference(error: np.ndarray, state: SwingState) -> np.ndarray:
