@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceleration_bounds
-from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams, weighted_rows
+from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
@@ -175,9 +175,7 @@ class WalkingController:
         self._friction_stance = friction in ("stance", "both")
         self._friction_swing = friction in ("swing", "both")
         self._held = self.params.model_refresh > 1
-        qp = self.params.qp
-        self._wrench_weights = np.asarray(qp.wrench_weights, dtype=float)
-        self._weighted = qp.moment_point != "base" or bool(np.any(self._wrench_weights != 1.0))
+        self._about_com = self.params.qp.moment_point == "com"
         self._v_bias = np.zeros(self.model.model.nv)  # v of the last H, b refresh
         latency = self.params.latency
         #: The state predictor over the assumed actuation latency (``params.latency``).
@@ -336,17 +334,10 @@ class WalkingController:
         scale = self._load_scale(t, phase)
         if scale is not None:
             K_base = K_base * scale
-        qp = self.params.qp
-        if self._weighted:
-            lever = np.zeros(3)
-            if qp.moment_point == "com":
-                lever = (m.data.com[0] - q[0:3]) @ R  # base frame
-            K_qp, w_qp = weighted_rows(K_base, wrench, lever, self._wrench_weights)
-        else:
-            K_qp, w_qp = K_base, wrench
-        solution = self.distributor.solve_or_fallback(K_qp, w_qp)
-        if self._weighted:  # the residual in (4.11)'s own rows
-            solution.wrench_residual = K_base @ solution.forces - wrench
+        lever = None  # (4.19)'s moments about the CoM (qp.moment_point): its offset, base frame
+        if self._about_com:
+            lever = (m.data.com[0] - q[0:3]) @ R
+        solution = self.distributor.solve_or_fallback(K_base, wrench, lever)
         if scale is not None:
             solution.forces = solution.forces * scale
         tau = generalized[6:] - J_support[:, 6:].T @ solution.forces

@@ -267,12 +267,20 @@ class _ClarabelQP:
 
 
 class ForceDistributor:
-    """Solves (4.19) every tick; problems per contact-set size built once, updated in place."""
+    """Solves (4.19) every tick; problems per contact-set size built once, updated in place.
+
+    With ``params.moment_point`` / ``wrench_weights`` set, the QP solves (4.19)'s rows
+    taken about a point and weighted (:func:`weighted_rows`); the solution's residual is
+    still in (4.11)'s own rows.
+    """
 
     def __init__(self, params: ForceQPParams = ForceQPParams()) -> None:
         self.params = params
         self._problems: dict[int, qpsolvers.Problem] = {}
         self._clarabel: dict[int, _ClarabelQP] = {}
+        self._weights = np.asarray(params.wrench_weights, dtype=float)
+        #: True if the QP's rows are moved or weighted (the thesis's plain rows: False).
+        self.weighted = params.moment_point != "base" or bool(np.any(self._weights != 1.0))
 
     def problem(self, K_base: np.ndarray, wrench: np.ndarray) -> qpsolvers.Problem:
         """The QP of this tick, its P and q written in place."""
@@ -286,8 +294,37 @@ class ForceDistributor:
             problem.q[:] = q
         return problem
 
-    def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
-        """Checked solution; raises :class:`ForceDistributionError` on failure."""
+    def rows(
+        self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The rows the QP solves: (4.19)'s own, or about ``lever`` and weighted.
+
+        ``lever`` is the point the moments are taken about with ``moment_point = "com"``:
+        the whole-body CoM from the base origin, base-frame axes [m].
+        """
+        if not self.weighted:
+            return K_base, wrench
+        if self.params.moment_point == "com":
+            if lever is None:
+                raise ValueError("qp.moment_point 'com' needs the CoM's offset (lever) [m]")
+        else:
+            lever = np.zeros(3)
+        return weighted_rows(K_base, wrench, lever, self._weights)
+
+    def solve(
+        self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None
+    ) -> ForceSolution:
+        """Checked solution; raises :class:`ForceDistributionError` on failure.
+
+        ``lever``: see :meth:`rows`. The residual is K' f - w in (4.11)'s own rows.
+        """
+        if not self.weighted:
+            return self._solve(K_base, wrench)
+        solution = self._solve(*self.rows(K_base, wrench, lever))
+        solution.wrench_residual = K_base @ solution.forces - wrench
+        return solution
+
+    def _solve(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
         n = K_base.shape[1]
         if self.params.solver != "clarabel":
             start = time.perf_counter()
@@ -310,10 +347,12 @@ class ForceDistributor:
             raise ForceDistributionError(str(exc), self.problem(K_base, wrench)) from None
         return ForceSolution(f, K_base @ f - wrench, qp.solve_time, build_time=qp.build_time)
 
-    def solve_or_fallback(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
+    def solve_or_fallback(
+        self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None
+    ) -> ForceSolution:
         """As :meth:`solve`, but on failure the documented :func:`fallback_forces`, flagged."""
         try:
-            return self.solve(K_base, wrench)
+            return self.solve(K_base, wrench, lever)
         except ForceDistributionError:
-            f = fallback_forces(K_base, wrench, self.params)
+            f = fallback_forces(*self.rows(K_base, wrench, lever), self.params)
             return ForceSolution(f, K_base @ f - wrench, 0.0, status=FALLBACK)

@@ -199,7 +199,7 @@ def test_centroidal_weights_trade_force_for_moment(robot) -> None:
     weights = np.array([0.1, 0.1, 1.0, 1.0, 1.0, 1.0])
     plain = ForceDistributor(ForceQPParams()).solve(K_base, wrench).forces
     weighted = ForceDistributor(ForceQPParams(wrench_weights=tuple(weights), moment_point="com"))
-    f = weighted.solve(*weighted_rows(K_base, wrench, lever, weights)).forces
+    f = weighted.solve(K_base, wrench, lever).forces
 
     def about_com(f: np.ndarray) -> np.ndarray:
         r = K_base @ f - wrench
@@ -224,3 +224,6 @@ def test_wrench_weights_are_checked() -> None:
         ForceQPParams(wrench_weights=(1.0, 1.0, 1.0, 1.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="qp.moment_point"):
         ForceQPParams(moment_point="hip")
+    about_com = ForceDistributor(ForceQPParams(moment_point="com"))
+    with pytest.raises(ValueError, match="CoM's offset"):
+        about_com.solve(np.ones((6, 12)), np.zeros(6))  # no lever given
