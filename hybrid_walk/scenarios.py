@@ -440,7 +440,7 @@ ROBUST_STANCE = {
     "controller.qp.wrench_weights": "0.1,0.1,1,1,1,1",
 }
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
-#: ``controller.ground.ahead``), on top of ``HOLD``: the height bound is taken above the
+#: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
 #: raised by ``ahead_stiffness`` times that rise, and (7.10)'s hold goes on while the
 #: ground at the target is more than 1 cm above the ground under the foot: walking
@@ -478,7 +478,7 @@ CHANGE_PRESETS = (
         {**ROBUST, **ROBUST_PUSH, **ROBUST_STANCE},
         "{}-push with issue 12's stance strategy (the attitude before the CoM's push)",
     ),
-    ("hold", HOLD, "{}-stance with issue 12's terrain-relative references"),
+    ("hold", HOLD, "{}-stance with issue 12's terrain-relative references and ground ahead"),
 )
 
 
