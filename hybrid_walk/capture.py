@@ -77,10 +77,24 @@ class StepAdjustmentParams:
     reanchor_y: float = 0.5
     #: Step timing: the swing ends early when the capture point is this far beyond the
     #: stance foot's edge [m] (the foot descends at once, its touchdown is accepted with
-    #: the trunk still outside); None: the thesis's timing.
+    #: the trunk still outside), and |e| > ``early_error`` if that is set; None: no box
+    #: test (``early_error`` alone, or the thesis's timing if that is None too).
     early_margin: float | None = None
-    #: Earliest end of a swing after its start under ``early_margin`` [s].
+    #: Step timing on the push itself: the swing ends early only once the DCM error's
+    #: norm |e| also exceeds this [m] (a push detector against the nominal DCM: the
+    #: nominal sway's own DCM passes 3.3 cm beyond the stance foot's inner edge, and its
+    #: |e| stays below 2.2 cm in single support). With ``early_margin`` None, the error
+    #: alone; both None: the thesis's timing.
+    early_error: float | None = None
+    #: Earliest end of a swing after its start under ``early_margin`` / ``early_error`` [s].
     early_min_swing: float = 0.2
+    #: The capture step's expected duration from the step timing's call to touchdown [s]:
+    #: while a swing ends early, the foothold takes the DCM error predicted at touchdown,
+    #: e exp(omega max(t_early + T - t, 0)), the error dynamics e_dot = omega e of the DCM
+    #: under the nominal CoP (Englsberger et al. 2011, eq. 8), rather than the current
+    #: one; the foot then heads for where the capture point will be when it lands.
+    #: 0: the current error (off).
+    capture_duration: float = 0.0
     #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
     #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
     #: (:func:`lipm_acceleration_bounds`): a push then leaves a position error for the
@@ -110,6 +124,7 @@ class StepAdjustmentParams:
                 "max_width",
                 "min_width",
                 "early_min_swing",
+                "capture_duration",
                 "cop_margin",
                 "reanchor_x",
                 "reanchor_y",
@@ -120,10 +135,15 @@ class StepAdjustmentParams:
                 f"step_adjustment.min_width ({self.min_width}) must be <= "
                 f"max_width ({self.max_width})"
             )
-        if self.early_margin is not None and not math.isfinite(self.early_margin):
-            raise ValueError(
-                f"step_adjustment.early_margin must be finite, got {self.early_margin}"
-            )
+        for name in ("early_margin", "early_error"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ValueError(f"step_adjustment.{name} must be finite, got {value}")
+
+    @property
+    def step_timing(self) -> bool:
+        """Whether a swing may end early (``early_margin`` or ``early_error`` set)."""
+        return self.early_margin is not None or self.early_error is not None
 
 
 def lipm_omega(gravity: float, com_height: float) -> float:
@@ -277,11 +297,29 @@ class StepAdjuster:
         self.error = dcm_error(trunk, trunk_ref, com_velocity, velocity_ref, self.omega)
         return self.error
 
-    def swing_shift(self, nominal: np.ndarray, stance: np.ndarray, side: float) -> np.ndarray:
-        """Shift (x, y) [m] of the swing target from its nominal: :func:`foot_placement`."""
-        target = foot_placement(nominal, self.error, stance, side, self.params)
+    def swing_shift(
+        self, nominal: np.ndarray, stance: np.ndarray, side: float, t: float = 0.0
+    ) -> np.ndarray:
+        """Shift (x, y) [m] of the swing target from its nominal: :func:`foot_placement`.
+
+        While the swing ends early with ``capture_duration`` > 0, the placement takes
+        :meth:`predicted_error` at t [s] in place of the current error.
+        """
+        error = self.error
+        if self.early and self.params.capture_duration > 0.0:
+            error = self.predicted_error(t)
+        target = foot_placement(nominal, error, stance, side, self.params)
         self.shift = target - np.asarray(nominal, dtype=float)[0:2]
         return self.shift
+
+    def predicted_error(self, t: float) -> np.ndarray:
+        """The DCM error predicted at the capture step's touchdown (x, y) [m].
+
+        e exp(omega tau), tau = max(t_early + ``capture_duration`` - t, 0): the error's
+        own divergence e_dot = omega e (the CoP at its nominal) over the time left.
+        """
+        left = max(self.early_since + self.params.capture_duration - t, 0.0)
+        return self.error * math.exp(self.omega * left)
 
     def wants_early_touchdown(
         self, t: float, swing_start: float, xi: np.ndarray, corners: np.ndarray
@@ -289,14 +327,18 @@ class StepAdjuster:
         """Step timing: the capture point xi (x, y) beyond the stance foot's corners.
 
         True once xi = c + c_dot / omega lies ``early_margin`` [m] outside the stance
-        foot's corners (4, 3), no sooner than ``early_min_swing`` after the swing's start;
-        latched for the rest of the swing (:attr:`early`, since :attr:`early_since`).
+        foot's corners (4, 3) and the DCM error of :meth:`measure` exceeds
+        ``early_error`` [m] in norm (each test only if set), no sooner than
+        ``early_min_swing`` after the swing's start; latched for the rest of the swing
+        (:attr:`early`, since :attr:`early_since`).
         """
-        margin = self.params.early_margin
-        if margin is None:
+        p = self.params
+        if not p.step_timing:
             return False
-        if not self.early and t - swing_start >= self.params.early_min_swing:
-            if beyond_support(xi, corners) > margin:
+        if not self.early and t - swing_start >= p.early_min_swing:
+            out = p.early_margin is None or beyond_support(xi, corners) > p.early_margin
+            pushed = p.early_error is None or math.hypot(*self.error.tolist()) > p.early_error
+            if out and pushed:
                 self.early, self.early_since = True, t
         return self.early
 

@@ -384,9 +384,7 @@ class WalkingController:
         com_velocity = m.Jcom.dot(v)
         adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
         phase = self.phase_logic.phase
-        if phase == Phase.DOUBLE:
-            return target, False
-        if adjuster.params.early_margin is None:  # no step timing
+        if phase == Phase.DOUBLE or not adjuster.params.step_timing:
             return target, False
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         xi = com[0:2] + com_velocity[0:2] / adjuster.omega
@@ -409,7 +407,7 @@ class WalkingController:
         )[0]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
-        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side)
+        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
         descent = adjuster.early_since if adjuster.early else None
         return SwingState(**fields, foot_shift=lateral + shift, descent_start=descent)
 

@@ -157,6 +157,75 @@ def test_early_touchdown_ends_single_support_and_waits_for_the_trunk() -> None:
     assert logic.update(0.5, -0.07, corner_y, up) == Phase.RIGHT  # a new right support
 
 
+def test_predicted_error_is_the_lipm_error_at_the_capture_steps_touchdown() -> None:
+    """e exp(omega (t_e + T - t)) equals the closed-form LIPMs' DCM difference at t_e + T.
+
+    A pushed LIPM and its reference share the CoP p; their DCM difference diverges as
+    e_dot = omega e, so the prediction made at any t <= t_e + T is the error at touchdown
+    (and the current error once that time has passed).
+    """
+    w = lipm_omega(G, 0.585)
+    params = StepAdjustmentParams(enabled=True, early_error=0.04, capture_duration=0.3)
+    adjuster = StepAdjuster(params, G)
+    adjuster.omega, adjuster.early, adjuster.early_since = w, True, 1.0
+    p = np.array([0.1, 0.08])
+    c0, v_ref0, v0 = np.array([0.12, 0.06]), np.array([0.06, -0.05]), np.array([0.2, -0.05])
+
+    def error(t: float) -> np.ndarray:  # xi - xi_ref of the two pendulums t s after 1.0 s
+        c, v = lipm(c0, v0, p, w, t - 1.0)
+        c_ref, v_ref = lipm(c0, v_ref0, p, w, t - 1.0)
+        return dcm(c, v, w) - dcm(c_ref, v_ref, w)
+
+    for t in (1.0, 1.1, 1.25):
+        adjuster.error = error(t)
+        np.testing.assert_allclose(adjuster.predicted_error(t), error(1.3), rtol=1e-12)
+    adjuster.error = error(1.4)
+    np.testing.assert_array_equal(adjuster.predicted_error(1.4), adjuster.error)
+    # The placement takes the prediction only while the swing ends early.
+    nominal, stance = np.array([0.2, -0.085]), np.array([0.1, 0.085])
+    adjuster.error = error(1.1)
+    predicted = adjuster.swing_shift(nominal, stance, -1.0, 1.1)
+    adjuster.early = False
+    current = adjuster.swing_shift(nominal, stance, -1.0, 1.1)
+    band = params.dead_band
+    assert predicted[0] == pytest.approx(error(1.3)[0] - band)
+    assert current[0] == pytest.approx(adjuster.error[0] - band)
+
+
+def test_step_timing_on_the_dcm_error_latches_past_its_threshold() -> None:
+    """``early_error``: early once |e| > threshold and the swing is ``early_min_swing`` old."""
+    params = StepAdjustmentParams(enabled=True, early_error=0.04, early_min_swing=0.2)
+    adjuster = StepAdjuster(params, G)
+    inside = np.zeros(2)  # the capture point inside the stance foot: the box test is off
+    corners = np.array([[-0.05, 0.047, 0], [0.15, 0.047, 0], [-0.05, 0.123, 0], [0.15, 0.123, 0]])
+    adjuster.error = np.array([0.03, 0.03])  # |e| = 4.2 cm
+    assert not adjuster.wants_early_touchdown(1.1, 1.0, inside, corners)  # too early a swing
+    adjuster.error = np.array([0.03, 0.02])  # 3.6 cm
+    assert not adjuster.wants_early_touchdown(1.3, 1.0, inside, corners)
+    adjuster.error = np.array([0.03, 0.03])
+    assert adjuster.wants_early_touchdown(1.3, 1.0, inside, corners)
+    assert adjuster.early_since == 1.3
+    adjuster.error = np.zeros(2)
+    assert adjuster.wants_early_touchdown(1.4, 1.0, inside, corners)  # latched for the swing
+    adjuster.touchdown(1.5, "r")
+    assert not adjuster.early
+    assert not StepAdjuster(StepAdjustmentParams(), G).wants_early_touchdown(
+        1.3, 1.0, inside, corners
+    )
+    # With early_margin too, both: a push the stance foot still holds keeps the timing.
+    both = StepAdjuster(dataclasses.replace(params, early_margin=0.02), G)
+    both.error = np.array([0.05, 0.0])
+    assert not both.wants_early_touchdown(1.3, 1.0, np.array([0.165, 0.08]), corners)  # 1.5 cm out
+    assert both.wants_early_touchdown(1.31, 1.0, np.array([0.18, 0.08]), corners)  # 3 cm out
+    both = StepAdjuster(dataclasses.replace(params, early_margin=0.02), G)
+    both.error = np.array([0.03, 0.0])
+    assert not both.wants_early_touchdown(1.3, 1.0, np.array([0.2, 0.08]), corners)  # no push
+    with pytest.raises(ValueError, match="early_error"):
+        StepAdjustmentParams(early_error=math.nan)
+    with pytest.raises(ValueError, match="capture_duration"):
+        StepAdjustmentParams(capture_duration=-0.1)
+
+
 def test_controller_is_bit_identical_when_the_adjustment_does_nothing() -> None:
     """Enabled with a dead band no error reaches and no bound: the same torques as off."""
     model = RobotModel()
