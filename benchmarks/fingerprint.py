@@ -37,6 +37,8 @@ WALKS: dict[str, tuple[str, dict[str, str]]] = {
         "backward-robust",
         "forward-push",
         "backward-push",
+        "forward-stance",
+        "backward-stance",
         "forward-hold",
         "backward-hold",
     )

@@ -14,7 +14,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 import qpsolvers
 import scipy.sparse as sp
 
@@ -98,9 +97,25 @@ def weighted_rows(
     Minimizing |T (K' f - w)|^2 then trades the force rows against the moment rows about
     r, instead of about the base origin.
     """
-    X = pin.SE3(np.eye(3), np.asarray(lever, dtype=float)).inverse().toDualActionMatrix()
-    T = np.asarray(weights, dtype=float)[:, None] * X
+    T = row_transform(lever, weights)
     return T @ K_base, T @ wrench
+
+
+def row_transform(lever: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """T = W X* of :func:`weighted_rows` (6, 6), written entry by entry.
+
+    X* = [[I, 0], [-[r]x, I]] is ``pin.SE3(I, r).inverse().toDualActionMatrix()`` (its
+    entries are +-r's or 0 and 1), each row then scaled by its weight: the same numbers
+    as that product at a third of its cost (``tests/test_fast_paths.py``).
+    """
+    x, y, z = np.asarray(lever, dtype=float).tolist()
+    w = np.asarray(weights, dtype=float).tolist()
+    T = np.zeros((6, 6))
+    T.flat[::7] = w
+    T[3, 1], T[3, 2] = w[3] * z, w[3] * -y
+    T[4, 0], T[4, 2] = w[4] * -z, w[4] * x
+    T[5, 0], T[5, 1] = w[5] * y, w[5] * -x
+    return T
 
 
 #: Rows of :func:`friction_pyramid` per corner, (4.15) first, and the rows of (4.15).
@@ -167,8 +182,9 @@ def check_solution(
     """Return x if it is finite and meets G x <= h to tolerance; raise otherwise."""
     if x is None or x.shape != problem.q.shape or not math.isfinite(x @ x):
         raise ForceDistributionError(f"force QP returned no valid solution: {x!r}", problem)
-    scale = max(1.0, float(np.abs(x).max()))
-    violation = float((problem.G @ x - problem.h).max())
+    # Python's max over the (finite) values: the same as ndarray.max, a third of its cost.
+    scale = max(1.0, max(map(abs, x.tolist())))
+    violation = max((problem.G.dot(x) - problem.h).tolist())
     if violation > tolerance * scale:
         raise ForceDistributionError(
             f"force QP solution violates the friction pyramid by {violation:.3g} N", problem
@@ -250,7 +266,7 @@ class _ClarabelQP:
     def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
         start = time.perf_counter()
         # Forces in units of the wrench's size (about the weight): fewer iterations.
-        scale = max(1.0, float(np.abs(wrench).max()))
+        scale = max(1.0, max(map(abs, wrench.tolist())))  # np.abs(w).max(), on floats
         data = self.A.data
         data[self._K_entries] = K_base.ravel(order="F")
         self._b[0:6] = wrench / scale
@@ -320,18 +336,24 @@ class ForceDistributor:
         """
         if not self.weighted:
             return self._solve(K_base, wrench)
-        solution = self._solve(*self.rows(K_base, wrench, lever))
-        solution.wrench_residual = K_base @ solution.forces - wrench
-        return solution
+        return self._solve(*self.rows(K_base, wrench, lever), (K_base, wrench))
 
-    def _solve(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
+    def _solve(
+        self,
+        K_base: np.ndarray,
+        wrench: np.ndarray,
+        own: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> ForceSolution:
+        """The QP of the rows (K_base, wrench); its residual in the rows ``own`` if given."""
         n = K_base.shape[1]
+        K_own, w_own = (K_base, wrench) if own is None else own
         if self.params.solver != "clarabel":
             start = time.perf_counter()
             problem = self.problem(K_base, wrench)
             build = time.perf_counter() - start
             solution = solve_force_qp(problem, K_base, wrench, self.params)
             solution.build_time = build
+            solution.wrench_residual = K_own @ solution.forces - w_own
             return solution
         # Clarabel holds its own data, updated in place; the Problem's P and q are only
         # brought up to date when a failure reports it.
@@ -345,7 +367,7 @@ class ForceDistributor:
             f = check_solution(self._problems[n], x, self.params.tolerance)
         except ForceDistributionError as exc:
             raise ForceDistributionError(str(exc), self.problem(K_base, wrench)) from None
-        return ForceSolution(f, K_base @ f - wrench, qp.solve_time, build_time=qp.build_time)
+        return ForceSolution(f, K_own @ f - w_own, qp.solve_time, build_time=qp.build_time)
 
     def solve_or_fallback(
         self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None

@@ -119,6 +119,7 @@ class GroundEstimate:
         self._swing_start = 0.0  # [s] entry into the current single support
         #: The edges felt by the swing foot (``params.edges``), None when off.
         self.edges = EdgeMemory(self.params.edges) if self.params.edges.enabled else None
+        self._rotation: np.ndarray | None = None  # rotation() since the last update
 
     def update(
         self,
@@ -138,6 +139,7 @@ class GroundEstimate:
             trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
         """
         self.loaded = normal_forces > self.params.min_force
+        self._rotation = None  # the support's plane may change: rotation() anew
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
@@ -260,7 +262,14 @@ class GroundEstimate:
         """A sole attitude parallel to the support's plane (identity on level ground).
 
         Its z axis is the plane's normal, its x axis world x projected on the plane.
+        Computed once per :meth:`update` (read-only: the planes change only there).
         """
+        if self._rotation is None:
+            self._rotation = self._plane_rotation()
+        return self._rotation
+
+    def _plane_rotation(self) -> np.ndarray:
+        """:meth:`rotation`, computed from the support's plane gradient."""
         sx, sy = self.gradient().tolist()
         k = 1.0 / math.sqrt(sx * sx + sy * sy + 1.0)
         n0, n1, n2 = -sx * k, -sy * k, k  # the unit normal n
@@ -268,7 +277,9 @@ class GroundEstimate:
         r = 1.0 / math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
         x0, x1, x2 = x0 * r, x1 * r, x2 * r
         y0, y1, y2 = n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0  # n x x
-        return np.array([[x0, y0, n0], [x1, y1, n1], [x2, y2, n2]])
+        R = np.array([[x0, y0, n0], [x1, y1, n1], [x2, y2, n2]])
+        R.flags.writeable = False
+        return R
 
     @property
     def offset(self) -> float:

@@ -278,7 +278,22 @@ class HybridSwing:
         object.__setattr__(self, "_arrays", arrays)
 
     def foot_reference(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
-        """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level."""
+        """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level.
+
+        Computed once per state: the ground-ahead bound of :meth:`gravity` and
+        :meth:`foot_errors` share it (kept in ``state.memory`` with the state it is of).
+        """
+        cached = state.memory.get("foot_reference")
+        if cached is not None and cached[0] is state:
+            return cached[1]
+        reference = self._foot_reference(model, state)
+        state.memory["foot_reference"] = (state, reference)
+        return reference
+
+    def _foot_reference(
+        self, model: RobotModel, state: SwingState
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`foot_reference`, computed."""
         hip_y = model.robot.hip_offset[state.side][1]
         p = np.array(
             [
