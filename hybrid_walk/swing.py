@@ -293,18 +293,14 @@ class HybridSwing:
     def _foot_reference(
         self, model: RobotModel, state: SwingState
     ) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`foot_reference`, computed."""
-        hip_y = model.robot.hip_offset[state.side][1]
-        p = np.array(
-            [
-                state.target.position[0] + self.foot_x_offset + state.direction * self.lead,
-                hip_y,
-                0.0,
-            ]
-        )
+        """:meth:`foot_reference`, computed (on floats: the same steps as on the arrays)."""
+        target = state.target
+        x = target.position.tolist()[0] + self.foot_x_offset + state.direction * self.lead
+        y = model.robot.hip_offset[state.side][1]
         if state.foot_shift is not None:
-            p[0:2] += state.foot_shift
-        p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
+            shift_x, shift_y = state.foot_shift.tolist()
+            x, y = x + shift_x, y + shift_y
+        z, x_dot, z_dot = 0.0, target.velocity.tolist()[0], 0.0
         ground = state.ground
         if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
             clearance = ground.params.step_clearance > 0.0
@@ -312,17 +308,17 @@ class HybridSwing:
                 share = self._clearance_share(model, state)
                 start = state.memory[f"clearance_{state.side}"][1]
                 if ground.edges is not None:
-                    p[0], p_dot[0] = self._edge_target(model, state, p[0], p_dot[0], start)
-            p[2] = ground.height(p[0], p[1])
+                    x, x_dot = self._edge_target(model, state, x, x_dot, start)
+            z = ground.height(x, y)
             if clearance:
-                p[0] = start + share * (p[0] - start)
-                p_dot[0] *= share
+                x = start + share * (x - start)
+                x_dot *= share
         if self.height_profile > 0.0:
             s = (state.t - state.swing_start) / self.swing_duration
             if 0.0 <= s <= 1.0:
-                p[2] = self.height_profile * np.sin(np.pi * s)
-                p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
-        return p, p_dot
+                z = self.height_profile * np.sin(np.pi * s)
+                z_dot = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
+        return np.array([x, y, z]), np.array([x_dot, 0.0, z_dot])
 
     def _edge_target(
         self, model: RobotModel, state: SwingState, x: float, x_dot: float, lift_x: float
