@@ -110,6 +110,10 @@ class GroundEstimate:
         }
         #: The same planes as floats (x_c, y_c, z_c, s_x, s_y), for heights at Python cost.
         self._coefficients: dict[str, tuple[float, ...]] = {}
+        #: The support's planes' coefficients (those with a plane), set by update.
+        self._support_planes: list[tuple[float, ...]] = []
+        slope = self.params.max_slope
+        self._max_gradient = None if slope is None else math.tan(math.radians(slope))
         self.filtered: float | None = None  # g_f [m]
         self.rate = 0.0  # dg_f/dt [m/s]
         self.origin = 0.0  # g_0 [m]
@@ -143,12 +147,12 @@ class GroundEstimate:
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
-                self.planes[side] = plane = self._fit(corners[rows])
-                centre, z, s = plane
-                self._coefficients[side] = (*centre.tolist(), z, *s.tolist())
+                self.planes[side], self._coefficients[side] = self._fit(corners[rows])
         if support != self._support and len(support) == 1:
             self._swing_start = t
         self._support = support
+        coefficients = self._coefficients
+        self._support_planes = [coefficients[side] for side in support if side in coefficients]
         if self.edges is not None and len(support) == 1:
             rows = FOOT_CORNERS["l" if support[0] == "r" else "r"]
             swing = corners[rows]
@@ -172,7 +176,10 @@ class GroundEstimate:
             1.0 - math.exp(-dt / self.params.time_constant)
         )
 
-    def _fit(self, points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    def _fit(
+        self, points: np.ndarray
+    ) -> tuple[tuple[np.ndarray, float, np.ndarray], tuple[float, ...]]:
+        """The plane of a foot's loaded corners, and its coefficients (x_c, y_c, z_c, s_x, s_y)."""
         # The centre: numpy's mean (the corners summed in order, then divided) on floats.
         rows = points.tolist()
         cx, cy, cz = rows[0]
@@ -181,7 +188,7 @@ class GroundEstimate:
         n = len(rows)
         cx, cy, cz = cx / n, cy / n, cz / n
         if not self.params.slope:
-            return np.array([cx, cy]), cz, np.zeros(2)
+            return (np.array([cx, cy]), cz, np.zeros(2)), (cx, cy, cz, 0.0, 0.0)
         d = points - np.array([cx, cy, cz])
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
@@ -190,15 +197,14 @@ class GroundEstimate:
         saa, sab, sbb = float(a.dot(a)), float(a.dot(b)), float(b.dot(b))
         det = saa * sbb - sab * sab
         if not det > 1e-12 * max(saa * sbb, 1e-300):  # corners on a line: no plane
-            gradient = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0]
+            sx, sy = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0].tolist()
         else:
             saz, sbz = float(a.dot(z)), float(b.dot(z))
-            gradient = np.array([(sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det])
-        if self.params.max_slope is not None and math.hypot(gradient[0], gradient[1]) > math.tan(
-            math.radians(self.params.max_slope)
-        ):
-            return self.edge_plane(points)
-        return np.array([cx, cy]), cz, gradient
+            sx, sy = (sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det
+        if self._max_gradient is not None and math.hypot(sx, sy) > self._max_gradient:
+            centre, z_edge, gradient = plane = self.edge_plane(points)
+            return plane, (*centre.tolist(), z_edge, *gradient.tolist())
+        return (np.array([cx, cy]), cz, np.array([sx, sy])), (cx, cy, cz, sx, sy)
 
     @staticmethod
     def edge_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
@@ -237,7 +243,10 @@ class GroundEstimate:
 
     def support_height(self, x: float, y: float) -> float | None:
         """Mean over the support's feet (those with a plane) of their planes at (x, y) [m]."""
-        heights = [h for side in self._support if (h := self.foot_height(side, x, y)) is not None]
+        # foot_height of each support foot with a plane (planes kept by update, as floats).
+        heights = [
+            z + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, z, s_x, s_y in self._support_planes
+        ]
         return sum(heights) / len(heights) if heights else None
 
     def height(self, x: float, y: float) -> float:

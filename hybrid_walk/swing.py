@@ -350,24 +350,25 @@ class HybridSwing:
 
     def _ground_below(
         self, model: RobotModel, state: SwingState, x: float, y: float, xy_dot: np.ndarray
-    ) -> tuple[float, np.ndarray]:
+    ) -> tuple[float, np.ndarray, float]:
         """The ground estimate a point (x, y) of the swing foot is kept above, and its speed.
 
         The plane under the point; with ``ground.ahead`` the highest ground on its way to
         the swing target (:meth:`~hybrid_walk.ground.GroundEstimate.height_ahead`), the
         point carried by the target's offset from the sole. Returns that height [m] and
         the horizontal velocity [m/s] along which its rate s . (x', y') is taken: the
-        point's own, or the target's when the ground there is the higher.
+        point's own, or the target's when the ground there is the higher; third, the
+        ground under the point itself [m].
         """
         ground = state.ground
         under = ground.height(x, y)
         if not ground.params.ahead:
-            return under, xy_dot
+            return under, xy_dot, under
         k = SIDE_INDEX[state.side]
         p_ref, p_ref_dot = self.foot_reference(model, state)
         dx, dy = (p_ref[0:2] - model.sole_in_world[k, 0:2]).tolist()
         there = ground.height(x + dx, y + dy)
-        return (under, xy_dot) if under >= there else (there, p_ref_dot[0:2])
+        return (under, xy_dot, under) if under >= there else (there, p_ref_dot[0:2], under)
 
     def _clearance_share(self, model: RobotModel, state: SwingState) -> float:
         """Share of (6.1)'s forward step the foot may take: its rise over the clearance.
@@ -420,7 +421,7 @@ class HybridSwing:
             e = J_leg.T @ y
         else:
             lu, _, e, info = dgesv(J_leg, rhs)
-            pivots = np.abs(lu.diagonal()).tolist()
+            pivots = [abs(pivot) for pivot in lu.diagonal().tolist()]
             # The LU's pivot ratio: a free singularity test (1 / ratio bounds cond from below).
             if info != 0 or min(pivots) < 1e-8 * max(pivots):
                 raise np.linalg.LinAlgError(
@@ -460,16 +461,15 @@ class HybridSwing:
             bound = max(bound or 0.0, ground.params.step_clearance)
         if bound is not None:
             k = SIDE_INDEX[state.side]
-            z = model.sole_in_world[k, 2]
+            x, y, z = model.sole_in_world[k].tolist()
             z_dot = model.J_soles[6 * k + 2] @ model.v
             if ground is not None:  # the bound above the ground estimate under the sole
-                x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
                 xy_dot = model.J_soles[6 * k : 6 * k + 2] @ model.v
-                below, xy_dot = self._ground_below(model, state, x, y, xy_dot)
+                below, xy_dot, under = self._ground_below(model, state, x, y, xy_dot)
                 if ground.params.ahead:
                     # (7.10)'s lift raised by a virtual spring on the rise still ahead,
                     # k_a (g_ahead - g_under): up a slope the foot lifts with the ground.
-                    gz += ground.params.ahead_stiffness * (below - ground.height(x, y))
+                    gz += ground.params.ahead_stiffness * (below - under)
                 z -= below
                 z_dot -= ground.gradient() @ xy_dot  # and its rate: z' - s . (x', y')
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
@@ -492,7 +492,8 @@ class HybridSwing:
             ground = state.ground
             k = SIDE_INDEX[state.side]
             x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
-            rise = self._ground_below(model, state, x, y, _ZERO3[0:2])[0] - ground.height(x, y)
+            below, _, under = self._ground_below(model, state, x, y, _ZERO3[0:2])
+            rise = below - under
             if rise <= ground.params.ahead_rise or state.t >= descent + self.gz_hold:
                 memory[1] = state.t if memory[2] else descent  # not held: the clock's end
             else:

@@ -17,11 +17,18 @@ import pinocchio as pin
 import pytest
 
 from hybrid_walk.capture import StepAdjustmentParams, foot_placement, lipm_acceleration_bounds
+from hybrid_walk.force_distribution import (
+    ForceDistributor,
+    ForceQPParams,
+    build_force_qp,
+    check_solution,
+    row_transform,
+)
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.phase import Phase
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.scenarios import scenario, with_overrides
-from hybrid_walk.swing import SwingState
+from hybrid_walk.swing import HybridSwing, SwingState
 from hybrid_walk.trunk_control import (
     TrunkGains,
     integrate_error,
@@ -197,6 +204,130 @@ def test_adjusted_swing_state_is_the_replaced_state() -> None:
         adjuster.early = False
         compared += 1
     assert compared > 500
+
+
+def _foot_reference_arrays(law, model, state):
+    """The array form of HybridSwing's (6.1) reference (before its float rewrite), no clearance."""
+    p = np.array(
+        [
+            state.target.position[0] + law.foot_x_offset + state.direction * law.lead,
+            model.robot.hip_offset[state.side][1],
+            0.0,
+        ]
+    )
+    if state.foot_shift is not None:
+        p[0:2] += state.foot_shift
+    p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
+    if state.ground is not None:
+        p[2] = state.ground.height(p[0], p[1])
+    if law.height_profile > 0.0:
+        s = (state.t - state.swing_start) / law.swing_duration
+        if 0.0 <= s <= 1.0:
+            p[2] = law.height_profile * np.sin(np.pi * s)
+            p_dot[2] = law.height_profile * np.pi / law.swing_duration * np.cos(np.pi * s)
+    return p, p_dot
+
+
+def _support_height_form(ground, x, y):
+    """The support's height as it was: the mean of foot_height over the support's feet."""
+    heights = [h for side in ground._support if (h := ground.foot_height(side, x, y)) is not None]
+    return sum(heights) / len(heights) if heights else None
+
+
+def test_foot_reference_on_floats_is_the_array_form_and_computed_once() -> None:
+    """(6.1)'s target on floats against the arrays' steps, on a forward-hold walk's states
+    (ground, foot shift) and with a height profile; a second call on the same state gives
+    the first's arrays, a new state is computed anew."""
+    s = with_overrides(scenario("forward-hold"), {"run.duration": "2.0"})
+    controller, plant = s.build()
+    law, model = controller.swing_law, controller.model
+    profile = HybridSwing(height_profile=0.04, swing_duration=0.9)
+    rng = np.random.default_rng(RNG_SEED)
+    compared = 0
+    while plant.t < 2.0:
+        out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
+        plant.step(out.tau)
+        if out.phase == Phase.DOUBLE:
+            continue
+        logic = controller.phase_logic
+        state = SwingState(
+            "l" if out.phase == Phase.RIGHT else "r",
+            plant.t,
+            logic.swing_start,
+            logic.first_step_done,
+            out.target,
+            controller.direction,
+            memory={},
+            ground=controller.ground,
+            foot_shift=rng.normal(scale=0.05, size=2) if compared % 2 else None,
+        )
+        for swing in (law, profile):
+            fast = swing.foot_reference(model, state)
+            for a, b in zip(fast, _foot_reference_arrays(swing, model, state), strict=True):
+                np.testing.assert_array_equal(a, b)
+            state = dataclasses.replace(state)  # a new state: profile's is computed anew
+        again = profile.foot_reference(model, state)
+        assert all(a is b for a, b in zip(again, profile.foot_reference(model, state), strict=True))
+        compared += 1
+    assert compared > 500
+
+
+def test_ground_support_planes_are_the_feet_planes() -> None:
+    """The support's height from the planes kept by update is the mean of the feet's;
+    the cached sole attitude is the one computed from this update's planes."""
+    rng = np.random.default_rng(RNG_SEED)
+    for max_slope in (None, 10.0):
+        ground = GroundEstimate(GroundParams(enabled=True, max_slope=max_slope))
+        assert ground.support_height(0.1, 0.2) is None
+        for _ in range(300):
+            corners = rng.normal(scale=0.1, size=(8, 3))
+            forces = np.where(rng.random(8) < 0.8, 50.0, 0.0)
+            support = (("r", "l"), ("r",), ("l",))[int(rng.integers(3))]
+            ground.update(0.0, support, corners, forces, np.zeros(3))
+            for side in ("r", "l"):
+                if ground.planes[side] is not None:
+                    centre, z, slope = ground.planes[side]
+                    assert ground._coefficients[side] == (*centre.tolist(), z, *slope.tolist())
+            for x, y in rng.normal(scale=0.3, size=(3, 2)).tolist():
+                assert ground.support_height(x, y) == _support_height_form(ground, x, y)
+            np.testing.assert_array_equal(ground.rotation(), ground._plane_rotation())
+
+
+def test_row_transform_is_the_dual_action_product() -> None:
+    """T of the stance strategy's rows against W pin.SE3(I, r).inverse().toDualActionMatrix()."""
+    rng = np.random.default_rng(RNG_SEED)
+    for k in range(1000):
+        lever = rng.normal(scale=0.1, size=3)
+        lever[k % 4 : k % 4 + 1] = 0.0 if k % 5 == 0 else lever[k % 4 : k % 4 + 1]
+        weights = rng.uniform(0.05, 2.0, size=6)
+        X = pin.SE3(np.eye(3), lever).inverse().toDualActionMatrix()
+        np.testing.assert_array_equal(row_transform(lever, weights), weights[:, None] * X)
+
+
+def test_solution_check_on_floats_is_the_array_check() -> None:
+    """check_solution's scale and violation as Python max: the arrays' max, so the same
+    solutions pass and fail; the weighted QP's residual is the one in (4.11)'s rows."""
+    rng = np.random.default_rng(RNG_SEED)
+    K = rng.normal(size=(6, 12))
+    problem = build_force_qp(K, rng.normal(size=6))
+    for _ in range(500):
+        x = rng.normal(scale=50.0, size=12)
+        x[2::3] = np.abs(x[2::3]) * rng.uniform(1.0, 2.0)
+        scale = max(1.0, float(np.abs(x).max()))
+        violation = float((problem.G @ x - problem.h).max())
+        tolerance = abs(violation) / scale * rng.uniform(0.5, 1.5)
+        passes = violation <= tolerance * scale
+        try:
+            check_solution(problem, x, tolerance)
+            assert passes
+        except RuntimeError:
+            assert not passes
+    params = ForceQPParams(moment_point="com", wrench_weights=(0.1, 0.1, 1.0, 1.0, 1.0, 1.0))
+    distributor = ForceDistributor(params)
+    for _ in range(20):
+        K_base, wrench = rng.normal(size=(6, 12)), np.r_[0.0, 0.0, 300.0, rng.normal(size=3)]
+        solution = distributor.solve(K_base, wrench, rng.normal(scale=0.05, size=3))
+        np.testing.assert_array_equal(solution.wrench_residual, K_base @ solution.forces - wrench)
 
 
 if __name__ == "__main__":
