@@ -247,6 +247,7 @@ class _ClarabelQP:
         cols = np.repeat(np.arange(self.A.shape[1]), np.diff(self.A.indptr))
         self._K_entries = np.flatnonzero((rows < 6) & (cols < n))  # K' in column order
         self._h = h.copy()
+        self._h_zero = not np.any(h)  # then b's pyramid rows stay 0 at every scale
         self._b = np.r_[np.zeros(6), h]
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -270,7 +271,8 @@ class _ClarabelQP:
         data = self.A.data
         data[self._K_entries] = K_base.ravel(order="F")
         self._b[0:6] = wrench / scale
-        self._b[6:] = self._h / scale
+        if not self._h_zero:
+            self._b[6:] = self._h / scale
         # Values only (the pattern is fixed), as lists: Clarabel's binding reads a list in
         # 7 us, the same NumPy arrays in 17 (measured on the 24-force problem).
         self.solver.update(A=data.tolist(), b=self._b.tolist())
