@@ -25,6 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from rows import walk_row
 
 from hybrid_walk.metrics import step_responses, walk_figures
 from hybrid_walk.references import StepReference
@@ -143,15 +144,7 @@ def measure(name: str, base: str, overrides: dict[str, str], duration: float) ->
         "variant": name.strip(),
         "scenario": base,
         "overrides": overrides,
-        "outcome": result.outcome,
-        "message": result.message,
-        "stood": f.duration,
-        "touchdowns": f.touchdowns,
-        "clean_steps": f.clean_steps,
-        "height_error_max": f.height_error_max,
-        "tilt_max_deg": float(np.degrees(f.tilt_max)),
-        "x_rms": f.x_rms,
-        "y_rms": f.y_rms,
+        **walk_row(result, f),
         "apex_mean": float(np.mean([st.apex for st in landed])) if landed else 0.0,
         "impact_peak_mean": float(np.mean([st.peak_force for st in landed])) if landed else 0.0,
         "impact_rate_mean": float(np.mean([st.peak_rate for st in landed])) if landed else 0.0,

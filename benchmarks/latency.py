@@ -32,7 +32,7 @@ import time
 from collections import deque
 from concurrent.futures import ProcessPoolExecutor
 
-import numpy as np
+from rows import walk_row
 
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.runner import run
@@ -78,15 +78,7 @@ def measure(job: tuple) -> dict:
         "plant": plant,
         "run_delay": delay,
         "assumed_delay": assumed,
-        "outcome": result.outcome,
-        "message": result.message,
-        "stood": f.duration,
-        "touchdowns": f.touchdowns,
-        "clean_steps": f.clean_steps,
-        "height_error_max": f.height_error_max,
-        "tilt_max_deg": float(np.degrees(f.tilt_max)),
-        "x_rms": f.x_rms,
-        "y_rms": f.y_rms,
+        **walk_row(result, f),
         "controller_us": (controller.timing["total"] - controller.timing["predict"]) / ticks * 1e6,
         "predictor_us": (predictor.time / ticks * 1e6) if predictor is not None else 0.0,
         "wall": result.wall_time,

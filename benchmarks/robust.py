@@ -31,6 +31,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from rows import walk_row
 
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.scenarios import ROBUST_CONTROLLER, ROBUST_SWING, scenario, with_overrides
@@ -86,17 +87,9 @@ def measure(job: tuple) -> dict:
         "scenario": name,
         "overrides": overrides,
         "plant": mismatch,
-        "outcome": result.outcome,
-        "message": result.message,
-        "stood": f.duration,
-        "touchdowns": f.touchdowns,
-        "clean_steps": f.clean_steps,
+        **walk_row(result, f),
         "alternating": f.alternating,
-        "height_error_max": f.height_error_max,
         "height_error_after_5s": late.height_error_max,
-        "tilt_max_deg": float(np.degrees(f.tilt_max)),
-        "x_rms": f.x_rms,
-        "y_rms": f.y_rms,
         "landing_speed_mean": stat("landing_speed", np.mean),
         "landing_speed_max": stat("landing_speed", np.max),
         "impact_peak_mean": stat("peak_force", np.mean),
