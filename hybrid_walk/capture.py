@@ -150,7 +150,12 @@ def dcm_error(
     xi from the measured CoM c; xi_ref = c_ref + v_ref / omega, c_ref = p_ref + (c - p):
     the reference's CoM is the measured CoM carried with the trunk's tracking error.
     """
-    return (trunk[0:2] - trunk_ref[0:2]) + (com_velocity[0:2] - velocity_ref[0:2]) / omega
+    # On floats (each step as on the (2,) arrays): a third of their cost.
+    px, py = trunk[0:2].tolist()
+    rx, ry = trunk_ref[0:2].tolist()
+    vx, vy = com_velocity[0:2].tolist()
+    wx, wy = velocity_ref[0:2].tolist()
+    return np.array([(px - rx) + (vx - wx) / omega, (py - ry) + (vy - wy) / omega])
 
 
 def dead_zone(e: np.ndarray, band: float) -> np.ndarray:

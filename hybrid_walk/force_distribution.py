@@ -101,17 +101,22 @@ def weighted_rows(
     return T @ K_base, T @ wrench
 
 
-def row_transform(lever: np.ndarray, weights: np.ndarray) -> np.ndarray:
+def row_transform(
+    lever: np.ndarray, weights: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
     """T = W X* of :func:`weighted_rows` (6, 6), written entry by entry.
 
     X* = [[I, 0], [-[r]x, I]] is ``pin.SE3(I, r).inverse().toDualActionMatrix()`` (its
     entries are +-r's or 0 and 1), each row then scaled by its weight: the same numbers
-    as that product at a third of its cost (``tests/test_fast_paths.py``).
+    as that product at a third of its cost (``tests/test_fast_paths.py``). ``out``: a T
+    of the same weights, its lever entries rewritten in place (the rest is constant).
     """
     x, y, z = np.asarray(lever, dtype=float).tolist()
     w = np.asarray(weights, dtype=float).tolist()
-    T = np.zeros((6, 6))
-    T.flat[::7] = w
+    if out is None:
+        out = np.zeros((6, 6))
+        out.flat[::7] = w
+    T = out
     T[3, 1], T[3, 2] = w[3] * z, w[3] * -y
     T[4, 0], T[4, 2] = w[4] * -z, w[4] * x
     T[5, 0], T[5, 1] = w[5] * y, w[5] * -x
@@ -299,6 +304,7 @@ class ForceDistributor:
         self._weights = np.asarray(params.wrench_weights, dtype=float)
         #: True if the QP's rows are moved or weighted (the thesis's plain rows: False).
         self.weighted = params.moment_point != "base" or bool(np.any(self._weights != 1.0))
+        self._T = row_transform(np.zeros(3), self._weights)  # the rows' T, updated per tick
 
     def problem(self, K_base: np.ndarray, wrench: np.ndarray) -> qpsolvers.Problem:
         """The QP of this tick, its P and q written in place."""
@@ -327,7 +333,8 @@ class ForceDistributor:
                 raise ValueError("qp.moment_point 'com' needs the CoM's offset (lever) [m]")
         else:
             lever = np.zeros(3)
-        return weighted_rows(K_base, wrench, lever, self._weights)
+        T = row_transform(lever, self._weights, out=self._T)  # weighted_rows, T kept
+        return T @ K_base, T @ wrench
 
     def solve(
         self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None

@@ -16,13 +16,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hybrid_walk.capture import StepAdjustmentParams, foot_placement, lipm_acceleration_bounds
+from hybrid_walk.capture import (
+    StepAdjustmentParams,
+    dcm_error,
+    foot_placement,
+    lipm_acceleration_bounds,
+)
 from hybrid_walk.force_distribution import (
     ForceDistributor,
     ForceQPParams,
     build_force_qp,
     check_solution,
     row_transform,
+    weighted_rows,
 )
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.phase import Phase
@@ -328,6 +334,30 @@ def test_solution_check_on_floats_is_the_array_check() -> None:
         K_base, wrench = rng.normal(size=(6, 12)), np.r_[0.0, 0.0, 300.0, rng.normal(size=3)]
         solution = distributor.solve(K_base, wrench, rng.normal(scale=0.05, size=3))
         np.testing.assert_array_equal(solution.wrench_residual, K_base @ solution.forces - wrench)
+
+
+def test_dcm_error_on_floats_is_its_array_form() -> None:
+    """(p - p_ref) + (c_dot - v_ref) / omega on floats against the (2,) arrays' steps."""
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(2000):
+        trunk, ref, c_dot, v_ref = rng.normal(scale=0.2, size=(4, 3))
+        omega = float(rng.uniform(3.0, 6.0))
+        slow = (trunk[0:2] - ref[0:2]) + (c_dot[0:2] - v_ref[0:2]) / omega
+        np.testing.assert_array_equal(dcm_error(trunk, ref, c_dot, v_ref, omega), slow)
+
+
+def test_distributor_rows_with_its_kept_transform_are_weighted_rows() -> None:
+    """The distributor's T, rewritten in place tick after tick, gives weighted_rows' rows."""
+    rng = np.random.default_rng(RNG_SEED)
+    weights = (0.1, 0.1, 1.0, 1.0, 1.0, 1.0)
+    distributor = ForceDistributor(ForceQPParams(moment_point="com", wrench_weights=weights))
+    for _ in range(200):
+        K_base, wrench = rng.normal(size=(6, 12)), rng.normal(size=6)
+        lever = rng.normal(scale=0.05, size=3)
+        fast = distributor.rows(K_base, wrench, lever)
+        slow = weighted_rows(K_base, wrench, lever, np.array(weights))
+        for a, b in zip(fast, slow, strict=True):
+            np.testing.assert_array_equal(a, b)
 
 
 if __name__ == "__main__":
