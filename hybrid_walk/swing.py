@@ -276,18 +276,20 @@ class HybridSwing:
                 raise ValueError(f"HybridSwing.{name} must be 6 finite numbers, got {value!r}")
             arrays[name] = value
         object.__setattr__(self, "_arrays", arrays)
+        # [state, (p_ref, p_ref_dot)] of the last foot_reference: one per state.
+        object.__setattr__(self, "_reference_cache", [None, None])
 
     def foot_reference(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level.
 
         Computed once per state: the ground-ahead bound of :meth:`gravity` and
-        :meth:`foot_errors` share it (kept in ``state.memory`` with the state it is of).
+        :meth:`foot_errors` share it (the law keeps the last one with its state).
         """
-        cached = state.memory.get("foot_reference")
-        if cached is not None and cached[0] is state:
-            return cached[1]
+        cache = self._reference_cache
+        if cache[0] is state:
+            return cache[1]
         reference = self._foot_reference(model, state)
-        state.memory["foot_reference"] = (state, reference)
+        cache[0], cache[1] = state, reference
         return reference
 
     def _foot_reference(
