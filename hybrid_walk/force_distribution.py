@@ -14,7 +14,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 import qpsolvers
 import scipy.sparse as sp
 
@@ -98,9 +97,30 @@ def weighted_rows(
     Minimizing |T (K' f - w)|^2 then trades the force rows against the moment rows about
     r, instead of about the base origin.
     """
-    X = pin.SE3(np.eye(3), np.asarray(lever, dtype=float)).inverse().toDualActionMatrix()
-    T = np.asarray(weights, dtype=float)[:, None] * X
+    T = row_transform(lever, weights)
     return T @ K_base, T @ wrench
+
+
+def row_transform(
+    lever: np.ndarray, weights: np.ndarray, out: np.ndarray | None = None
+) -> np.ndarray:
+    """T = W X* of :func:`weighted_rows` (6, 6), written entry by entry.
+
+    X* = [[I, 0], [-[r]x, I]] is ``pin.SE3(I, r).inverse().toDualActionMatrix()`` (its
+    entries are +-r's or 0 and 1), each row then scaled by its weight: the same numbers
+    as that product at a third of its cost (``tests/test_fast_paths.py``). ``out``: a T
+    of the same weights, its lever entries rewritten in place (the rest is constant).
+    """
+    x, y, z = np.asarray(lever, dtype=float).tolist()
+    w = np.asarray(weights, dtype=float).tolist()
+    if out is None:
+        out = np.zeros((6, 6))
+        out.flat[::7] = w
+    T = out
+    T[3, 1], T[3, 2] = w[3] * z, w[3] * -y
+    T[4, 0], T[4, 2] = w[4] * -z, w[4] * x
+    T[5, 0], T[5, 1] = w[5] * y, w[5] * -x
+    return T
 
 
 #: Rows of :func:`friction_pyramid` per corner, (4.15) first, and the rows of (4.15).
@@ -167,8 +187,9 @@ def check_solution(
     """Return x if it is finite and meets G x <= h to tolerance; raise otherwise."""
     if x is None or x.shape != problem.q.shape or not math.isfinite(x @ x):
         raise ForceDistributionError(f"force QP returned no valid solution: {x!r}", problem)
-    scale = max(1.0, float(np.abs(x).max()))
-    violation = float((problem.G @ x - problem.h).max())
+    # Python's max over the (finite) values: the same as ndarray.max, a third of its cost.
+    scale = max(1.0, max(map(abs, x.tolist())))
+    violation = max((problem.G.dot(x) - problem.h).tolist())
     if violation > tolerance * scale:
         raise ForceDistributionError(
             f"force QP solution violates the friction pyramid by {violation:.3g} N", problem
@@ -231,6 +252,7 @@ class _ClarabelQP:
         cols = np.repeat(np.arange(self.A.shape[1]), np.diff(self.A.indptr))
         self._K_entries = np.flatnonzero((rows < 6) & (cols < n))  # K' in column order
         self._h = h.copy()
+        self._h_zero = not np.any(h)  # then b's pyramid rows stay 0 at every scale
         self._b = np.r_[np.zeros(6), h]
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -250,11 +272,12 @@ class _ClarabelQP:
     def solve(self, K_base: np.ndarray, wrench: np.ndarray) -> np.ndarray | None:
         start = time.perf_counter()
         # Forces in units of the wrench's size (about the weight): fewer iterations.
-        scale = max(1.0, float(np.abs(wrench).max()))
+        scale = max(1.0, max(map(abs, wrench.tolist())))  # np.abs(w).max(), on floats
         data = self.A.data
         data[self._K_entries] = K_base.ravel(order="F")
         self._b[0:6] = wrench / scale
-        self._b[6:] = self._h / scale
+        if not self._h_zero:
+            self._b[6:] = self._h / scale
         # Values only (the pattern is fixed), as lists: Clarabel's binding reads a list in
         # 7 us, the same NumPy arrays in 17 (measured on the 24-force problem).
         self.solver.update(A=data.tolist(), b=self._b.tolist())
@@ -281,6 +304,7 @@ class ForceDistributor:
         self._weights = np.asarray(params.wrench_weights, dtype=float)
         #: True if the QP's rows are moved or weighted (the thesis's plain rows: False).
         self.weighted = params.moment_point != "base" or bool(np.any(self._weights != 1.0))
+        self._T = row_transform(np.zeros(3), self._weights)  # the rows' T, updated per tick
 
     def problem(self, K_base: np.ndarray, wrench: np.ndarray) -> qpsolvers.Problem:
         """The QP of this tick, its P and q written in place."""
@@ -309,7 +333,8 @@ class ForceDistributor:
                 raise ValueError("qp.moment_point 'com' needs the CoM's offset (lever) [m]")
         else:
             lever = np.zeros(3)
-        return weighted_rows(K_base, wrench, lever, self._weights)
+        T = row_transform(lever, self._weights, out=self._T)  # weighted_rows, T kept
+        return T @ K_base, T @ wrench
 
     def solve(
         self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None
@@ -320,18 +345,24 @@ class ForceDistributor:
         """
         if not self.weighted:
             return self._solve(K_base, wrench)
-        solution = self._solve(*self.rows(K_base, wrench, lever))
-        solution.wrench_residual = K_base @ solution.forces - wrench
-        return solution
+        return self._solve(*self.rows(K_base, wrench, lever), (K_base, wrench))
 
-    def _solve(self, K_base: np.ndarray, wrench: np.ndarray) -> ForceSolution:
+    def _solve(
+        self,
+        K_base: np.ndarray,
+        wrench: np.ndarray,
+        own: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> ForceSolution:
+        """The QP of the rows (K_base, wrench); its residual in the rows ``own`` if given."""
         n = K_base.shape[1]
+        K_own, w_own = (K_base, wrench) if own is None else own
         if self.params.solver != "clarabel":
             start = time.perf_counter()
             problem = self.problem(K_base, wrench)
             build = time.perf_counter() - start
             solution = solve_force_qp(problem, K_base, wrench, self.params)
             solution.build_time = build
+            solution.wrench_residual = K_own @ solution.forces - w_own
             return solution
         # Clarabel holds its own data, updated in place; the Problem's P and q are only
         # brought up to date when a failure reports it.
@@ -345,7 +376,7 @@ class ForceDistributor:
             f = check_solution(self._problems[n], x, self.params.tolerance)
         except ForceDistributionError as exc:
             raise ForceDistributionError(str(exc), self.problem(K_base, wrench)) from None
-        return ForceSolution(f, K_base @ f - wrench, qp.solve_time, build_time=qp.build_time)
+        return ForceSolution(f, K_own @ f - w_own, qp.solve_time, build_time=qp.build_time)
 
     def solve_or_fallback(
         self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None

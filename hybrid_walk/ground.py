@@ -110,6 +110,10 @@ class GroundEstimate:
         }
         #: The same planes as floats (x_c, y_c, z_c, s_x, s_y), for heights at Python cost.
         self._coefficients: dict[str, tuple[float, ...]] = {}
+        #: The support's planes' coefficients (those with a plane), set by update.
+        self._support_planes: list[tuple[float, ...]] = []
+        slope = self.params.max_slope
+        self._max_gradient = None if slope is None else math.tan(math.radians(slope))
         self.filtered: float | None = None  # g_f [m]
         self.rate = 0.0  # dg_f/dt [m/s]
         self.origin = 0.0  # g_0 [m]
@@ -119,6 +123,7 @@ class GroundEstimate:
         self._swing_start = 0.0  # [s] entry into the current single support
         #: The edges felt by the swing foot (``params.edges``), None when off.
         self.edges = EdgeMemory(self.params.edges) if self.params.edges.enabled else None
+        self._rotation: np.ndarray | None = None  # rotation() since the last update
 
     def update(
         self,
@@ -138,15 +143,16 @@ class GroundEstimate:
             trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
         """
         self.loaded = normal_forces > self.params.min_force
+        self._rotation = None  # the support's plane may change: rotation() anew
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
-                self.planes[side] = plane = self._fit(corners[rows])
-                centre, z, s = plane
-                self._coefficients[side] = (*centre.tolist(), z, *s.tolist())
+                self.planes[side], self._coefficients[side] = self._fit(corners[rows])
         if support != self._support and len(support) == 1:
             self._swing_start = t
         self._support = support
+        coefficients = self._coefficients
+        self._support_planes = [coefficients[side] for side in support if side in coefficients]
         if self.edges is not None and len(support) == 1:
             rows = FOOT_CORNERS["l" if support[0] == "r" else "r"]
             swing = corners[rows]
@@ -170,7 +176,10 @@ class GroundEstimate:
             1.0 - math.exp(-dt / self.params.time_constant)
         )
 
-    def _fit(self, points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    def _fit(
+        self, points: np.ndarray
+    ) -> tuple[tuple[np.ndarray, float, np.ndarray], tuple[float, ...]]:
+        """The plane of a foot's loaded corners, and its coefficients (x_c, y_c, z_c, s_x, s_y)."""
         # The centre: numpy's mean (the corners summed in order, then divided) on floats.
         rows = points.tolist()
         cx, cy, cz = rows[0]
@@ -179,7 +188,7 @@ class GroundEstimate:
         n = len(rows)
         cx, cy, cz = cx / n, cy / n, cz / n
         if not self.params.slope:
-            return np.array([cx, cy]), cz, np.zeros(2)
+            return (np.array([cx, cy]), cz, np.zeros(2)), (cx, cy, cz, 0.0, 0.0)
         d = points - np.array([cx, cy, cz])
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
@@ -188,15 +197,14 @@ class GroundEstimate:
         saa, sab, sbb = float(a.dot(a)), float(a.dot(b)), float(b.dot(b))
         det = saa * sbb - sab * sab
         if not det > 1e-12 * max(saa * sbb, 1e-300):  # corners on a line: no plane
-            gradient = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0]
+            sx, sy = np.linalg.lstsq(d[:, 0:2], z, rcond=None)[0].tolist()
         else:
             saz, sbz = float(a.dot(z)), float(b.dot(z))
-            gradient = np.array([(sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det])
-        if self.params.max_slope is not None and math.hypot(gradient[0], gradient[1]) > math.tan(
-            math.radians(self.params.max_slope)
-        ):
-            return self.edge_plane(points)
-        return np.array([cx, cy]), cz, gradient
+            sx, sy = (sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det
+        if self._max_gradient is not None and math.hypot(sx, sy) > self._max_gradient:
+            centre, z_edge, gradient = plane = self.edge_plane(points)
+            return plane, (*centre.tolist(), z_edge, *gradient.tolist())
+        return (np.array([cx, cy]), cz, np.array([sx, sy])), (cx, cy, cz, sx, sy)
 
     @staticmethod
     def edge_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
@@ -235,7 +243,10 @@ class GroundEstimate:
 
     def support_height(self, x: float, y: float) -> float | None:
         """Mean over the support's feet (those with a plane) of their planes at (x, y) [m]."""
-        heights = [h for side in self._support if (h := self.foot_height(side, x, y)) is not None]
+        # foot_height of each support foot with a plane (planes kept by update, as floats).
+        heights = [
+            z + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, z, s_x, s_y in self._support_planes
+        ]
         return sum(heights) / len(heights) if heights else None
 
     def height(self, x: float, y: float) -> float:
@@ -260,7 +271,14 @@ class GroundEstimate:
         """A sole attitude parallel to the support's plane (identity on level ground).
 
         Its z axis is the plane's normal, its x axis world x projected on the plane.
+        Computed once per :meth:`update` (read-only: the planes change only there).
         """
+        if self._rotation is None:
+            self._rotation = self._plane_rotation()
+        return self._rotation
+
+    def _plane_rotation(self) -> np.ndarray:
+        """:meth:`rotation`, computed from the support's plane gradient."""
         sx, sy = self.gradient().tolist()
         k = 1.0 / math.sqrt(sx * sx + sy * sy + 1.0)
         n0, n1, n2 = -sx * k, -sy * k, k  # the unit normal n
@@ -268,7 +286,9 @@ class GroundEstimate:
         r = 1.0 / math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
         x0, x1, x2 = x0 * r, x1 * r, x2 * r
         y0, y1, y2 = n1 * x2 - n2 * x1, n2 * x0 - n0 * x2, n0 * x1 - n1 * x0  # n x x
-        return np.array([[x0, y0, n0], [x1, y1, n1], [x2, y2, n2]])
+        R = np.array([[x0, y0, n0], [x1, y1, n1], [x2, y2, n2]])
+        R.flags.writeable = False
+        return R
 
     @property
     def offset(self) -> float:

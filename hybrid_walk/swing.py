@@ -276,20 +276,33 @@ class HybridSwing:
                 raise ValueError(f"HybridSwing.{name} must be 6 finite numbers, got {value!r}")
             arrays[name] = value
         object.__setattr__(self, "_arrays", arrays)
+        # [state, (p_ref, p_ref_dot)] of the last foot_reference: one per state.
+        object.__setattr__(self, "_reference_cache", [None, None])
 
     def foot_reference(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
-        """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level."""
-        hip_y = model.robot.hip_offset[state.side][1]
-        p = np.array(
-            [
-                state.target.position[0] + self.foot_x_offset + state.direction * self.lead,
-                hip_y,
-                0.0,
-            ]
-        )
+        """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level.
+
+        Computed once per state: the ground-ahead bound of :meth:`gravity` and
+        :meth:`foot_errors` share it (the law keeps the last one with its state).
+        """
+        cache = self._reference_cache
+        if cache[0] is state:
+            return cache[1]
+        reference = self._foot_reference(model, state)
+        cache[0], cache[1] = state, reference
+        return reference
+
+    def _foot_reference(
+        self, model: RobotModel, state: SwingState
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`foot_reference`, computed (on floats: the same steps as on the arrays)."""
+        target = state.target
+        x = target.position.tolist()[0] + self.foot_x_offset + state.direction * self.lead
+        y = model.robot.hip_offset[state.side][1]
         if state.foot_shift is not None:
-            p[0:2] += state.foot_shift
-        p_dot = np.array([state.target.velocity[0], 0.0, 0.0])
+            shift_x, shift_y = state.foot_shift.tolist()
+            x, y = x + shift_x, y + shift_y
+        z, x_dot, z_dot = 0.0, target.velocity.tolist()[0], 0.0
         ground = state.ground
         if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
             clearance = ground.params.step_clearance > 0.0
@@ -297,17 +310,17 @@ class HybridSwing:
                 share = self._clearance_share(model, state)
                 start = state.memory[f"clearance_{state.side}"][1]
                 if ground.edges is not None:
-                    p[0], p_dot[0] = self._edge_target(model, state, p[0], p_dot[0], start)
-            p[2] = ground.height(p[0], p[1])
+                    x, x_dot = self._edge_target(model, state, x, x_dot, start)
+            z = ground.height(x, y)
             if clearance:
-                p[0] = start + share * (p[0] - start)
-                p_dot[0] *= share
+                x = start + share * (x - start)
+                x_dot *= share
         if self.height_profile > 0.0:
             s = (state.t - state.swing_start) / self.swing_duration
             if 0.0 <= s <= 1.0:
-                p[2] = self.height_profile * np.sin(np.pi * s)
-                p_dot[2] = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
-        return p, p_dot
+                z = self.height_profile * np.sin(np.pi * s)
+                z_dot = self.height_profile * np.pi / self.swing_duration * np.cos(np.pi * s)
+        return np.array([x, y, z]), np.array([x_dot, 0.0, z_dot])
 
     def _edge_target(
         self, model: RobotModel, state: SwingState, x: float, x_dot: float, lift_x: float
@@ -339,24 +352,25 @@ class HybridSwing:
 
     def _ground_below(
         self, model: RobotModel, state: SwingState, x: float, y: float, xy_dot: np.ndarray
-    ) -> tuple[float, np.ndarray]:
+    ) -> tuple[float, np.ndarray, float]:
         """The ground estimate a point (x, y) of the swing foot is kept above, and its speed.
 
         The plane under the point; with ``ground.ahead`` the highest ground on its way to
         the swing target (:meth:`~hybrid_walk.ground.GroundEstimate.height_ahead`), the
         point carried by the target's offset from the sole. Returns that height [m] and
         the horizontal velocity [m/s] along which its rate s . (x', y') is taken: the
-        point's own, or the target's when the ground there is the higher.
+        point's own, or the target's when the ground there is the higher; third, the
+        ground under the point itself [m].
         """
         ground = state.ground
         under = ground.height(x, y)
         if not ground.params.ahead:
-            return under, xy_dot
+            return under, xy_dot, under
         k = SIDE_INDEX[state.side]
         p_ref, p_ref_dot = self.foot_reference(model, state)
         dx, dy = (p_ref[0:2] - model.sole_in_world[k, 0:2]).tolist()
         there = ground.height(x + dx, y + dy)
-        return (under, xy_dot) if under >= there else (there, p_ref_dot[0:2])
+        return (under, xy_dot, under) if under >= there else (there, p_ref_dot[0:2], under)
 
     def _clearance_share(self, model: RobotModel, state: SwingState) -> float:
         """Share of (6.1)'s forward step the foot may take: its rise over the clearance.
@@ -409,7 +423,7 @@ class HybridSwing:
             e = J_leg.T @ y
         else:
             lu, _, e, info = dgesv(J_leg, rhs)
-            pivots = np.abs(lu.diagonal()).tolist()
+            pivots = [abs(pivot) for pivot in lu.diagonal().tolist()]
             # The LU's pivot ratio: a free singularity test (1 / ratio bounds cond from below).
             if info != 0 or min(pivots) < 1e-8 * max(pivots):
                 raise np.linalg.LinAlgError(
@@ -449,16 +463,15 @@ class HybridSwing:
             bound = max(bound or 0.0, ground.params.step_clearance)
         if bound is not None:
             k = SIDE_INDEX[state.side]
-            z = model.sole_in_world[k, 2]
+            x, y, z = model.sole_in_world[k].tolist()
             z_dot = model.J_soles[6 * k + 2] @ model.v
             if ground is not None:  # the bound above the ground estimate under the sole
-                x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
                 xy_dot = model.J_soles[6 * k : 6 * k + 2] @ model.v
-                below, xy_dot = self._ground_below(model, state, x, y, xy_dot)
+                below, xy_dot, under = self._ground_below(model, state, x, y, xy_dot)
                 if ground.params.ahead:
                     # (7.10)'s lift raised by a virtual spring on the rise still ahead,
                     # k_a (g_ahead - g_under): up a slope the foot lifts with the ground.
-                    gz += ground.params.ahead_stiffness * (below - ground.height(x, y))
+                    gz += ground.params.ahead_stiffness * (below - under)
                 z -= below
                 z_dot -= ground.gradient() @ xy_dot  # and its rate: z' - s . (x', y')
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
@@ -481,7 +494,8 @@ class HybridSwing:
             ground = state.ground
             k = SIDE_INDEX[state.side]
             x, y = model.sole_in_world[k, 0], model.sole_in_world[k, 1]
-            rise = self._ground_below(model, state, x, y, _ZERO3[0:2])[0] - ground.height(x, y)
+            below, _, under = self._ground_below(model, state, x, y, _ZERO3[0:2])
+            rise = below - under
             if rise <= ground.params.ahead_rise or state.t >= descent + self.gz_hold:
                 memory[1] = state.t if memory[2] else descent  # not held: the clock's end
             else:
