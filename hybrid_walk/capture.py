@@ -89,11 +89,12 @@ class StepAdjustmentParams:
     #: Earliest end of a swing after its start under ``early_margin`` / ``early_error`` [s].
     early_min_swing: float = 0.2
     #: The capture step's expected duration from the step timing's call to touchdown [s]:
-    #: while a swing ends early, the foothold takes the DCM error predicted at touchdown,
-    #: e exp(omega max(t_early + T - t, 0)), the error dynamics e_dot = omega e of the DCM
-    #: under the nominal CoP (Englsberger et al. 2011, eq. 8), rather than the current
-    #: one; the foot then heads for where the capture point will be when it lands.
-    #: 0: the current error (off).
+    #: while a swing ends early, the foothold takes the DCM error predicted at touchdown
+    #: (:meth:`StepAdjuster.predicted_error`): the capture point diverges from the
+    #: nearest CoP the stance foot allows, xi_dot = omega (xi - p*) (Englsberger et al.
+    #: 2011), so the step takes what the foot cannot hold, grown over the time left, and
+    #: the foot heads for where the capture point will be when it lands. 0: the current
+    #: error (off).
     capture_duration: float = 0.0
     #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
     #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
@@ -278,6 +279,11 @@ class StepAdjuster:
         #: Last DCM error (x, y) [m] and omega [rad/s], for the log and tests.
         self.error = np.zeros(2)
         self.omega = 0.0
+        #: The capture point (x, y) [m] and the stance foot's box (lo, hi) of the last
+        #: single-support tick (:meth:`wants_early_touchdown`).
+        self.xi = np.zeros(2)
+        self.support_lo = np.zeros(2)
+        self.support_hi = np.zeros(2)
         #: True while the step timing has ended the current swing early.
         self.early = False
         self.early_since = 0.0  # [s]
@@ -320,11 +326,15 @@ class StepAdjuster:
     def predicted_error(self, t: float) -> np.ndarray:
         """The DCM error predicted at the capture step's touchdown (x, y) [m].
 
-        e exp(omega tau), tau = max(t_early + ``capture_duration`` - t, 0): the error's
-        own divergence e_dot = omega e (the CoP at its nominal) over the time left.
+        e + (xi - p*) (exp(omega tau) - 1), tau = max(t_early + ``capture_duration`` - t,
+        0), p* the capture point xi clipped to the stance foot's box: the LIPM's
+        xi(tau) = p* + (xi - p*) exp(omega tau) with the CoP held at p*, against a
+        reference DCM that stays. A capture point inside the foot (0-step capturable,
+        Koolen et al. 2012) keeps the current error.
         """
         left = max(self.early_since + self.params.capture_duration - t, 0.0)
-        return self.error * math.exp(self.omega * left)
+        excess = self.xi - np.minimum(np.maximum(self.xi, self.support_lo), self.support_hi)
+        return self.error + excess * (math.exp(self.omega * left) - 1.0)
 
     def wants_early_touchdown(
         self, t: float, swing_start: float, xi: np.ndarray, corners: np.ndarray
@@ -340,6 +350,9 @@ class StepAdjuster:
         p = self.params
         if not p.step_timing:
             return False
+        self.xi = np.asarray(xi, dtype=float)[0:2]
+        self.support_lo = corners[:, 0:2].min(axis=0)
+        self.support_hi = corners[:, 0:2].max(axis=0)
         if not self.early and t - swing_start >= p.early_min_swing:
             out = p.early_margin is None or beyond_support(xi, corners) > p.early_margin
             pushed = p.early_error is None or math.hypot(*self.error.tolist()) > p.early_error

@@ -440,12 +440,11 @@ ROBUST_STANCE = {
     "controller.qp.wrench_weights": "0.1,0.1,1,1,1,1",
 }
 #: Issue 12's step timing for pushes (:mod:`hybrid_walk.capture`, on top of
-#: ``ROBUST_PUSH``; Khadiv et al. 2016): a swing ends at once when the capture point has
-#: left the stance foot by 2 cm and the DCM error exceeds 4 cm (the nominal walks' stays
-#: below 2.2 cm in single support, so their swings keep the thesis's timing), and its
-#: foothold takes the error predicted 0.3 s after that call, at touchdown.
+#: ``ROBUST_PUSH``; Khadiv et al. 2016): a swing ends at once when the DCM error exceeds
+#: 4 cm (the nominal walks' stays below 2.2 cm in single support, so their swings keep
+#: the thesis's timing), and its foothold takes what the stance foot's CoP cannot hold of
+#: the capture point, grown over the 0.3 s to touchdown.
 ROBUST_TIMING = {
-    "controller.step_adjustment.early_margin": "0.02",
     "controller.step_adjustment.early_error": "0.04",
     "controller.step_adjustment.capture_duration": "0.3",
 }
