@@ -95,6 +95,16 @@ class StepAdjustmentParams:
     #: (outward), where no step can catch it; False leaves that demand whole, for the
     #: stance foot and the trunk's rotation to do what they can.
     bound_outward: bool = True
+    #: Follow the support's slip: each tick the trunk reference's offset (and with it the
+    #: footholds of (6.1)) moves by these shares (x, y) [-] of the support's measured
+    #: displacement, the mean over the planted feet of their soles' motion since the last
+    #: tick (:meth:`StepAdjuster.follow_slip`). A stance foot that creeps down a slope
+    #: then carries the gait with it, as the re-anchoring carries it with a step's shift,
+    #: instead of the clock-driven reference walking the CoM off its heel. 0: off.
+    slip_x: float = 0.0
+    slip_y: float = 0.0
+    #: A foot is planted (its slip counted) while all its corners sense more than this [N].
+    slip_min_force: float = 5.0
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -113,6 +123,9 @@ class StepAdjustmentParams:
                 "cop_margin",
                 "reanchor_x",
                 "reanchor_y",
+                "slip_x",
+                "slip_y",
+                "slip_min_force",
             ),
         )
         if self.min_width > self.max_width:
@@ -258,6 +271,49 @@ class StepAdjuster:
         self.early_since = 0.0  # [s]
         #: Adjustments taken by the reference at touchdowns: (t, side, dx, dy).
         self.steps: list[tuple[float, str, float, float]] = []
+        #: The support's slip followed so far (x, y), world [m] (``slip_x``, ``slip_y``).
+        self.slip = np.zeros(2)
+        self._planted: list[np.ndarray | None] = [None, None]  # soles' last (x, y), planted
+
+    @property
+    def follows_slip(self) -> bool:
+        """Whether the reference follows the support's slip (``slip_x`` or ``slip_y``)."""
+        return self.params.slip_x > 0.0 or self.params.slip_y > 0.0
+
+    def follow_slip(self, soles: np.ndarray, normal_forces: np.ndarray) -> None:
+        """Move the reference's offset with the planted feet's slip since the last tick.
+
+        A foot is planted while its four corners sense more than ``slip_min_force``; its
+        displacement since the previous tick it was planted is its slip (a planted sole
+        does not move on a plant whose friction holds). The support's slip is the mean
+        over the planted feet, and the offset takes the shares (``slip_x``, ``slip_y``)
+        of it. The reference of the LIPM walks is tied to the actual footholds (Kajita
+        et al., ICRA 2003, the ZMP reference on the footholds; Englsberger et al.,
+        "Three-dimensional bipedal walking control based on divergent component of motion",
+        IEEE T-RO 2015, the DCM plan recomputed from the measured footholds at each step):
+        a foothold that slides moves the support the CoM must stay over.
+
+        Args:
+            soles: the soles' centres (x, y), world [m], (2, >= 2), right then left.
+            normal_forces: the 8 corners' sensed normal forces [N], right 1..4, left 1..4.
+        """
+        loaded = (normal_forces > self.params.slip_min_force).tolist()
+        dx = dy = 0.0
+        count = 0
+        for k in (0, 1):
+            if all(loaded[4 * k : 4 * k + 4]):
+                x, y = float(soles[k][0]), float(soles[k][1])
+                last = self._planted[k]
+                if last is not None:
+                    dx, dy, count = dx + x - last[0], dy + y - last[1], count + 1
+                self._planted[k] = np.array([x, y])
+            else:
+                self._planted[k] = None
+        if count:
+            slip = np.array([dx / count, dy / count])
+            self.slip = self.slip + slip
+            share = np.array([self.params.slip_x, self.params.slip_y])
+            self.offset = self.offset + share * slip
 
     def omega_at(self, com_z: float) -> float:
         """The LIPM's omega from ``com_height``, or from the measured CoM height if it is 0."""
