@@ -448,6 +448,14 @@ ROBUST_STANCE = {
 #: its foothold (``backward-hold`` falls at 10 s without, 17.6 s with the bound and lift
 #: alone). On level ground and downhill the rise ahead is nil: it changes little there.
 ROBUST_SLOPE = {"controller.ground.ahead": "true", "controller.ground.ahead_rise": "0.01"}
+#: Issue 12's support-slip following (:meth:`hybrid_walk.capture.StepAdjuster.follow_slip`),
+#: on top of ``HOLD`` (not yet in it): the trunk reference, and with it the footholds,
+#: moves with the planted feet's measured slip along x. MuJoCo's soft friction lets a
+#: stance foot creep 7-9 mm down a 5 deg slope in each stance (``sim``'s stick springs
+#: hold it to 0.5 mm); walking backward up 5 deg the footholds then fell behind the
+#: clock-driven reference, the CoM passed the stance heel (5 cm behind the ankle) a little
+#: further at each step and ``backward-hold`` fell at 30.4 s. With it, 40 s.
+ROBUST_SLIP = {"controller.step_adjustment.slip_x": "1"}
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
 #: by the swing foot, with footholds clear of them. Experimental: it does not climb the

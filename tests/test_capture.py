@@ -27,12 +27,13 @@ from hybrid_walk.capture import (
     lipm_omega,
 )
 from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.metrics import walk_figures
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import Phase, PhaseLogic
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import ROBUST_PUSH, scenario, with_overrides
+from hybrid_walk.scenarios import ROBUST_PUSH, ROBUST_SLIP, scenario, with_overrides
 
 G = 9.80621
 
@@ -194,3 +195,73 @@ def test_a_push_the_robust_walk_falls_under_is_survived_with_step_adjustment() -
     assert side == "r" and dy < -0.03  # the right foot stepped at least 3 cm wider
     tilt = [math.degrees(math.acos(pin.Quaternion(q[3:7]).matrix()[2, 2])) for q in pushed.log["q"]]
     assert max(tilt) < 25.0
+
+
+def test_reference_follows_the_planted_feet_slip_and_not_the_steps() -> None:
+    """The offset takes the shares of the mean slip of the planted feet, nothing in flight.
+
+    Double support: the right sole slides by d, the left stays: the support slips by d / 2.
+    Single support: the stance sole's whole slide. A foot that lifts, moves 0.24 m and
+    lands again has stepped: its first planted tick is a new anchor, not a slip.
+    """
+    params = StepAdjustmentParams(enabled=True, slip_x=1.0, slip_y=0.5)
+    adjuster = StepAdjuster(params, G)
+    assert adjuster.follows_slip and not StepAdjuster(StepAdjustmentParams(), G).follows_slip
+    both, right = np.full(8, 100.0), np.concatenate((np.full(4, 100.0), np.zeros(4)))
+    soles = np.array([[0.10, -0.09], [-0.02, 0.09]])
+    adjuster.follow_slip(soles, both)  # first tick: anchors only
+    np.testing.assert_array_equal(adjuster.offset, 0.0)
+    soles[0] += (0.004, 0.002)  # the right sole slides, both planted
+    adjuster.follow_slip(soles, both)
+    np.testing.assert_allclose(adjuster.slip, [0.002, 0.001])
+    np.testing.assert_allclose(adjuster.offset, [0.002, 0.0005])
+    soles[0] += (0.006, -0.002)  # right support: the left lifts and swings 0.24 m back
+    soles[1] += (-0.24, 0.0)
+    adjuster.follow_slip(soles, right)
+    np.testing.assert_allclose(adjuster.slip, [0.008, -0.001])
+    soles[1] += (-0.001, 0.0)  # the left lands (anchor) and later slides 1 mm
+    adjuster.follow_slip(soles, both)
+    np.testing.assert_allclose(adjuster.slip, [0.008, -0.001])
+    soles[1] += (0.001, 0.0)
+    adjuster.follow_slip(soles, both)
+    np.testing.assert_allclose(adjuster.slip, [0.0085, -0.001])
+    np.testing.assert_allclose(adjuster.offset, [0.0085, -0.0005])
+    light = both.copy()
+    light[5] = 4.0  # a left corner below slip_min_force: that foot is not planted
+    soles[1] += (0.05, 0.0)
+    adjuster.follow_slip(soles, light)
+    np.testing.assert_allclose(adjuster.slip, [0.0085, -0.001])
+    with pytest.raises(ValueError, match="slip_x"):
+        StepAdjustmentParams(slip_x=-1.0)
+
+
+def _planted_slip(log, min_force: float = 5.0) -> float:
+    """Sum over both feet of their soles' x motion while all four corners are loaded [m]."""
+    total = 0.0
+    for k in (0, 1):
+        planted = np.all(log["corner_force"][:, 4 * k : 4 * k + 4, 2] > min_force, axis=1)
+        both = planted[1:] & planted[:-1]
+        total += float(np.diff(log["sole_pos"][:, k, 0])[both].sum())
+    return total
+
+
+@pytest.mark.slow
+def test_backward_up_5_deg_on_mujoco_holds_when_the_reference_follows_the_feet_slip() -> None:
+    """MuJoCo, 40 s backward up 5 deg: ``backward-hold`` falls (at 30.4 s), its planted
+    feet creeping downhill; with ``ROBUST_SLIP`` the reference follows them and it walks."""
+    pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
+    base = with_overrides(
+        scenario("backward-hold"),
+        {"plant": "mujoco", "terrain.kind": "slope", "terrain.angle": "-5"},
+    )
+    without = base.execute()
+    assert without.outcome == "fell" and 20.0 < without.log["t"][-1] < 40.0
+    s = with_overrides(base, ROBUST_SLIP)
+    result = s.execute()
+    assert result.ok
+    f = walk_figures(result.log, s.direction)
+    assert f.touchdowns == 20 and f.clean_steps == 20
+    assert f.height_error_max < 0.005 and f.tilt_max < math.radians(1.0)
+    # The cause, from the log alone: the planted soles slide downhill (+x), 10 cm in all
+    # (about 5 mm a stance; sim's stick springs: 0.5 cm in all).
+    assert _planted_slip(result.log) > 0.05
