@@ -1,9 +1,10 @@
 """Step by step on a slope, from a run log: what the swing and the stance feet did.
 
-Per swing (lift-off to touchdown): its duration; the swing foot's lowest and highest
-corner above the terrain (the trailing toe's clearance, the leading heel's lift) and the
-normal-force impulse its corners took from the ground while it swung (a scuff: 0 for a
-clean swing); the CoM's margin over the stance foot's leading edge in the walking
+Per swing (lift-off to touchdown): its duration; from 50 ms after lift-off to its first
+contact (:func:`hybrid_walk.metrics.steps`, or the touchdown if none was seen), the
+swing foot's lowest and highest corner above the terrain (the trailing toe's clearance,
+the leading heel's lift) and the normal-force impulse its corners took from the ground
+(a scuff: 0 for a clean swing); the CoM's margin over the stance foot's leading edge in the walking
 direction at touchdown (negative: the CoM has passed the edge, the foot rolls on it);
 then per stance the planted sole's slide along x (its four corners loaded), and the
 plane fitted through the stance corners (:class:`hybrid_walk.ground.GroundEstimate`)
@@ -67,11 +68,13 @@ def report(log: RunLog) -> None:
         if s.touchdown is None:
             continue
         k0 = int(np.searchsorted(t, s.start + 0.05))  # after the lift-off's unloading
-        k1 = int(np.searchsorted(t, s.touchdown)) - 1
+        landed = s.touchdown if s.contact is None else s.contact  # the swing's first contact
+        k1 = max(int(np.searchsorted(t, landed)) - 1, k0 + 1)
+        kt = int(np.searchsorted(t, s.touchdown)) - 1
         swing, stance = FOOT_CORNERS[s.side], FOOT_CORNERS["l" if s.side == "r" else "r"]
-        edge = corners[k1, stance][:, 0]
+        edge = corners[kt, stance][:, 0]
         edge = edge.max() if direction > 0 else edge.min()  # toe forward, heel backward
-        margin = direction * (edge - com[k1, 0])
+        margin = direction * (edge - com[kt, 0])
         print(
             f"| {s.side} | {s.start:.2f} | {s.touchdown - s.start:.2f} | "
             f"{1e3 * height[k0:k1, swing].min():.1f} | {1e3 * height[k0:k1, swing].max():.1f} | "

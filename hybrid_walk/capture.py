@@ -103,8 +103,12 @@ class StepAdjustmentParams:
     #: instead of the clock-driven reference walking the CoM off its heel. 0: off.
     slip_x: float = 0.0
     slip_y: float = 0.0
-    #: A foot is planted (its slip counted) while all its corners sense more than this [N].
+    #: A stance foot is planted (its slip counted) while at least ``slip_corners`` of its
+    #: corners sense more than ``slip_min_force`` [N]: 4, flat on the ground; 2, also on
+    #: an edge (a heel rolling on the ground moves its sole's centre along the ground only
+    #: to second order in its roll angle).
     slip_min_force: float = 5.0
+    slip_corners: int = 4
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -133,6 +137,8 @@ class StepAdjustmentParams:
                 f"step_adjustment.min_width ({self.min_width}) must be <= "
                 f"max_width ({self.max_width})"
             )
+        if self.slip_corners not in (1, 2, 3, 4):
+            raise ValueError(f"step_adjustment.slip_corners must be 1-4, got {self.slip_corners}")
         if self.early_margin is not None and not math.isfinite(self.early_margin):
             raise ValueError(
                 f"step_adjustment.early_margin must be finite, got {self.early_margin}"
@@ -280,10 +286,13 @@ class StepAdjuster:
         """Whether the reference follows the support's slip (``slip_x`` or ``slip_y``)."""
         return self.params.slip_x > 0.0 or self.params.slip_y > 0.0
 
-    def follow_slip(self, soles: np.ndarray, normal_forces: np.ndarray) -> None:
+    def follow_slip(
+        self, soles: np.ndarray, normal_forces: np.ndarray, stance: tuple[bool, bool] = (True, True)
+    ) -> None:
         """Move the reference's offset with the planted feet's slip since the last tick.
 
-        A foot is planted while its four corners sense more than ``slip_min_force``; its
+        A stance foot is planted while ``slip_corners`` of its corners sense more than
+        ``slip_min_force``; its
         displacement since the previous tick it was planted is its slip (a planted sole
         does not move on a plant whose friction holds). The support's slip is the mean
         over the planted feet, and the offset takes the shares (``slip_x``, ``slip_y``)
@@ -296,12 +305,14 @@ class StepAdjuster:
         Args:
             soles: the soles' centres (x, y), world [m], (2, >= 2), right then left.
             normal_forces: the 8 corners' sensed normal forces [N], right 1..4, left 1..4.
+            stance: whether each foot (right, left) is a stance foot of the phase (a
+                swinging foot that scuffs or lands is not yet standing).
         """
         loaded = (normal_forces > self.params.slip_min_force).tolist()
         dx = dy = 0.0
         count = 0
         for k in (0, 1):
-            if all(loaded[4 * k : 4 * k + 4]):
+            if stance[k] and sum(loaded[4 * k : 4 * k + 4]) >= self.params.slip_corners:
                 x, y = float(soles[k][0]), float(soles[k][1])
                 last = self._planted[k]
                 if last is not None:

@@ -255,7 +255,9 @@ class WalkingController:
         early = False
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
             if adjuster.follows_slip:  # and moved with their slip
-                adjuster.follow_slip(m.sole_in_world, normal_forces)
+                last = logic.phase
+                stance = (last != Phase.LEFT, last != Phase.RIGHT)
+                adjuster.follow_slip(m.sole_in_world, normal_forces, stance)
             target, early = self._adjust_step(t, target, R, v)
         touchdowns = len(logic.touchdowns)
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early)

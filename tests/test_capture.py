@@ -233,6 +233,24 @@ def test_reference_follows_the_planted_feet_slip_and_not_the_steps() -> None:
     np.testing.assert_allclose(adjuster.slip, [0.0085, -0.001])
     with pytest.raises(ValueError, match="slip_x"):
         StepAdjustmentParams(slip_x=-1.0)
+    with pytest.raises(ValueError, match="slip_corners"):
+        StepAdjustmentParams(slip_corners=0)
+
+
+def test_slip_counts_stance_feet_only_and_edges_with_two_corners() -> None:
+    """A swinging foot that scuffs is not standing; with slip_corners = 2 a heel edge is."""
+    adjuster = StepAdjuster(StepAdjustmentParams(enabled=True, slip_x=1.0, slip_corners=2), G)
+    heel_only = np.array([100.0, 0.0, 100.0, 0.0, 100.0, 100.0, 100.0, 100.0])
+    soles = np.array([[0.10, -0.09], [-0.02, 0.09]])
+    adjuster.follow_slip(soles, heel_only, (True, False))  # right stance (on its heel)
+    soles += 0.003  # both move: the right slips on its heel, the left swings
+    adjuster.follow_slip(soles, heel_only, (True, False))
+    np.testing.assert_allclose(adjuster.slip, [0.003, 0.003])
+    four = StepAdjuster(StepAdjustmentParams(enabled=True, slip_x=1.0), G)
+    four.follow_slip(soles, heel_only, (True, True))
+    soles[0] += 0.003
+    four.follow_slip(soles, heel_only, (True, True))
+    np.testing.assert_allclose(four.slip, [0.0, 0.0])  # the right is not flat: the left only
 
 
 def _planted_slip(log, min_force: float = 5.0) -> float:
