@@ -450,12 +450,16 @@ ROBUST_STANCE = {
 ROBUST_SLOPE = {"controller.ground.ahead": "true", "controller.ground.ahead_rise": "0.01"}
 #: Issue 12's support-slip following (:meth:`hybrid_walk.capture.StepAdjuster.follow_slip`),
 #: on top of ``HOLD`` (not yet in it): the trunk reference, and with it the footholds,
-#: moves with the planted feet's measured slip along x. MuJoCo's soft friction lets a
-#: stance foot creep 7-9 mm down a 5 deg slope in each stance (``sim``'s stick springs
-#: hold it to 0.5 mm); walking backward up 5 deg the footholds then fell behind the
-#: clock-driven reference, the CoM passed the stance heel (5 cm behind the ankle) a little
-#: further at each step and ``backward-hold`` fell at 30.4 s. With it, 40 s.
-ROBUST_SLIP = {"controller.step_adjustment.slip_x": "1"}
+#: moves with the stance feet's measured slip along x, counted while a foot stands on at
+#: least two loaded corners (flat or on its heel). MuJoCo's soft friction lets a stance
+#: foot creep 4-9 mm down a 3-5 deg slope in each stance (``sim``'s stick springs hold it
+#: to 0.1 mm); walking backward uphill the footholds then fell behind the clock-driven
+#: reference and the CoM passed the stance heel (5 cm behind the ankle): ``backward-hold``
+#: fell at 20.6 s (-3 deg) and 30.4 s (-5 deg). With it, both walk 40 s.
+ROBUST_SLIP = {
+    "controller.step_adjustment.slip_x": "1",
+    "controller.step_adjustment.slip_corners": "2",
+}
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
 #: by the swing foot, with footholds clear of them. Experimental: it does not climb the
