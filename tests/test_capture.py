@@ -33,7 +33,7 @@ from hybrid_walk.phase import Phase, PhaseLogic
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import ROBUST_PUSH, ROBUST_SLIP, scenario, with_overrides
+from hybrid_walk.scenarios import ROBUST_PUSH, ROBUST_SLIP, SCENARIOS, scenario, with_overrides
 
 G = 9.80621
 
@@ -235,6 +235,15 @@ def test_reference_follows_the_planted_feet_slip_and_not_the_steps() -> None:
         StepAdjustmentParams(slip_x=-1.0)
     with pytest.raises(ValueError, match="slip_corners"):
         StepAdjustmentParams(slip_corners=0)
+
+
+def test_slip_following_is_off_in_every_preset() -> None:
+    """No preset follows the slip yet (``ROBUST_SLIP`` is for the lead to fold into HOLD)."""
+    for s in SCENARIOS.values():
+        p = s.controller.step_adjustment
+        assert p.slip_x == 0.0 and p.slip_y == 0.0, s.name
+    held = with_overrides(scenario("backward-hold"), ROBUST_SLIP).controller.step_adjustment
+    assert held.slip_x == 1.0 and held.slip_corners == 2
 
 
 def test_slip_counts_stance_feet_only_and_edges_with_two_corners() -> None:
