@@ -457,6 +457,18 @@ ROBUST_TIMING = {
 #: its foothold (``backward-hold`` falls at 10 s without, 17.6 s with the bound and lift
 #: alone). On level ground and downhill the rise ahead is nil: it changes little there.
 ROBUST_SLOPE = {"controller.ground.ahead": "true", "controller.ground.ahead_rise": "0.01"}
+#: Issue 12's support-slip following (:meth:`hybrid_walk.capture.StepAdjuster.follow_slip`),
+#: on top of ``HOLD`` (not yet in it): the trunk reference, and with it the footholds,
+#: moves with the stance feet's measured slip along x, counted while a foot stands on at
+#: least two loaded corners (flat or on its heel). MuJoCo's soft friction lets a stance
+#: foot creep 4-9 mm down a 3-5 deg slope in each stance (``sim``'s stick springs hold it
+#: to 0.1 mm); walking backward uphill the footholds then fell behind the clock-driven
+#: reference and the CoM passed the stance heel (5 cm behind the ankle): ``backward-hold``
+#: fell at 20.6 s (-3 deg) and 30.4 s (-5 deg). With it, both walk 40 s.
+ROBUST_SLIP = {
+    "controller.step_adjustment.slip_x": "1",
+    "controller.step_adjustment.slip_corners": "2",
+}
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
 #: by the swing foot, with footholds clear of them. Experimental: it does not climb the
