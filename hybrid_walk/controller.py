@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceleration_bounds
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
+from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
@@ -86,6 +87,9 @@ class ControllerParams:
     #: Change (issue 12): capture-point step adjustment, step timing and the trunk
     #: reference re-anchored to the footholds (:mod:`hybrid_walk.capture`); off by default.
     step_adjustment: StepAdjustmentParams = field(default_factory=StepAdjustmentParams)
+    #: Change (issue 12): the trunk reference's clock waits for a late swing
+    #: (:mod:`hybrid_walk.gait_clock`); off by default (the reference at t).
+    gait_clock: GaitClockParams = field(default_factory=GaitClockParams)
 
     def __post_init__(self) -> None:
         if self.bias_friction not in BIAS_FRICTION:
@@ -200,6 +204,12 @@ class WalkingController:
                     f"(foot_reference), not {type(self.swing_law).__name__}"
                 )
             self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
+        #: The reference clock that waits for late swings (``params.gait_clock``), None when off.
+        self.gait_clock = (
+            GaitClock(self.params.gait_clock) if self.params.gait_clock.enabled else None
+        )
+        along = [c[2] for c in self.model.robot.corners]  # the sole's heel and toe [m]
+        self._sole_span = (-min(along), max(along))
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -249,8 +259,11 @@ class WalkingController:
         self._last_t = t
         after_model = clock()
         R = m.data.oMi[1].rotation
-        target = self.reference(t + lead)
         logic = self.phase_logic
+        if self.gait_clock is None:
+            target = self.reference(t + lead)
+        else:
+            target = self._waiting_reference(t, normal_forces, lead)
         adjuster = self.step_adjuster
         early = False
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
@@ -365,6 +378,34 @@ class WalkingController:
             target=target,
         )
         return self._last
+
+    def _waiting_reference(self, t: float, normal_forces: np.ndarray, lead: float) -> TrunkTarget:
+        """The trunk reference on the gait clock's times (:mod:`hybrid_walk.gait_clock`) + lead.
+
+        The clocks see the last tick's phase, the swing foot's sensed load now, and the
+        lead of the reference (with the step adjuster's offset) over the stance sole's
+        far end in the walking direction.
+        """
+        clock = self.gait_clock
+        assert clock is not None
+        s_x, s_y = clock.advance(t)
+        at_x = self.reference(s_x + lead)
+        at_y = None if s_y == s_x else self.reference(s_y + lead)
+        phase = self.phase_logic.phase
+        single = phase != Phase.DOUBLE
+        load = ahead = 0.0
+        if single:
+            f = normal_forces[FOOT_CORNERS[SWING_SIDE[phase]]]
+            load = math.sqrt(f @ f)
+            k = 0 if STANCE_SIDE[phase] == "r" else 1
+            back, front = self._sole_span
+            reach = front if self.direction > 0 else back
+            x = float(at_x.position[0])
+            if self.step_adjuster is not None:
+                x += float(self.step_adjuster.offset[0])
+            ahead = self.direction * (x - float(self.model.sole_in_world[k, 0])) - reach
+        clock.decide(t, single, load, ahead)
+        return clock.combined(at_x, at_y)
 
     def _adjust_step(
         self, t: float, target: TrunkTarget, R: np.ndarray, v: np.ndarray

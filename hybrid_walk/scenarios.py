@@ -457,6 +457,9 @@ STAIRS_EDGES = {
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
 }
+#: Stairs: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`),
+#: on top of ``STAIRS_EDGES``. Experimental, in no preset.
+STAIRS_CLOCK = {"controller.gait_clock.enabled": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references and the ground
 #: ahead. ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late,

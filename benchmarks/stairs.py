@@ -1,0 +1,114 @@
+"""Stairs (issue 12): 5 steps of 5 cm, treads 0.3 m, up and down, forward and backward.
+
+Each case runs a walk (``forward-hold`` / ``backward-hold`` plus ``STAIRS_EDGES`` and the
+variant's overrides) and prints: outcome and end time, the steps done (levels the lower
+sole has gained or lost, of 5), touchdowns (clean: lifted >= 1 cm above the terrain under
+the sole and landed ahead, :mod:`hybrid_walk.metrics`), the height error against the
+controller's reference (max after 1 s), the trunk's height above the ground under the
+stance feet (max |error| against the standing height), the tilt and the landing speeds.
+Stairs rise along +x from x = 0.5 m (forward); the backward walk's are mirrored: their
+last edge at x = -0.5 m, so it starts on the top tread (down) or the bottom one (up).
+
+    python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
+        [--variants base,clock] [--duration 40] [--workers 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from hybrid_walk.mari2 import MARI2
+from hybrid_walk.metrics import walk_figures
+from hybrid_walk.perturbations import terrain_height
+from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES, scenario, with_overrides
+
+RISE, COUNT = 0.05, 5
+#: name: (walk, terrain overrides, levels gained per step: +1 up, -1 down).
+CASES = {
+    "fwd-up": ("forward-hold", {"terrain.height": str(RISE), "terrain.edge": "0.5"}, 1),
+    "fwd-down": ("forward-hold", {"terrain.height": str(-RISE), "terrain.edge": "0.5"}, -1),
+    "bwd-up": ("backward-hold", {"terrain.height": str(-RISE), "terrain.edge": "-1.7"}, 1),
+    "bwd-down": ("backward-hold", {"terrain.height": str(RISE), "terrain.edge": "-1.7"}, -1),
+}
+#: The trunk 0.30 m above z = 0 is no fall 0.25 m below it: falls are told by the tilt.
+STAIRS = {
+    "terrain.kind": "stairs",
+    "terrain.tread": "0.3",
+    "terrain.count": str(COUNT),
+    "run.min_trunk_height": "0.05",
+}
+#: name: overrides on top of ``STAIRS_EDGES``.
+VARIANTS = {"base": {}, "clock": STAIRS_CLOCK}
+
+
+def measure(case: str, variant: str, plant: str, duration: float) -> dict:
+    """Run one case and variant; the figures of the module docstring."""
+    walk, terrain, sign = CASES[case]
+    overrides = {**STAIRS, **terrain, **STAIRS_EDGES, **VARIANTS[variant]}
+    s = with_overrides(scenario(walk), {**overrides, "run.duration": str(duration)})
+    s = dataclasses.replace(s, plant=plant)
+    log = s.execute().log
+    f = walk_figures(log, s.direction)
+    t, q, sole = log["t"], log["q"], log["sole_pos"]
+    ground = terrain_height(s.terrain, sole[..., 0], sole[..., 1])  # (n, 2)
+    levels = np.round((ground - ground[0]) / (sign * RISE))
+    done = int(levels.min(axis=1).max())  # both feet at least this many levels on
+    contact = log["corner_contact"]
+    stance = np.stack([contact[:, 0:4].any(1), contact[:, 4:8].any(1)], axis=1)
+    below = np.where(stance, ground, -np.inf).max(axis=1)  # the highest stance ground
+    above = q[:, 2] - below
+    late = (t >= 1.0) & np.isfinite(below)
+    landed = [x for x in f.steps if x.contact is not None and x.touchdown is not None]
+    speeds = [x.landing_speed for x in landed] or [0.0]
+    return {
+        "outcome": f.outcome,
+        "end": float(t[-1]),
+        "done": done,
+        "touchdowns": f.touchdowns,
+        "clean": f.clean_steps,
+        "height_error": f.height_error_max,
+        "above_error": float(np.abs(above[late] - MARI2.stand_height).max(initial=0.0)),
+        "tilt": float(np.degrees(f.tilt_max)),
+        "landing_mean": float(np.mean(speeds)),
+        "landing_max": float(np.max(speeds)),
+    }
+
+
+def _row(label: str, r: dict) -> str:
+    return (
+        f"| {label} | {r['outcome']} {r['end']:.1f} s | {r['done']}/{COUNT} | "
+        f"{r['touchdowns']} ({r['clean']}) | {100 * r['height_error']:.2f} | "
+        f"{100 * r['above_error']:.2f} | {r['tilt']:.2f} | "
+        f"{100 * r['landing_mean']:.1f} / {100 * r['landing_max']:.1f} |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cases", default=",".join(CASES))
+    parser.add_argument("--variants", default=",".join(VARIANTS))
+    parser.add_argument("--plant", default="sim", choices=("sim", "mujoco"))
+    parser.add_argument("--duration", type=float, default=40.0)
+    parser.add_argument("--workers", type=int, default=1)
+    args = parser.parse_args()
+    jobs = [(c, v) for c in args.cases.split(",") for v in args.variants.split(",")]
+    print(
+        f"\n{args.plant}, {args.duration:g} s\n\n| case, variant | outcome | steps done | "
+        "touchdowns (clean) | height error [cm] | above ground error [cm] | tilt [deg] | "
+        "landing [cm/s] mean / max |\n| --- | --- | --- | --- | --- | --- | --- | --- |",
+        flush=True,
+    )
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = [
+            (f"{c} {v}", pool.submit(measure, c, v, args.plant, args.duration)) for c, v in jobs
+        ]
+        for label, future in futures:
+            print(_row(label, future.result()), flush=True)
+
+
+if __name__ == "__main__":
+    main()

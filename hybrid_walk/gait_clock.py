@@ -1,0 +1,176 @@
+"""A reference clock that waits for the gait: the trunk reference's time held while a swing is late.
+
+Appendix B's trunk reference is a function of time (x = v t, y = -A sin(2 pi t / T)), and
+the phase logic follows the trunk: a single support ends when the trunk is back inside
+the stance foot's edge and the swing foot is down. When a swing takes longer than the
+clock allows (on stairs: the foot lifted over a riser, or stopped short of it), the
+reference moves on regardless: its sway carries the trunk back over the stance foot's
+inner edge and on toward a foot still in the air, its ramp past the stance toe, and the
+robot falls.
+
+Here the reference is evaluated at a reference time s, a phase variable, instead of t:
+ds/dt = 1 (the thesis's clock) except while the gait is late, ds/dt = ``rate`` (0: held).
+The gait is late in a single support whose swing foot is not down (its corners' normal
+forces below ``contact_force``), once the reference time spent in that single support
+exceeds ``late_after``. The reference then waits, with its velocity scaled by ds/dt and
+its acceleration by (ds/dt)^2 (ds/dt piecewise constant), and goes on from where it was
+when the foot lands. It is the time-scaling of a trajectory by a state-driven phase
+variable: Westervelt, Grizzle and Koditschek, "Hybrid zero dynamics of planar biped
+walkers", IEEE TAC 48(1), 2003 (a monotonic function of the state in place of time, so
+that the gait's progress, not the clock, indexes the reference); the event-based
+"wait for the foot" is the gait-phase stop of Hobbelen and Wisse's limit-cycle walkers
+and of reactive quadruped controllers (Barasuol et al., ICRA 2013: the next phase is
+triggered by the touchdown, not by the clock).
+
+Off by default (``controller.gait_clock.enabled = False``): s = t, bit for bit; and with
+it on, s stays t exactly (the lag is 0.0) until the first late swing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid_walk.checks import require_nonnegative
+from hybrid_walk.references import TrunkTarget
+
+
+@dataclass(frozen=True)
+class GaitClockParams:
+    """The reference clock that waits for a late swing (``controller.gait_clock.*``)."""
+
+    enabled: bool = False
+    #: The sway's clock: reference time into a single support after which a swing foot
+    #: still in the air is late [s]. The flat walks' feet land 0.8-1.0 s (forward-hold)
+    #: and 1.0-1.2 s (backward-hold) after the single support begins (it lasts 1.2-1.3 s,
+    #: the sway's extreme comes about 0.55 s in).
+    late_after: float = 0.55
+    #: The ramp's clock: the trunk reference may lead the stance sole's far end (its toe
+    #: walking forward, its heel backward) by this much in the walking direction while the
+    #: swing foot is in the air [m]; beyond, the ramp waits. The flat walks' references
+    #: stay 0.5 cm (forward-hold) and 4.3 cm (backward-hold) short of it.
+    max_lead: float = 0.01
+    #: The reference clocks' rate ds/dt while they wait [-]: 0 holds them, 1 never waits.
+    rate: float = 0.0
+    #: A swing foot whose corners' normal forces have a norm above this has touched [N]
+    #: (the soft landing rests it lightly before the trunk loads it: not the 10 N of
+    #: Appendix B's touchdown, which would wait for a load that the wait keeps away).
+    contact_force: float = 1.0
+
+    def __post_init__(self) -> None:
+        require_nonnegative(self, "gait_clock", ("late_after", "rate", "contact_force"))
+        if not math.isfinite(self.max_lead):
+            raise ValueError(f"gait_clock.max_lead must be finite, got {self.max_lead}")
+        if self.rate > 1.0:
+            raise ValueError(f"gait_clock.rate must be in [0, 1], got {self.rate}")
+
+
+class GaitClock:
+    """Two reference times, the ramp's s_x(t) and the sway's s_y(t): t minus their waits.
+
+    Each tick: :meth:`advance` gives (s_x, s_y) from the rates of the last interval; the
+    controller evaluates the reference at them; :meth:`decide` sets the rates of the
+    next interval from the phase, the swing foot's load and the reference's lead over
+    the stance sole; :meth:`scaled` scales the reference's rates by them.
+
+    Args:
+        params: :class:`GaitClockParams`.
+    """
+
+    def __init__(self, params: GaitClockParams | None = None) -> None:
+        self.params = GaitClockParams() if params is None else params
+        #: t - s_x, t - s_y [s]: the time each clock has waited so far (0.0 until it waits).
+        self.lag_x = 0.0
+        self.lag_y = 0.0
+        #: ds/dt of each clock over the interval ahead [-].
+        self.rate_x = 1.0
+        self.rate_y = 1.0
+        self._last_t: float | None = None
+        self._single = False
+        self._entry = 0.0  # the sway's reference time at the single support's start [s]
+        #: The waits of each clock, [start, end] in wall time [s].
+        self.waits: dict[str, list[list[float]]] = {"x": [], "y": []}
+
+    @property
+    def late(self) -> bool:
+        """True while either clock waits."""
+        return self.rate_x != 1.0 or self.rate_y != 1.0
+
+    def advance(self, t: float) -> tuple[float, float]:
+        """The reference times (s_x, s_y) at wall time t [s] (nondecreasing).
+
+        Over the step from the last call each clock advanced at the rate :meth:`decide`
+        set at its start, so s = t - lag with the lag piecewise linear, 0.0 until a wait.
+        """
+        if not math.isfinite(t):
+            raise ValueError(f"gait clock: t must be finite, got {t}")
+        if self._last_t is not None:
+            if t < self._last_t:
+                raise ValueError(f"gait clock: t went back from {self._last_t} to {t} s")
+            h = t - self._last_t
+            if self.rate_x != 1.0:
+                self.lag_x += (1.0 - self.rate_x) * h
+            if self.rate_y != 1.0:
+                self.lag_y += (1.0 - self.rate_y) * h
+        self._last_t = t
+        return t - self.lag_x, t - self.lag_y
+
+    def decide(self, t: float, single: bool, swing_load: float, lead: float) -> None:
+        """Set the clocks' rates for the interval after t [s].
+
+        Args:
+            t: wall time [s] of the last :meth:`advance`.
+            single: the gait is in single support (the phase of the last tick).
+            swing_load: norm of the swing foot's corner normal forces [N] (0 in double).
+            lead: how far the trunk reference at s_x leads the stance sole's far end in
+                the walking direction [m] (unused in double support).
+        """
+        p = self.params
+        s_y = t - self.lag_y
+        if single and not self._single:
+            self._entry = s_y
+        self._single = single
+        up = single and swing_load < p.contact_force
+        wait_x = up and lead > p.max_lead
+        wait_y = up and s_y - self._entry > p.late_after
+        for axis, wait, rate in (("x", wait_x, self.rate_x), ("y", wait_y, self.rate_y)):
+            waits = self.waits[axis]
+            if wait and rate == 1.0:
+                waits.append([t, t])
+            elif rate != 1.0 and waits:
+                waits[-1][1] = t
+        self.rate_x = p.rate if wait_x else 1.0
+        self.rate_y = p.rate if wait_y else 1.0
+
+    def combined(self, at_x: TrunkTarget, at_y: TrunkTarget | None) -> TrunkTarget:
+        """The reference: x, z and attitude from s_x, y from s_y; rates times ds/dt.
+
+        Velocities scale by ds/dt, accelerations by (ds/dt)^2 (ds/dt piecewise constant).
+        ``at_y`` None: s_y = s_x, the same target. Unchanged (the same object) while
+        neither clock waits.
+        """
+        if at_y is None and not self.late:
+            return at_x
+        rx, ry = self.rate_x, self.rate_y
+        position = np.array(at_x.position, dtype=float)
+        velocity = np.array(at_x.velocity, dtype=float)
+        acceleration = np.array(at_x.acceleration, dtype=float)
+        y = at_x if at_y is None else at_y
+        position[1] = y.position[1]
+        velocity[0] *= rx
+        velocity[1] = ry * y.velocity[1]
+        velocity[2] *= rx
+        acceleration[0] *= rx * rx
+        acceleration[1] = ry * ry * y.acceleration[1]
+        acceleration[2] *= rx * rx
+        return dataclasses.replace(
+            at_x,
+            position=position,
+            velocity=velocity,
+            acceleration=acceleration,
+            angular_velocity=rx * np.asarray(at_x.angular_velocity),
+            angular_acceleration=rx * rx * np.asarray(at_x.angular_acceleration),
+        )

@@ -1,0 +1,122 @@
+"""The reference clock that waits for a late swing (hybrid_walk.gait_clock): its definition."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hybrid_walk.gait_clock import GaitClock, GaitClockParams
+from hybrid_walk.references import WalkReference
+from hybrid_walk.scenarios import STAIRS_CLOCK, scenario, with_overrides
+
+H = 0.0005  # tick [s]
+
+
+def _drive(clock: GaitClock, times, single, load, lead):
+    """(s_x, s_y) per tick, with the phase, swing load and lead given per tick."""
+    out = []
+    for k, t in enumerate(times):
+        out.append(clock.advance(float(t)))
+        clock.decide(float(t), single[k], load[k], lead[k])
+    return np.array(out)
+
+
+def test_no_wait_is_the_wall_clock_bit_for_bit():
+    times = np.arange(4000) * H
+    n = len(times)
+    s = _drive(GaitClock(), times, [False] * n, [0.0] * n, [1.0] * n)
+    assert np.array_equal(s[:, 0], times) and np.array_equal(s[:, 1], times)
+
+
+@pytest.mark.parametrize("rate", [0.0, 0.25])
+def test_sway_clock_waits_while_the_swing_foot_is_up(rate):
+    """Single support from 1 s, foot down at 3 s: s_y = t until 1 + late_after, then
+    advances at ``rate`` until the touchdown, then at 1 again; s_x never waits."""
+    p = GaitClockParams(enabled=True, late_after=0.5, rate=rate)
+    times = np.arange(int(4.0 / H) + 1) * H
+    single = [1.0 <= t < 3.5 for t in times]
+    load = [0.0 if t < 3.0 else 50.0 for t in times]
+    s = _drive(GaitClock(p), times, single, load, [-1.0] * len(times))
+    start, end = 1.0 + 0.5, 3.0  # the wait, wall time (to a tick)
+    expected = np.where(
+        times <= start, times, np.where(times <= end, start + rate * (times - start), 0.0)
+    )
+    after = times > end
+    expected[after] = times[after] - (1.0 - rate) * (end - start)
+    np.testing.assert_allclose(s[:, 1], expected, atol=2 * H)
+    np.testing.assert_array_equal(s[:, 0], times)
+
+
+def test_ramp_clock_waits_while_the_reference_leads_the_stance_sole():
+    p = GaitClockParams(enabled=True, late_after=10.0, max_lead=0.01)
+    times = np.arange(2000) * H
+    lead = [0.02 if 200 <= k < 800 else 0.0 for k in range(len(times))]
+    s = _drive(GaitClock(p), times, [True] * len(times), [0.0] * len(times), lead)
+    waited = times[800] - times[200]
+    assert s[-1, 0] == pytest.approx(times[-1] - waited, abs=1e-12)
+    assert np.ptp(s[201:801, 0]) == pytest.approx(0.0, abs=1e-12)  # held
+    np.testing.assert_array_equal(s[:, 1], times)
+
+
+def test_a_touching_swing_foot_stops_the_wait():
+    p = GaitClockParams(enabled=True, late_after=0.0, max_lead=0.0, contact_force=1.0)
+    times = np.arange(100) * H
+    n = len(times)
+    s = _drive(GaitClock(p), times, [True] * n, [1.5] * n, [1.0] * n)
+    np.testing.assert_array_equal(s, np.stack([times, times], axis=1))
+
+
+def test_scaled_rates_are_the_derivatives_of_the_reference_on_the_clock():
+    """v(t) = d/dt ref(s(t)) by finite differences, while the clocks run at 0.3 and 0.6."""
+    ref = WalkReference(speed=0.06, sway=0.095)
+    clock = GaitClock(GaitClockParams(enabled=True, rate=0.3))
+    clock.advance(2.0)
+    clock.rate_x, clock.rate_y = 0.3, 0.6
+    h = 1e-6
+    s_x, s_y = 2.0 - clock.lag_x, 2.0 - clock.lag_y
+    target = clock.combined(ref(s_x), ref(s_y))
+    x = lambda t: ref(s_x + 0.3 * (t - 2.0)).position[0]  # noqa: E731
+    y = lambda t: ref(s_y + 0.6 * (t - 2.0)).position[1]  # noqa: E731
+    assert target.velocity[0] == pytest.approx((x(2 + h) - x(2 - h)) / (2 * h), rel=1e-6)
+    assert target.velocity[1] == pytest.approx((y(2 + h) - y(2 - h)) / (2 * h), rel=1e-6)
+    ay = (y(2 + h) - 2 * y(2.0) + y(2 - h)) / h**2
+    assert target.acceleration[1] == pytest.approx(ay, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    "field, value, message",
+    [("rate", 1.5, "rate"), ("late_after", -1.0, "late_after"), ("max_lead", np.inf, "max_lead")],
+)
+def test_bad_parameters_are_refused(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        dataclasses.replace(GaitClockParams(), **{field: value})
+
+
+def test_time_going_back_is_refused():
+    clock = GaitClock()
+    clock.advance(1.0)
+    with pytest.raises(ValueError, match="went back"):
+        clock.advance(0.5)
+
+
+def test_walk_reference_holds_while_the_clock_waits():
+    """forward-hold with the clock, 3.5 s flat: the sway waits at its extreme for the swing
+    foot; while it waits the logged y reference does not move and the swing foot senses
+    < 1 N."""
+    s = with_overrides(scenario("forward-hold"), {**STAIRS_CLOCK, "run.duration": "3.5"})
+    s = s.resolved()
+    controller, plant = s.build()
+    from hybrid_walk.runner import run
+
+    log = run(controller, plant, dataclasses.replace(s.run, log_every=1)).log
+    waits = [w for w in controller.gait_clock.waits["y"] if w[1] - w[0] > 0.1]
+    assert waits, "the sway never waited"
+    t, ref, phase = log["t"], log["trunk_ref"], log["phase"]
+    forces = log["corner_force"][..., 2]
+    for a, b in waits:
+        inside = (t > a + 1e-9) & (t < b - 1e-9)  # b: the tick the foot touched
+        assert np.ptp(ref[inside, 1]) < 1e-12
+        swing = np.where(phase[inside, None] == 1, forces[inside, 4:8], forces[inside, 0:4])
+        assert np.linalg.norm(swing, axis=1).max() < 1.0 + 1e-9
