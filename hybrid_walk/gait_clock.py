@@ -44,15 +44,21 @@ class GaitClockParams:
 
     enabled: bool = False
     #: The sway's clock: reference time into a single support after which a swing foot
-    #: still in the air is late [s]. The flat walks' feet land 0.8-1.0 s (forward-hold)
-    #: and 1.0-1.2 s (backward-hold) after the single support begins (it lasts 1.2-1.3 s,
-    #: the sway's extreme comes about 0.55 s in).
+    #: still in the air is late [s]. 0.55 s is about the sway's extreme (the trunk over
+    #: the stance foot); the flat walks' feet touch 0.8-1.0 s (forward-hold) and 1.0-1.2 s
+    #: (backward-hold) after the single support begins (it lasts 1.2-1.3 s), so there the
+    #: sway waits 0.3-0.6 s a step; 1.25 s would leave the flat walks alone, but by then
+    #: the trunk is back at the stance foot's inner edge, too late to wait there.
     late_after: float = 0.55
     #: The ramp's clock: the trunk reference may lead the stance sole's far end (its toe
     #: walking forward, its heel backward) by this much in the walking direction while the
     #: swing foot is in the air [m]; beyond, the ramp waits. The flat walks' references
     #: stay 0.5 cm (forward-hold) and 4.3 cm (backward-hold) short of it.
     max_lead: float = 0.01
+    #: The ramp waits whenever the sway does (a single phase variable for a late swing);
+    #: False: only on ``max_lead`` (walking backward, the ramp running on through the
+    #: sway's wait carries the trunk past the stance heel: backward-hold falls at 5.2 s).
+    ramp_waits_with_sway: bool = True
     #: The reference clocks' rate ds/dt while they wait [-]: 0 holds them, 1 never waits.
     rate: float = 0.0
     #: A swing foot whose corners' normal forces have a norm above this has touched [N]
@@ -134,8 +140,8 @@ class GaitClock:
             self._entry = s_y
         self._single = single
         up = single and swing_load < p.contact_force
-        wait_x = up and lead > p.max_lead
         wait_y = up and s_y - self._entry > p.late_after
+        wait_x = up and (lead > p.max_lead or (wait_y and p.ramp_waits_with_sway))
         for axis, wait, rate in (("x", wait_x, self.rate_x), ("y", wait_y, self.rate_y)):
             waits = self.waits[axis]
             if wait and rate == 1.0:

@@ -457,8 +457,10 @@ STAIRS_EDGES = {
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
 }
-#: Stairs: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`),
-#: on top of ``STAIRS_EDGES``. Experimental, in no preset.
+#: Stairs: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`):
+#: the sway at its extreme and the ramp at the stance toe while the swing foot is in the
+#: air. On top of ``STAIRS_EDGES``; experimental, in no preset (benchmarks/stairs.py: up
+#: 8.7 -> 10.7 s, down 11.4 -> 18.2 s on sim; flat forward-hold 0.49 cm against 0.19).
 STAIRS_CLOCK = {"controller.gait_clock.enabled": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references and the ground

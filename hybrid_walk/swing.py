@@ -325,7 +325,11 @@ class HybridSwing:
         target, crossing = edges.foothold(
             x, lift_x, state.swing_start, state.direction, back, front
         )
-        state.memory[f"edge_{state.side}"] = [state.swing_start, crossing]
+        plan = state.memory.get(f"edge_{state.side}")
+        if plan is None or plan[0] != state.swing_start:
+            state.memory[f"edge_{state.side}"] = [state.swing_start, crossing]
+        else:  # the same swing: keep the descent's start that _over_edge has found
+            plan[1] = crossing
         if target != x:
             x, x_dot = target, 0.0
         if crossing:

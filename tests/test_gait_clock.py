@@ -31,10 +31,12 @@ def test_no_wait_is_the_wall_clock_bit_for_bit():
 
 
 @pytest.mark.parametrize("rate", [0.0, 0.25])
-def test_sway_clock_waits_while_the_swing_foot_is_up(rate):
+@pytest.mark.parametrize("coupled", [True, False])
+def test_sway_clock_waits_while_the_swing_foot_is_up(rate, coupled):
     """Single support from 1 s, foot down at 3 s: s_y = t until 1 + late_after, then
-    advances at ``rate`` until the touchdown, then at 1 again; s_x never waits."""
-    p = GaitClockParams(enabled=True, late_after=0.5, rate=rate)
+    advances at ``rate`` until the touchdown, then at 1 again; s_x with it if coupled
+    (``ramp_waits_with_sway``), else never waits (the lead is below ``max_lead``)."""
+    p = GaitClockParams(enabled=True, late_after=0.5, rate=rate, ramp_waits_with_sway=coupled)
     times = np.arange(int(4.0 / H) + 1) * H
     single = [1.0 <= t < 3.5 for t in times]
     load = [0.0 if t < 3.0 else 50.0 for t in times]
@@ -46,7 +48,7 @@ def test_sway_clock_waits_while_the_swing_foot_is_up(rate):
     after = times > end
     expected[after] = times[after] - (1.0 - rate) * (end - start)
     np.testing.assert_allclose(s[:, 1], expected, atol=2 * H)
-    np.testing.assert_array_equal(s[:, 0], times)
+    np.testing.assert_array_equal(s[:, 0], s[:, 1] if coupled else times)
 
 
 def test_ramp_clock_waits_while_the_reference_leads_the_stance_sole():
