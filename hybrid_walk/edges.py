@@ -43,9 +43,17 @@ class EdgeParams:
     contact_force: float = 5.0
     #: Clearance of the sole's contact span (heel to toe corners) from a known edge [m].
     margin: float = 0.04
+    #: A touch beyond the known edge less than this above the height touched there is
+    #: the landing on that tread, not a new riser [m] (it raises the tread's known
+    #: height); 0 (default): every first touch of a swing is taken as an edge, so the
+    #: toe of a foot landing on the tread marks an edge there and the next foothold
+    #: moves past it, onto the next riser.
+    tread_band: float = 0.0
 
     def __post_init__(self) -> None:
-        require_nonnegative(self, "ground.edges", ("rise_min", "contact_force", "margin"))
+        require_nonnegative(
+            self, "ground.edges", ("rise_min", "contact_force", "margin", "tread_band")
+        )
 
 
 def clear_of_edge(
@@ -100,6 +108,11 @@ class EdgeMemory:
         touching = (np.abs(forces) > p.contact_force) & (corners[:, 2] - ground > p.rise_min)
         if not touching.any() or self.swing == swing:
             return False
+        if p.tread_band > 0.0 and self.edge is not None:
+            x, top = float(corners[touching, 0].mean()), float(corners[touching, 2].max())
+            if self.floor(x) is not None and top < self.top + p.tread_band:
+                self.top = max(self.top, top)  # the tread's height, better known
+                return False  # a landing on the tread beyond the known edge, not a riser
         self.swing = swing
         self.edge = float(corners[touching, 0].mean())
         self.rise = float((corners[touching, 2] - ground[touching]).max())

@@ -461,7 +461,10 @@ STAIRS_EDGES = {
 #: the sway at its extreme and the ramp at the stance toe while the swing foot is in the
 #: air. On top of ``STAIRS_EDGES``; experimental, in no preset (benchmarks/stairs.py: up
 #: 8.7 -> 10.7 s, down 11.4 -> 18.2 s on sim; flat forward-hold 0.49 cm against 0.19).
-STAIRS_CLOCK = {"controller.gait_clock.enabled": "true"}
+STAIRS_CLOCK = {
+    "controller.gait_clock.enabled": "true",
+    "controller.ground.edges.tread_band": "0.03",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references and the ground
 #: ahead. ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late,

@@ -166,6 +166,27 @@ def test_edge_memory_takes_the_first_touch_above_the_support() -> None:
     assert not crossing and x + FRONT == pytest.approx(memory.edge - memory.params.margin / 2)
 
 
+def test_a_landing_on_the_known_tread_is_not_a_new_edge() -> None:
+    """``tread_band``: the toe landing 2 cm above the riser's touch, beyond the known edge,
+    is that tread (its height learned); a touch 4 cm above it, or anywhere without the
+    band, is a new edge at the toe."""
+    ground = np.zeros(4)
+    toe_at_riser = _sole(0.35, 0.085, 0.03, 0.03)
+    friction = np.array([0.0, -20.0, 0.0, -8.0])
+    landing = _sole(0.6, 0.085, 0.07, 0.05)  # toe first on the tread, 2 cm above 0.03
+    toe = np.array([0.0, 30.0, 0.0, 30.0])
+    for band, new_edge in ((0.0, True), (0.03, False)):
+        memory = EdgeMemory(EdgeParams(enabled=True, tread_band=band))
+        assert memory.observe(1.1, 1.0, toe_at_riser, friction, ground)
+        assert memory.observe(3.0, 2.9, landing, toe, ground) is new_edge
+        if new_edge:
+            assert memory.edge == pytest.approx(0.6 + FRONT)
+        else:
+            assert memory.edge == pytest.approx(0.35 + FRONT) and memory.top == pytest.approx(0.05)
+    higher = _sole(0.6, 0.085, 0.09, 0.09)  # 6 cm above the riser's touch: a riser beyond
+    assert memory.observe(5.0, 4.9, higher, np.full(4, 30.0), ground)
+
+
 def test_new_terrain_parameters_are_off_but_in_the_hold_presets() -> None:
     """Off by default and everywhere but ``-hold`` (``ROBUST_SLOPE``); the edges nowhere."""
     assert not GroundParams().ahead and GroundParams().max_slope is None
