@@ -42,7 +42,12 @@ STAIRS = {
     "run.min_trunk_height": "0.05",
 }
 #: name: overrides on top of ``STAIRS_EDGES``.
-VARIANTS = {"base": {}, "clock": STAIRS_CLOCK}
+VARIANTS = {
+    "base": {},
+    "clock": STAIRS_CLOCK,
+    "no-clock": {k: v for k, v in STAIRS_CLOCK.items() if "gait_clock" not in k},
+    "mean-ground": {**STAIRS_CLOCK, "controller.ground.trunk_ground": "mean"},
+}
 
 
 def measure(case: str, variant: str, plant: str, duration: float) -> dict:

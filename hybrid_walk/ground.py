@@ -72,8 +72,20 @@ class GroundParams:
     #: Stair edges felt by the swing foot and footholds kept clear of them
     #: (:mod:`hybrid_walk.edges`); off by default.
     edges: EdgeParams = field(default_factory=EdgeParams)
+    #: The ground the trunk's height is taken above: "mean" (default) of the support feet's
+    #: planes under the trunk; "lowest" of them: on stairs the trunk stays at its height
+    #: above the lower foot in double support, so the trailing leg is not stretched when
+    #: it lifts (the leading one, a step higher, bends more), and going down it comes
+    #: down with the leading foot. (The height stays relative to a stance foot's plane,
+    #: as in Focchi et al. 2020 above; which foot is our choice, measured in
+    #: benchmarks/stairs.py.)
+    trunk_ground: str = "mean"
 
     def __post_init__(self) -> None:
+        if self.trunk_ground not in ("mean", "lowest"):
+            raise ValueError(
+                f"ground.trunk_ground must be 'mean' or 'lowest', got {self.trunk_ground!r}"
+            )
         if self.max_slope is not None and not (0.0 < self.max_slope < 90.0):
             raise ValueError(f"ground.max_slope must be in (0, 90) deg, got {self.max_slope}")
         require_nonnegative(
@@ -155,7 +167,12 @@ class GroundEstimate:
                 self.edges.observe(
                     t, self._swing_start, swing, normal_forces[rows], np.array(ground)
                 )
-        target = self.support_height(trunk_xy[0], trunk_xy[1])
+        if self.params.trunk_ground == "lowest":
+            x, y = trunk_xy[0], trunk_xy[1]
+            under = [h for side in support if (h := self.foot_height(side, x, y)) is not None]
+            target = min(under) if under else None
+        else:
+            target = self.support_height(trunk_xy[0], trunk_xy[1])
         if target is None:
             return
         if self.filtered is None:

@@ -457,13 +457,18 @@ STAIRS_EDGES = {
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
 }
-#: Stairs: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`):
-#: the sway at its extreme and the ramp at the stance toe while the swing foot is in the
-#: air. On top of ``STAIRS_EDGES``; experimental, in no preset (benchmarks/stairs.py: up
-#: 8.7 -> 10.7 s, down 11.4 -> 18.2 s on sim; flat forward-hold 0.49 cm against 0.19).
+#: Stairs, on top of ``STAIRS_EDGES`` (experimental, in no preset; benchmarks/stairs.py):
+#: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`: the
+#: sway at its extreme and the ramp with it, or at the stance toe, while the swing foot is
+#: in the air); a landing on the tread beyond a known edge is not a new edge
+#: (``edges.tread_band``); the trunk's height above the lower foot (``trunk_ground``), and
+#: 2.7 cm lower (``reference.height``), so that the trailing leg is not stretched straight
+#: (its knee singular) when it lifts to follow onto the tread.
 STAIRS_CLOCK = {
     "controller.gait_clock.enabled": "true",
     "controller.ground.edges.tread_band": "0.03",
+    "controller.ground.trunk_ground": "lowest",
+    "reference.height": "0.5",
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references and the ground

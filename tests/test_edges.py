@@ -187,6 +187,21 @@ def test_a_landing_on_the_known_tread_is_not_a_new_edge() -> None:
     assert memory.observe(5.0, 4.9, higher, np.full(4, 30.0), ground)
 
 
+@pytest.mark.parametrize("trunk_ground, expected", [("mean", 0.025), ("lowest", 0.0)])
+def test_trunk_ground_of_feet_on_two_treads(trunk_ground: str, expected: float) -> None:
+    """Right sole on the floor, left on a 5 cm tread, both loaded: the trunk's ground is
+    their planes' mean (2.5 cm) or the lower one (0); the low-pass's origin, then after
+    10 time constants within e^-10 of it."""
+    ground = GroundEstimate(GroundParams(enabled=True, trunk_ground=trunk_ground))
+    feet = np.vstack((_sole(0.0, -0.085, 0.0, 0.0), _sole(0.3, 0.085, 0.05, 0.05)))
+    forces = np.full(8, 50.0)
+    for k in range(51):
+        ground.update(0.1 * k, ("r", "l"), feet, forces, np.array([0.15, 0.0]))
+    assert ground.filtered == pytest.approx(expected, abs=1e-6)
+    with pytest.raises(ValueError, match="trunk_ground"):
+        GroundParams(trunk_ground="highest")
+
+
 def test_new_terrain_parameters_are_off_but_in_the_hold_presets() -> None:
     """Off by default and everywhere but ``-hold`` (``ROBUST_SLOPE``); the edges nowhere."""
     assert not GroundParams().ahead and GroundParams().max_slope is None

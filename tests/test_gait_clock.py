@@ -9,9 +9,10 @@ import pytest
 
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import STAIRS_CLOCK, scenario, with_overrides
+from hybrid_walk.scenarios import scenario, with_overrides
 
 H = 0.0005  # tick [s]
+CLOCK = {"controller.gait_clock.enabled": "true"}
 
 
 def _drive(clock: GaitClock, times, single, load, lead):
@@ -107,7 +108,7 @@ def test_walk_reference_holds_while_the_clock_waits():
     """forward-hold with the clock, 3.5 s flat: the sway waits at its extreme for the swing
     foot; while it waits the logged y reference does not move and the swing foot senses
     < 1 N."""
-    s = with_overrides(scenario("forward-hold"), {**STAIRS_CLOCK, "run.duration": "3.5"})
+    s = with_overrides(scenario("forward-hold"), {**CLOCK, "run.duration": "3.5"})
     s = s.resolved()
     controller, plant = s.build()
     from hybrid_walk.runner import run
