@@ -2,8 +2,9 @@
 
 Each case runs a walk (``forward-hold`` / ``backward-hold`` plus ``STAIRS_EDGES`` and the
 variant's overrides) and prints: outcome and end time, the steps done (levels the lower
-sole has gained or lost, of 5), touchdowns (clean: lifted >= 1 cm above the terrain under
-the sole and landed ahead, :mod:`hybrid_walk.metrics`), the height error against the
+sole has gained or lost, of 5, with both feet on the ground, up to 0.5 s before the
+end), touchdowns (clean: lifted >= 1 cm above the terrain under the sole and landed
+ahead, :mod:`hybrid_walk.metrics`), the height error against the
 controller's reference (max after 1 s), the trunk's height above the ground under the
 stance feet (max |error| against the standing height), the tilt and the landing speeds.
 Stairs rise along +x from x = 0.5 m (forward); the backward walk's are mirrored: their
@@ -61,9 +62,10 @@ def measure(case: str, variant: str, plant: str, duration: float) -> dict:
     t, q, sole = log["t"], log["q"], log["sole_pos"]
     ground = terrain_height(s.terrain, sole[..., 0], sole[..., 1])  # (n, 2)
     levels = np.round((ground - ground[0]) / (sign * RISE))
-    done = int(levels.min(axis=1).max())  # both feet at least this many levels on
     contact = log["corner_contact"]
     stance = np.stack([contact[:, 0:4].any(1), contact[:, 4:8].any(1)], axis=1)
+    standing = stance.all(axis=1) & (t < t[-1] - 0.5)  # both feet down, not in the fall
+    done = int(levels.min(axis=1)[standing].max(initial=0))  # both feet this many levels on
     below = np.where(stance, ground, -np.inf).max(axis=1)  # the highest stance ground
     above = q[:, 2] - below
     late = (t >= 1.0) & np.isfinite(below)
