@@ -123,3 +123,31 @@ def test_walk_reference_holds_while_the_clock_waits():
         assert np.ptp(ref[inside, 1]) < 1e-12
         swing = np.where(phase[inside, None] == 1, forces[inside, 4:8], forces[inside, 0:4])
         assert np.linalg.norm(swing, axis=1).max() < 1.0 + 1e-9
+
+
+@pytest.mark.slow
+def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
+    """5 x 5 cm stairs from x = 0.5 m, ``STAIRS_EDGES`` + ``STAIRS_CLOCK``, 17.5 s on sim:
+    the robot stands with both feet on the first tread (0.05 m, the terrain's own height
+    under the soles), every touchdown clean; without the clock it has fallen by 10.6 s."""
+    from hybrid_walk.metrics import walk_figures
+    from hybrid_walk.perturbations import terrain_height
+    from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES
+
+    stairs = {
+        "terrain.kind": "stairs",
+        "terrain.height": "0.05",
+        "terrain.count": "5",
+        "run.min_trunk_height": "0.05",
+        "run.duration": "17.5",
+    }
+    s = with_overrides(scenario("forward-hold"), {**stairs, **STAIRS_EDGES, **STAIRS_CLOCK})
+    result = s.execute()
+    assert result.outcome == "ok"
+    log = result.log
+    sole = log["sole_pos"][-1]
+    np.testing.assert_allclose(terrain_height(s.terrain, sole[:, 0], sole[:, 1]), 0.05)
+    np.testing.assert_allclose(sole[:, 2], 0.05, atol=0.005)
+    assert log["corner_contact"][-1].reshape(2, 4).any(axis=1).all()
+    f = walk_figures(log, s.direction)
+    assert f.touchdowns >= 6 and f.clean_steps == f.touchdowns
