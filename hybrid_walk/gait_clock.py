@@ -8,19 +8,20 @@ reference moves on regardless: its sway carries the trunk back over the stance f
 inner edge and on toward a foot still in the air, its ramp past the stance toe, and the
 robot falls.
 
-Here the reference is evaluated at a reference time s, a phase variable, instead of t:
-ds/dt = 1 (the thesis's clock) except while the gait is late, ds/dt = ``rate`` (0: held).
-The gait is late in a single support whose swing foot is not down (its corners' normal
-forces below ``contact_force``), once the reference time spent in that single support
-exceeds ``late_after``. The reference then waits, with its velocity scaled by ds/dt and
-its acceleration by (ds/dt)^2 (ds/dt piecewise constant), and goes on from where it was
-when the foot lands. It is the time-scaling of a trajectory by a state-driven phase
-variable: Westervelt, Grizzle and Koditschek, "Hybrid zero dynamics of planar biped
-walkers", IEEE TAC 48(1), 2003 (a monotonic function of the state in place of time, so
-that the gait's progress, not the clock, indexes the reference); the event-based
-"wait for the foot" is the gait-phase stop of Hobbelen and Wisse's limit-cycle walkers
-and of reactive quadruped controllers (Barasuol et al., ICRA 2013: the next phase is
-triggered by the touchdown, not by the clock).
+Here the reference is evaluated at reference times, phase variables, instead of t: the
+sway's s_y and the ramp's s_x, with ds/dt = 1 (the thesis's clock) except while they
+wait, ds/dt = ``rate`` (0: held). They wait only while the swing foot is in the air (its
+corners' normal forces below ``contact_force``) in a single support: the sway once the
+reference time spent in that single support exceeds ``late_after`` (about the sway's
+extreme, the trunk over the stance foot), the ramp with it (``ramp_waits_with_sway``) or
+whenever the reference leads the stance sole's far end by more than ``max_lead``. The
+reference's velocity is scaled by ds/dt and its acceleration by (ds/dt)^2 (ds/dt
+piecewise constant), and it goes on from where it was once the foot touches. It is the
+time-scaling of a trajectory by a phase variable that the gait's state advances, as in
+Westervelt, Grizzle and Koditschek, "Hybrid zero dynamics of planar biped walkers", IEEE
+TAC 48(1), 2003 (a monotonic function of the state in place of time indexes the
+reference); here the phase variable is time, stopped by the event "swing foot not yet
+down" (our rule, measured in benchmarks/stairs.py).
 
 Off by default (``controller.gait_clock.enabled = False``): s = t, bit for bit; and with
 it on, s stays t exactly (the lag is 0.0) until the first late swing.
