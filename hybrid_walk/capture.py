@@ -90,11 +90,11 @@ class StepAdjustmentParams:
     early_min_swing: float = 0.2
     #: The capture step's expected duration from the step timing's call to touchdown [s]:
     #: while a swing ends early, the foothold takes the DCM error predicted at touchdown
-    #: (:meth:`StepAdjuster.predicted_error`): the capture point diverges from the
-    #: nearest CoP the stance foot allows, xi_dot = omega (xi - p*) (Englsberger et al.
-    #: 2011), so the step takes what the foot cannot hold, grown over the time left, and
-    #: the foot heads for where the capture point will be when it lands. 0: the current
-    #: error (off).
+    #: (:meth:`StepAdjuster.predicted_error`), grown as e exp(omega tau) over the time
+    #: left along the axes where the capture point has left the stance foot (Englsberger
+    #: et al. 2011), so the foot heads for where the capture point will be when it
+    #: lands; along an axis within the foot's extent, its CoP holds it and the error
+    #: stays. 0: the current error (off).
     capture_duration: float = 0.0
     #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
     #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
@@ -393,15 +393,15 @@ class StepAdjuster:
     def predicted_error(self, t: float) -> np.ndarray:
         """The DCM error predicted at the capture step's touchdown (x, y) [m].
 
-        e + (xi - p*) (exp(omega tau) - 1), tau = max(t_early + ``capture_duration`` - t,
-        0), p* the capture point xi clipped to the stance foot's box: the LIPM's
-        xi(tau) = p* + (xi - p*) exp(omega tau) with the CoP held at p*, against a
-        reference DCM that stays. A capture point inside the foot (0-step capturable,
-        Koolen et al. 2012) keeps the current error.
+        Per axis: e exp(omega tau), tau = max(t_early + ``capture_duration`` - t, 0),
+        where the capture point xi lies beyond the stance foot's box along that axis (the
+        error's own divergence e_dot = omega e from the nominal CoP, Englsberger et al.
+        2011); e where xi is within the foot's extent (there its CoP can hold xi: 0-step
+        capturable along it, Koolen et al. 2012).
         """
         left = max(self.early_since + self.params.capture_duration - t, 0.0)
-        excess = self.xi - np.minimum(np.maximum(self.xi, self.support_lo), self.support_hi)
-        return self.error + excess * (math.exp(self.omega * left) - 1.0)
+        outside = (self.xi < self.support_lo) | (self.xi > self.support_hi)
+        return np.where(outside, self.error * math.exp(self.omega * left), self.error)
 
     def wants_early_touchdown(
         self, t: float, swing_start: float, xi: np.ndarray, corners: np.ndarray

@@ -442,8 +442,8 @@ ROBUST_STANCE = {
 #: Issue 12's step timing for pushes (:mod:`hybrid_walk.capture`, on top of
 #: ``ROBUST_PUSH``; Khadiv et al. 2016): a swing ends at once when the DCM error exceeds
 #: 4 cm (the nominal walks' stays below 2.2 cm in single support, so their swings keep
-#: the thesis's timing), and its foothold takes what the stance foot's CoP cannot hold of
-#: the capture point, grown over the 0.3 s to touchdown.
+#: the thesis's timing), and its foothold takes the DCM error grown over the 0.3 s to
+#: touchdown along the axes where the capture point has left the stance foot.
 ROBUST_TIMING = {
     "controller.step_adjustment.early_error": "0.04",
     "controller.step_adjustment.capture_duration": "0.3",

@@ -159,45 +159,44 @@ def test_early_touchdown_ends_single_support_and_waits_for_the_trunk() -> None:
 
 
 def test_predicted_error_is_the_lipm_error_at_the_capture_steps_touchdown() -> None:
-    """e + (xi - p*) (e^(w tau) - 1) against the closed-form LIPM with its CoP held at p*.
+    """Along an axis the capture point has left the foot: the LIPMs' error at touchdown.
 
-    A pushed LIPM whose CoP is held at p*, the point of the stance foot nearest to its
-    capture point, against a reference DCM that stays: the prediction made at any
-    t <= t_e + T is the error at t_e + T; a capture point inside the foot keeps the error.
+    A pushed LIPM and its reference share the nominal CoP p, so their DCM difference
+    diverges as e_dot = omega e (closed form): along x, where the pushed capture point is
+    beyond the toe, the prediction made at any t <= t_e + T is the error at t_e + T; along
+    y, within the foot's extent, the error is kept (the foot's CoP holds it).
     """
     w = lipm_omega(G, 0.585)
     params = StepAdjustmentParams(enabled=True, early_error=0.04, capture_duration=0.3)
     adjuster = StepAdjuster(params, G)
+    adjuster.omega, adjuster.early, adjuster.early_since = w, True, 1.0  # latched at 1 s
     corners = np.array([[-0.05, 0.047, 0], [0.15, 0.047, 0], [-0.05, 0.123, 0], [0.15, 0.123, 0]])
-    xi_ref = np.array([0.12, 0.09])
-    c0, v0 = np.array([0.1, 0.1]), np.array([0.25, -0.05])
-    p_star = np.clip(dcm(c0, v0, w), [-0.05, 0.047], [0.15, 0.123])
-    assert dcm(c0, v0, w)[0] > 0.15  # beyond the toe
+    p = np.array([0.05, 0.085])
+    c0, v_ref0, v0 = np.array([0.1, 0.08]), np.array([0.06, 0.0]), np.array([0.25, 0.02])
 
-    def xi(t: float) -> np.ndarray:  # the pushed pendulum's capture point, t s after 1.0 s
-        c, v = lipm(c0, v0, p_star, w, t - 1.0)
-        return dcm(c, v, w)
+    def state(t: float) -> tuple[np.ndarray, np.ndarray]:  # xi, xi - xi_ref, t s after 1 s
+        c, v = lipm(c0, v0, p, w, t - 1.0)
+        c_ref, v_ref = lipm(c0, v_ref0, p, w, t - 1.0)
+        return dcm(c, v, w), dcm(c, v, w) - dcm(c_ref, v_ref, w)
 
-    adjuster.omega, adjuster.early, adjuster.early_since = w, True, 1.0  # latched at 1.0 s
     for t in (1.0, 1.1, 1.25):
-        adjuster.wants_early_touchdown(t, 0.5, xi(t), corners)
-        adjuster.error = xi(t) - xi_ref
-        np.testing.assert_allclose(adjuster.predicted_error(t), xi(1.3) - xi_ref, rtol=1e-12)
-    adjuster.error = xi(1.4) - xi_ref
+        xi, adjuster.error = state(t)
+        assert xi[0] > 0.15 and 0.047 < xi[1] < 0.123  # beyond the toe, within the sides
+        adjuster.wants_early_touchdown(t, 0.5, xi, corners)
+        predicted = adjuster.predicted_error(t)
+        assert predicted[0] == pytest.approx(state(1.3)[1][0], rel=1e-12)
+        assert predicted[1] == adjuster.error[1]
+    xi, adjuster.error = state(1.4)
     np.testing.assert_array_equal(adjuster.predicted_error(1.4), adjuster.error)  # time is up
-    inside = np.array([0.1, 0.08])
-    adjuster.wants_early_touchdown(1.1, 0.5, inside, corners)
-    adjuster.error = inside - xi_ref
-    np.testing.assert_array_equal(adjuster.predicted_error(1.1), adjuster.error)
     # The placement takes the prediction only while the swing ends early.
     nominal, stance = np.array([0.2, -0.085]), np.array([0.1, 0.085])
-    adjuster.wants_early_touchdown(1.1, 0.5, xi(1.1), corners)
-    adjuster.error = xi(1.1) - xi_ref
-    predicted = adjuster.swing_shift(nominal, stance, -1.0, 1.1)
+    xi, adjuster.error = state(1.1)
+    adjuster.wants_early_touchdown(1.1, 0.5, xi, corners)
+    shift = adjuster.swing_shift(nominal, stance, -1.0, 1.1)
     adjuster.early = False
     current = adjuster.swing_shift(nominal, stance, -1.0, 1.1)
     band = params.dead_band
-    assert predicted[0] == pytest.approx((xi(1.3) - xi_ref)[0] - band)
+    assert shift[0] == pytest.approx(state(1.3)[1][0] - band)
     assert current[0] == pytest.approx(adjuster.error[0] - band)
 
 
