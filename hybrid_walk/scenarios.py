@@ -458,7 +458,7 @@ ROBUST_TIMING = {
 #: alone). On level ground and downhill the rise ahead is nil: it changes little there.
 ROBUST_SLOPE = {"controller.ground.ahead": "true", "controller.ground.ahead_rise": "0.01"}
 #: Issue 12's support-slip following (:meth:`hybrid_walk.capture.StepAdjuster.follow_slip`),
-#: on top of ``HOLD`` (not yet in it): the trunk reference, and with it the footholds,
+#: part of ``HOLD``: the trunk reference, and with it the footholds,
 #: moves with the stance feet's measured slip along x, counted while a foot stands on at
 #: least two loaded corners (flat or on its heel). MuJoCo's soft friction lets a stance
 #: foot creep 4-9 mm down a 3-5 deg slope in each stance (``sim``'s stick springs hold it
@@ -492,10 +492,18 @@ STAIRS_CLOCK = {
     "reference.height": "0.5",
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
-#: step adjustment, the stance strategy, the terrain-relative references and the ground
-#: ahead. ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late,
-#: with its delay; ``STAIRS_EDGES`` is not either (experimental).
-HOLD = {**ROBUST, **ROBUST_PUSH, **ROBUST_STANCE, **ROBUST_TERRAIN, **ROBUST_SLOPE}
+#: step adjustment, the stance strategy, the terrain-relative references, the ground
+#: ahead and the slip following. ``ROBUST_LATENCY`` is not in them: it is for a plant
+#: whose torques arrive late, with its delay; ``STAIRS_EDGES``, ``STAIRS_CLOCK`` and
+#: ``ROBUST_TIMING`` are not either (experimental; the README has their measures).
+HOLD = {
+    **ROBUST,
+    **ROBUST_PUSH,
+    **ROBUST_STANCE,
+    **ROBUST_TERRAIN,
+    **ROBUST_SLOPE,
+    **ROBUST_SLIP,
+}
 
 
 #: Issue 12's presets, each ``forward``/``backward`` plus its changes: (name suffix,

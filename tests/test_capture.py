@@ -33,7 +33,14 @@ from hybrid_walk.phase import Phase, PhaseLogic
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import ROBUST_PUSH, ROBUST_SLIP, SCENARIOS, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    ROBUST_PUSH,
+    ROBUST_SLIP,
+    SCENARIOS,
+    scenario,
+    with_overrides,
+)
 
 G = 9.80621
 
@@ -313,13 +320,15 @@ def test_reference_follows_the_planted_feet_slip_and_not_the_steps() -> None:
         StepAdjustmentParams(slip_corners=0)
 
 
-def test_slip_following_is_off_in_every_preset() -> None:
-    """No preset follows the slip yet (``ROBUST_SLIP`` is for the lead to fold into HOLD)."""
+def test_slip_following_is_in_the_hold_presets_only() -> None:
+    """``ROBUST_SLIP`` is part of ``HOLD``; every other preset keeps the reference's clock."""
     for s in SCENARIOS.values():
         p = s.controller.step_adjustment
-        assert p.slip_x == 0.0 and p.slip_y == 0.0, s.name
-    held = with_overrides(scenario("backward-hold"), ROBUST_SLIP).controller.step_adjustment
-    assert held.slip_x == 1.0 and held.slip_corners == 2
+        if s.name.endswith("-hold"):
+            assert p.slip_x == 1.0 and p.slip_y == 0.0 and p.slip_corners == 2, s.name
+        else:
+            assert p.slip_x == 0.0 and p.slip_y == 0.0, s.name
+    assert ROBUST_SLIP.items() <= HOLD.items()
 
 
 def test_slip_counts_stance_feet_only_and_edges_with_two_corners() -> None:
@@ -350,16 +359,16 @@ def _planted_slip(log, min_force: float = 5.0) -> float:
 
 @pytest.mark.slow
 def test_backward_up_5_deg_on_mujoco_holds_when_the_reference_follows_the_feet_slip() -> None:
-    """MuJoCo, 40 s backward up 5 deg: ``backward-hold`` falls (at 30.4 s), its planted
-    feet creeping downhill; with ``ROBUST_SLIP`` the reference follows them and it walks."""
+    """MuJoCo, 40 s backward up 5 deg: without ``ROBUST_SLIP`` ``backward-hold`` falls (at
+    30.4 s), its planted feet creeping downhill; with it (the preset) the reference
+    follows them and it walks."""
     pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
-    base = with_overrides(
+    s = with_overrides(
         scenario("backward-hold"),
         {"plant": "mujoco", "terrain.kind": "slope", "terrain.angle": "-5"},
     )
-    without = base.execute()
+    without = with_overrides(s, {"controller.step_adjustment.slip_x": "0"}).execute()
     assert without.outcome == "fell" and 20.0 < without.log["t"][-1] < 40.0
-    s = with_overrides(base, ROBUST_SLIP)
     result = s.execute()
     assert result.ok
     f = walk_figures(result.log, s.direction)
