@@ -27,8 +27,12 @@ Delta v / omega at once.
   the step to take instead of a demand the stance foot cannot meet;
 - step timing (Khadiv et al., "Step timing adjustment: a step toward generating robust
   gaits", Humanoids 2016): where the capture point leaves the stance foot by
-  ``early_margin``, the swing descends at once and the phase logic accepts its touchdown
-  without waiting for the trunk to cross back.
+  ``early_margin`` and / or the DCM error exceeds ``early_error`` (a push), the swing
+  descends at once and the phase logic accepts its touchdown without waiting for the
+  trunk to cross back; the foothold then takes the error predicted at touchdown
+  (``capture_duration``, :meth:`StepAdjuster.predicted_error`);
+- the trunk reference following the stance feet's measured slip (``slip_x``, ``slip_y``,
+  :meth:`StepAdjuster.follow_slip`).
 
 Off by default (``enabled = False``): the controller is then bit-identical to the thesis's.
 """
@@ -41,6 +45,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid_walk.checks import require_nonnegative
+
+#: Axes along which the capture step's predicted error grows (``capture_axes``).
+CAPTURE_AXES = ("all", "outside")
 
 
 @dataclass(frozen=True)
@@ -91,11 +98,14 @@ class StepAdjustmentParams:
     #: The capture step's expected duration from the step timing's call to touchdown [s]:
     #: while a swing ends early, the foothold takes the DCM error predicted at touchdown
     #: (:meth:`StepAdjuster.predicted_error`), grown as e exp(omega tau) over the time
-    #: left along the axes where the capture point has left the stance foot (Englsberger
-    #: et al. 2011), so the foot heads for where the capture point will be when it
-    #: lands; along an axis within the foot's extent, its CoP holds it and the error
-    #: stays. 0: the current error (off).
+    #: left (the DCM error's own dynamics from the nominal CoP, Englsberger et al. 2011),
+    #: so the foot heads for where the capture point will be when it lands.
+    #: 0: the current error (off).
     capture_duration: float = 0.0
+    #: Which axes the prediction grows (CAPTURE_AXES): "all"; or "outside", only those
+    #: along which the capture point has left the stance foot's extent (along the others
+    #: its CoP holds it: 0-step capturable there, Koolen et al. 2012).
+    capture_axes: str = "all"
     #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
     #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
     #: (:func:`lipm_acceleration_bounds`): a push then leaves a position error for the
@@ -155,6 +165,11 @@ class StepAdjustmentParams:
             )
         if self.slip_corners not in (1, 2, 3, 4):
             raise ValueError(f"step_adjustment.slip_corners must be 1-4, got {self.slip_corners}")
+        if self.capture_axes not in CAPTURE_AXES:
+            raise ValueError(
+                f"step_adjustment.capture_axes must be one of {CAPTURE_AXES}, "
+                f"got {self.capture_axes!r}"
+            )
         for name in ("early_margin", "early_error"):
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
@@ -393,15 +408,18 @@ class StepAdjuster:
     def predicted_error(self, t: float) -> np.ndarray:
         """The DCM error predicted at the capture step's touchdown (x, y) [m].
 
-        Per axis: e exp(omega tau), tau = max(t_early + ``capture_duration`` - t, 0),
-        where the capture point xi lies beyond the stance foot's box along that axis (the
-        error's own divergence e_dot = omega e from the nominal CoP, Englsberger et al.
-        2011); e where xi is within the foot's extent (there its CoP can hold xi: 0-step
-        capturable along it, Koolen et al. 2012).
+        e exp(omega tau), tau = max(t_early + ``capture_duration`` - t, 0): the error's
+        own divergence e_dot = omega e from the nominal CoP (Englsberger et al. 2011).
+        With ``capture_axes = "outside"`` only along the axes where the capture point xi
+        lies beyond the stance foot's box; e along the others (there the foot's CoP can
+        hold xi: 0-step capturable along it, Koolen et al. 2012).
         """
         left = max(self.early_since + self.params.capture_duration - t, 0.0)
+        grown = self.error * math.exp(self.omega * left)
+        if self.params.capture_axes == "all":
+            return grown
         outside = (self.xi < self.support_lo) | (self.xi > self.support_hi)
-        return np.where(outside, self.error * math.exp(self.omega * left), self.error)
+        return np.where(outside, grown, self.error)
 
     def wants_early_touchdown(
         self, t: float, swing_start: float, xi: np.ndarray, corners: np.ndarray

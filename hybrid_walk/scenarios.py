@@ -443,7 +443,8 @@ ROBUST_STANCE = {
 #: ``ROBUST_PUSH``; Khadiv et al. 2016): a swing ends at once when the DCM error exceeds
 #: 4 cm (the nominal walks' stays below 2.2 cm in single support, so their swings keep
 #: the thesis's timing), and its foothold takes the DCM error grown over the 0.3 s to
-#: touchdown along the axes where the capture point has left the stance foot.
+#: touchdown. Experimental, in no preset: it gains 2.5-20 N s in five single-support
+#: cells of the survival maps and loses 10 in one (the README's step-timing section).
 ROBUST_TIMING = {
     "controller.step_adjustment.early_error": "0.04",
     "controller.step_adjustment.capture_duration": "0.3",

@@ -174,9 +174,13 @@ def test_predicted_error_is_the_lipm_error_at_the_capture_steps_touchdown() -> N
     y, within the foot's extent, the error is kept (the foot's CoP holds it).
     """
     w = lipm_omega(G, 0.585)
-    params = StepAdjustmentParams(enabled=True, early_error=0.04, capture_duration=0.3)
+    params = StepAdjustmentParams(
+        enabled=True, early_error=0.04, capture_duration=0.3, capture_axes="outside"
+    )
     adjuster = StepAdjuster(params, G)
     adjuster.omega, adjuster.early, adjuster.early_since = w, True, 1.0  # latched at 1 s
+    every_axis = StepAdjuster(dataclasses.replace(params, capture_axes="all"), G)
+    every_axis.omega, every_axis.early, every_axis.early_since = w, True, 1.0
     corners = np.array([[-0.05, 0.047, 0], [0.15, 0.047, 0], [-0.05, 0.123, 0], [0.15, 0.123, 0]])
     p = np.array([0.05, 0.085])
     c0, v_ref0, v0 = np.array([0.1, 0.08]), np.array([0.06, 0.0]), np.array([0.25, 0.02])
@@ -193,6 +197,8 @@ def test_predicted_error_is_the_lipm_error_at_the_capture_steps_touchdown() -> N
         predicted = adjuster.predicted_error(t)
         assert predicted[0] == pytest.approx(state(1.3)[1][0], rel=1e-12)
         assert predicted[1] == adjuster.error[1]
+        every_axis.error = adjuster.error  # "all": both axes, as the two LIPMs diverge
+        np.testing.assert_allclose(every_axis.predicted_error(t), state(1.3)[1], rtol=1e-12)
     xi, adjuster.error = state(1.4)
     np.testing.assert_array_equal(adjuster.predicted_error(1.4), adjuster.error)  # time is up
     # The placement takes the prediction only while the swing ends early.
@@ -239,6 +245,8 @@ def test_step_timing_on_the_dcm_error_latches_past_its_threshold() -> None:
         StepAdjustmentParams(early_error=math.nan)
     with pytest.raises(ValueError, match="capture_duration"):
         StepAdjustmentParams(capture_duration=-0.1)
+    with pytest.raises(ValueError, match="capture_axes"):
+        StepAdjustmentParams(capture_axes="some")
 
 
 def test_controller_is_bit_identical_when_the_adjustment_does_nothing() -> None:
