@@ -22,7 +22,6 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from hybrid_walk.mari2 import MARI2
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
 from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES, scenario, with_overrides
@@ -78,7 +77,7 @@ def measure(case: str, variant: str, plant: str, duration: float) -> dict:
         "touchdowns": f.touchdowns,
         "clean": f.clean_steps,
         "height_error": f.height_error_max,
-        "above_error": float(np.abs(above[late] - MARI2.stand_height).max(initial=0.0)),
+        "above_error": float(np.abs(above[late] - s.reference.height).max(initial=0.0)),
         "tilt": float(np.degrees(f.tilt_max)),
         "landing_mean": float(np.mean(speeds)),
         "landing_max": float(np.max(speeds)),
@@ -86,6 +85,7 @@ def measure(case: str, variant: str, plant: str, duration: float) -> dict:
 
 
 def _row(label: str, r: dict) -> str:
+    """One Markdown row of :func:`measure`'s figures."""
     return (
         f"| {label} | {r['outcome']} {r['end']:.1f} s | {r['done']}/{COUNT} | "
         f"{r['touchdowns']} ({r['clean']}) | {100 * r['height_error']:.2f} | "
@@ -103,6 +103,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args()
     jobs = [(c, v) for c in args.cases.split(",") for v in args.variants.split(",")]
+    unknown = sorted({c for c, _ in jobs} - set(CASES)) + sorted(
+        {v for _, v in jobs} - set(VARIANTS)
+    )
+    if unknown:
+        parser.error(f"unknown case or variant: {', '.join(unknown)}")
     print(
         f"\n{args.plant}, {args.duration:g} s\n\n| case, variant | outcome | steps done | "
         "touchdowns (clean) | height error [cm] | above ground error [cm] | tilt [deg] | "
@@ -114,7 +119,10 @@ def main() -> None:
             (f"{c} {v}", pool.submit(measure, c, v, args.plant, args.duration)) for c, v in jobs
         ]
         for label, future in futures:
-            print(_row(label, future.result()), flush=True)
+            try:  # one failed walk does not lose the others' rows
+                print(_row(label, future.result()), flush=True)
+            except Exception as error:  # noqa: BLE001 - reported as the row
+                print(f"| {label} | error: {error} |", flush=True)
 
 
 if __name__ == "__main__":

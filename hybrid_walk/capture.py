@@ -163,8 +163,18 @@ class StepAdjustmentParams:
                 f"step_adjustment.min_width ({self.min_width}) must be <= "
                 f"max_width ({self.max_width})"
             )
-        if self.slip_corners not in (1, 2, 3, 4):
-            raise ValueError(f"step_adjustment.slip_corners must be 1-4, got {self.slip_corners}")
+        corners = self.slip_corners
+        if isinstance(corners, bool) or not isinstance(corners, int) or not 1 <= corners <= 4:
+            raise ValueError(f"step_adjustment.slip_corners must be 1-4, got {corners!r}")
+        for name in ("slip_x", "slip_y"):
+            if getattr(self, name) > 1.0:
+                raise ValueError(
+                    f"step_adjustment.{name} is a share in [0, 1], got {getattr(self, name)}"
+                )
+        if self.capture_duration > 2.0:  # exp(omega tau) of the prediction stays finite
+            raise ValueError(
+                f"step_adjustment.capture_duration must be <= 2 s, got {self.capture_duration}"
+            )
         if self.capture_axes not in CAPTURE_AXES:
             raise ValueError(
                 f"step_adjustment.capture_axes must be one of {CAPTURE_AXES}, "
@@ -172,8 +182,8 @@ class StepAdjustmentParams:
             )
         for name in ("early_margin", "early_error"):
             value = getattr(self, name)
-            if value is not None and not math.isfinite(value):
-                raise ValueError(f"step_adjustment.{name} must be finite, got {value}")
+            if value is not None and not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"step_adjustment.{name} must be finite and >= 0, got {value}")
 
     @property
     def step_timing(self) -> bool:

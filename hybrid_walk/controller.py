@@ -26,7 +26,7 @@ from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
 from hybrid_walk.references import TrunkTarget
-from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
+from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
 from hybrid_walk.trunk_control import (
     TrunkGains,
     base_acceleration,
@@ -208,8 +208,7 @@ class WalkingController:
         self.gait_clock = (
             GaitClock(self.params.gait_clock) if self.params.gait_clock.enabled else None
         )
-        along = [c[2] for c in self.model.robot.corners]  # the sole's heel and toe [m]
-        self._sole_span = (-min(along), max(along))
+        self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -408,7 +407,7 @@ class WalkingController:
             if self.step_adjuster is not None:
                 x += float(self.step_adjuster.offset[0])
             ahead = self.direction * (x - float(self.model.sole_in_world[k, 0])) - reach
-        clock.decide(t, single, load, ahead)
+        clock.decide(t, single, load, ahead, self.phase_logic.swing_start)
         return clock.combined(at_x, at_y)
 
     def _adjust_step(

@@ -60,7 +60,7 @@ class GaitClockParams:
     #: False: only on ``max_lead`` (walking backward, the ramp running on through the
     #: sway's wait carries the trunk past the stance heel: backward-hold falls at 5.2 s).
     ramp_waits_with_sway: bool = True
-    #: The reference clocks' rate ds/dt while they wait [-]: 0 holds them, 1 never waits.
+    #: The reference clocks' rate ds/dt while they wait [-], in [0, 1): 0 holds them.
     rate: float = 0.0
     #: A swing foot whose corners' normal forces have a norm above this has touched [N]
     #: (the soft landing rests it lightly before the trunk loads it: not the 10 N of
@@ -71,8 +71,11 @@ class GaitClockParams:
         require_nonnegative(self, "gait_clock", ("late_after", "rate", "contact_force"))
         if not math.isfinite(self.max_lead):
             raise ValueError(f"gait_clock.max_lead must be finite, got {self.max_lead}")
-        if self.rate > 1.0:
-            raise ValueError(f"gait_clock.rate must be in [0, 1], got {self.rate}")
+        if self.rate >= 1.0:
+            raise ValueError(
+                f"gait_clock.rate must be in [0, 1) (1 never waits: use enabled = false), "
+                f"got {self.rate}"
+            )
 
 
 class GaitClock:
@@ -81,7 +84,7 @@ class GaitClock:
     Each tick: :meth:`advance` gives (s_x, s_y) from the rates of the last interval; the
     controller evaluates the reference at them; :meth:`decide` sets the rates of the
     next interval from the phase, the swing foot's load and the reference's lead over
-    the stance sole; :meth:`scaled` scales the reference's rates by them.
+    the stance sole; :meth:`combined` scales the reference's rates by them.
 
     Args:
         params: :class:`GaitClockParams`.
@@ -98,6 +101,7 @@ class GaitClock:
         self._last_t: float | None = None
         self._single = False
         self._entry = 0.0  # the sway's reference time at the single support's start [s]
+        self._swing_start: float | None = None
         #: The waits of each clock, [start, end] in wall time [s].
         self.waits: dict[str, list[list[float]]] = {"x": [], "y": []}
 
@@ -125,7 +129,14 @@ class GaitClock:
         self._last_t = t
         return t - self.lag_x, t - self.lag_y
 
-    def decide(self, t: float, single: bool, swing_load: float, lead: float) -> None:
+    def decide(
+        self,
+        t: float,
+        single: bool,
+        swing_load: float,
+        lead: float,
+        swing_start: float | None = None,
+    ) -> None:
         """Set the clocks' rates for the interval after t [s].
 
         Args:
@@ -134,11 +145,14 @@ class GaitClock:
             swing_load: norm of the swing foot's corner normal forces [N] (0 in double).
             lead: how far the trunk reference at s_x leads the stance sole's far end in
                 the walking direction [m] (unused in double support).
+            swing_start: the current single support's start [s] (the phase logic's): a
+                new one restarts the lateness count also without a double support between.
         """
         p = self.params
         s_y = t - self.lag_y
-        if single and not self._single:
+        if single and (not self._single or swing_start != self._swing_start):
             self._entry = s_y
+        self._swing_start = swing_start
         self._single = single
         up = single and swing_load < p.contact_force
         wait_y = up and s_y - self._entry > p.late_after

@@ -276,8 +276,9 @@ class HybridSwing:
                 raise ValueError(f"HybridSwing.{name} must be 6 finite numbers, got {value!r}")
             arrays[name] = value
         object.__setattr__(self, "_arrays", arrays)
-        # [state, (p_ref, p_ref_dot)] of the last foot_reference: one per state.
-        object.__setattr__(self, "_reference_cache", [None, None])
+        # (state, model, (p_ref, p_ref_dot)) of the last foot_reference, one per state: one
+        # tuple, replaced whole and read once, so laws shared by runs never mix them.
+        object.__setattr__(self, "_reference_cache", (None, None, None))
 
     def foot_reference(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """p_ref and its rate of (6.1)-(6.2), world; the sole's reference rotation is level.
@@ -285,11 +286,11 @@ class HybridSwing:
         Computed once per state: the ground-ahead bound of :meth:`gravity` and
         :meth:`foot_errors` share it (the law keeps the last one with its state).
         """
-        cache = self._reference_cache
-        if cache[0] is state:
-            return cache[1]
+        cached_state, cached_model, reference = self._reference_cache
+        if cached_state is state and cached_model is model:
+            return reference
         reference = self._foot_reference(model, state)
-        cache[0], cache[1] = state, reference
+        object.__setattr__(self, "_reference_cache", (state, model, reference))
         return reference
 
     def _foot_reference(
@@ -334,7 +335,7 @@ class HybridSwing:
         Records the crossing for :meth:`_over_edge`.
         """
         edges = state.ground.edges
-        back, front = _sole_span(model)
+        back, front = sole_span(model)
         target, crossing = edges.foothold(
             x, lift_x, state.swing_start, state.direction, back, front
         )
@@ -522,7 +523,7 @@ class HybridSwing:
             plan.append(math.inf)  # the descent's start, once over the edge
         if plan[2] == math.inf:
             x = float(model.sole_in_world[SIDE_INDEX[state.side], 0])
-            if edges.passed(x, *_sole_span(model)):
+            if edges.passed(x, *sole_span(model)):
                 plan[2] = max(state.t, descent)
         return plan[2]
 
@@ -604,7 +605,7 @@ class HybridSwing:
         return tau + virtual_gravity_torques(model, state.side, g), g
 
 
-def _sole_span(model: RobotModel) -> tuple[float, float]:
+def sole_span(model: RobotModel) -> tuple[float, float]:
     """The sole's contact span behind and ahead of its frame, heel and toe corners [m]."""
     along = [c[2] for c in model.robot.corners]  # D-H frame 6's z: along the foot
     return -min(along), max(along)

@@ -247,6 +247,14 @@ def test_step_timing_on_the_dcm_error_latches_past_its_threshold() -> None:
         StepAdjustmentParams(capture_duration=-0.1)
     with pytest.raises(ValueError, match="capture_axes"):
         StepAdjustmentParams(capture_axes="some")
+    with pytest.raises(ValueError, match="capture_duration"):
+        StepAdjustmentParams(capture_duration=1000.0)
+    with pytest.raises(ValueError, match="early_error"):
+        StepAdjustmentParams(early_error=-0.01)
+    with pytest.raises(ValueError, match="slip_corners"):
+        StepAdjustmentParams(slip_corners=True)
+    with pytest.raises(ValueError, match="slip_x"):
+        StepAdjustmentParams(slip_x=1.5)
 
 
 def test_controller_is_bit_identical_when_the_adjustment_does_nothing() -> None:
