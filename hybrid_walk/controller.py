@@ -24,6 +24,7 @@ from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
+from hybrid_walk.recovery import RecoveryParams, recovery_swing
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
 from hybrid_walk.trunk_control import (
@@ -86,8 +87,13 @@ class ControllerParams:
     #: Change (issue 12): capture-point step adjustment, step timing and the trunk
     #: reference re-anchored to the footholds (:mod:`hybrid_walk.capture`); off by default.
     step_adjustment: StepAdjustmentParams = field(default_factory=StepAdjustmentParams)
+    #: Change (issue 12): N-step recovery, a capture step started from double support
+    #: when the capture point leaves it (:mod:`hybrid_walk.recovery`); off by default.
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
 
     def __post_init__(self) -> None:
+        if self.recovery.enabled and not self.step_adjustment.enabled:
+            raise ValueError("controller.recovery needs controller.step_adjustment.enabled")
         if self.bias_friction not in BIAS_FRICTION:
             raise ValueError(
                 f"bias_friction must be one of {BIAS_FRICTION}, got {self.bias_friction!r}"
@@ -200,6 +206,13 @@ class WalkingController:
                     f"(foot_reference), not {type(self.swing_law).__name__}"
                 )
             self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
+        recovery = self.params.recovery
+        #: The step adjustment's limits for a pushed swing (``recovery.max_shift_y``).
+        self._pushed_placement = None
+        if recovery.enabled and recovery.max_shift_y is not None:
+            self._pushed_placement = dataclasses.replace(
+                self.params.step_adjustment, max_shift_y=recovery.max_shift_y
+            )
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -252,11 +265,15 @@ class WalkingController:
         target = self.reference(t + lead)
         logic = self.phase_logic
         adjuster = self.step_adjuster
-        early = False
+        early, request = False, None
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
             target, early = self._adjust_step(t, target, R, v)
+            if self.params.recovery.enabled and logic.phase == Phase.DOUBLE:
+                request = self._recovery_request(t)
         touchdowns = len(logic.touchdowns)
-        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early)
+        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early, request)
+        if request is not None and phase == request:  # a requested step: a pushed swing
+            adjuster.early, adjuster.early_since = True, t
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
             adjuster.touchdown(t, logic.touchdowns[-1][1])
         if self.ground is not None:  # z: the trunk's height above the estimated ground
@@ -317,6 +334,8 @@ class WalkingController:
                 memory=self._swing_memory,
                 ground=self.ground,
             )
+            if logic.requested:  # a step from double support lifts on its own (7.10) clock
+                fields["last_touchdown"] = logic.swing_start
             if adjuster is None:
                 state = SwingState(**fields)
             else:
@@ -393,6 +412,24 @@ class WalkingController:
         )
         return target, early
 
+    def _recovery_request(self, t: float) -> Phase | None:
+        """In double support, the single support a capture step needs, or None.
+
+        :func:`~hybrid_walk.recovery.recovery_swing` on the capture point of this tick's
+        CoM, the adjuster's DCM error and the trunk's x, no sooner than ``recovery.delay`` after the
+        last touchdown; the stepping foot's other is the stance.
+        """
+        m, adjuster, logic = self.model, self.step_adjuster, self.phase_logic
+        assert adjuster is not None
+        if logic.touchdowns and t - logic.last_touchdown < self.params.recovery.delay:
+            return None
+        xi = m.data.com[0][0:2] + m.Jcom.dot(m.v)[0:2] / adjuster.omega
+        params = self.params.recovery
+        swing = recovery_swing(xi, adjuster.error, m.corner_in_world, params, float(m.q[0]))
+        if swing is None:
+            return None
+        return Phase.RIGHT if swing == "l" else Phase.LEFT
+
     def _adjusted_swing(self, fields: dict, phase: Phase) -> SwingState:
         """The swing state of ``fields`` with the capture-point shift and the step timing's descent.
 
@@ -407,8 +444,13 @@ class WalkingController:
         )[0]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
-        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
+        placement = self._pushed_placement if adjuster.early else None
+        shift = adjuster.swing_shift(
+            nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"], placement
+        )
         descent = adjuster.early_since if adjuster.early else None
+        if descent is not None and self.phase_logic.requested:  # it lifts first
+            descent += self.params.recovery.lift_time
         return SwingState(**fields, foot_shift=lateral + shift, descent_start=descent)
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:

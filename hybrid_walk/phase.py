@@ -73,6 +73,9 @@ class PhaseLogic:
         #: A single support ended early (``accept_touchdown``) is not entered again until
         #: the trunk has come back inside that foot's edge.
         self._ended_early: Phase | None = None
+        #: True while the current single support was requested (``update``'s ``request``,
+        #: :mod:`hybrid_walk.recovery`): its touchdown then counts only after a liftoff.
+        self.requested = False
 
     @property
     def swing_start(self) -> float:
@@ -96,12 +99,17 @@ class PhaseLogic:
         corner_y: np.ndarray,
         normal_forces: np.ndarray,
         accept_touchdown: bool = False,
+        request: Phase | None = None,
     ) -> Phase:
         """Phase at t from the trunk's y, the corners' y (8, right then left) [m] and forces [N].
 
         ``normal_forces`` are the 8 corners' sensed normal forces, right 1..4 then left 1..4.
         ``accept_touchdown`` (step timing, :mod:`hybrid_walk.capture`): a touchdown ends
         the single support without the trunk back inside the stance foot's edge.
+        ``request`` (a step from double support, :mod:`hybrid_walk.recovery`): in double
+        support, that single support starts now, latched, whatever the trunk's y (before
+        the sway's: a capture point beyond the feet sideways needs the foot on its side to
+        step); its touchdown counts once the swing foot has lifted. None: the thesis's.
         """
         p = self.params
         right_edge = max(corner_y[0:4].tolist())  # (lists: half the cost of ndarray.max here)
@@ -120,6 +128,10 @@ class PhaseLogic:
             in_left = False
             if trunk_y < left_edge:
                 self._ended_early = None
+        if self.phase == Phase.DOUBLE and request in (Phase.RIGHT, Phase.LEFT):
+            in_right, in_left = request == Phase.RIGHT, request == Phase.LEFT
+            self._enter(request, t)
+            self.requested = True
         if not in_right and not in_left:
             self._enter(Phase.DOUBLE, t)
         elif in_right:
@@ -136,7 +148,8 @@ class PhaseLogic:
         if swing_load < self.params.touchdown_force:
             self._lifted = True
         touched = swing_load > self.params.touchdown_force
-        if (trunk_back or early) and touched and (self._lifted or not self.params.require_liftoff):
+        lifted = self._lifted or not (self.params.require_liftoff or self.requested)
+        if (trunk_back or early) and touched and lifted:
             if not trunk_back:
                 self._ended_early = phase
             self.touchdowns.append((t, SWING_SIDE[phase]))
@@ -160,4 +173,5 @@ class PhaseLogic:
         elif phase == Phase.LEFT:
             self.ls_time = t
         self._lifted = False
+        self.requested = False
         self.phase = phase

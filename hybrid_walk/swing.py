@@ -239,6 +239,15 @@ class HybridSwing:
     landing_settle_rate: float = 10.0  # r, growth of the press on the ground [m/s^3]
     landing_press: float = 2.0  # p_max, largest press [m/s^2]
     landing_contact_height: float = 1e-4  # corner height that counts as on the ground [m]
+    #: Change (issue 12): a pushed swing's landing (one the step timing or a recovery
+    #: step ends early, ``SwingState.descent_start`` set) comes down faster than the soft
+    #: nominal one: its v_td [m/s], tau [s] and v_max [m/s]; None: the nominal's. The
+    #: soft landing trades time for impact, but a capture step that lands late lands
+    #: where the capture point was (its error grows as e^(omega t), Englsberger et al.
+    #: 2011): 4 cm from 2 mm/s with tau 0.1 s takes ~0.5 s.
+    push_landing_speed: float | None = None
+    push_landing_time: float | None = None
+    push_landing_max_speed: float | None = None
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -264,6 +273,10 @@ class HybridSwing:
                 raise ValueError(
                     f"HybridSwing.{name} must be finite and >= 0 (time > 0), got {value}"
                 )
+        for name in ("push_landing_speed", "push_landing_time", "push_landing_max_speed"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"HybridSwing.{name} must be finite and > 0 or None, got {value}")
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
@@ -538,6 +551,11 @@ class HybridSwing:
         """
         k = SIDE_INDEX[state.side]
         ground = state.ground
+        speed, tau, top = self.landing_speed, self.landing_time, self.landing_max_speed
+        if state.descent_start is not None:  # a pushed swing (push_landing_*)
+            speed = speed if self.push_landing_speed is None else self.push_landing_speed
+            tau = tau if self.push_landing_time is None else self.push_landing_time
+            top = top if self.push_landing_max_speed is None else self.push_landing_max_speed
         corners = model.corner_in_world[4 * k : 4 * k + 4]
         heights = corners[:, 2].tolist()
         if ground is not None:  # above the ground estimate
@@ -555,8 +573,8 @@ class HybridSwing:
                 abs(height) > self.landing_contact_height
             )
             if in_air and height < 0.0:
-                reach = max(ground.params.search_speed - self.landing_speed, 0.0)
-                height = min(-height, reach * self.landing_time)
+                reach = max(ground.params.search_speed - speed, 0.0)
+                height = min(-height, reach * tau)
         key = f"landing_{state.side}"
         memory = state.memory.get(key)
         if memory is None or memory[0] != descent_start:  # [start, last in the air, I]
@@ -564,15 +582,8 @@ class HybridSwing:
         if in_air:
             memory[1] = state.t  # the last tick in the air
         elapsed = state.t - descent_start
-        reference = descent_speed(
-            height,
-            elapsed,
-            self.landing_speed,
-            self.landing_time,
-            self.landing_max_speed,
-            self.landing_acceleration,
-        )
-        if -reference < min(self.landing_max_speed, self.landing_acceleration * elapsed):
+        reference = descent_speed(height, elapsed, speed, tau, top, self.landing_acceleration)
+        if -reference < min(top, self.landing_acceleration * elapsed):
             # In the profile's deceleration only (below v_max tau): not the speed-up's lag.
             memory[2] = clamped_integral(
                 memory[2], self.landing_integral * (reference - rate), state.dt, self.landing_press

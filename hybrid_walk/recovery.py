@@ -1,0 +1,166 @@
+"""N-step push recovery: a capture step started from double support (issue 12).
+
+The thesis's phase logic (Appendix B) starts a single support only from the trunk's
+lateral sway, so after one capture step (:mod:`hybrid_walk.capture`) the robot never
+takes a second one, whatever its capture point does. A state is N-step capturable when
+N steps can bring it to rest (Koolen et al., "Capturability-based analysis and control
+of legged locomotion, Part 1: Theory and application to three simple gait models", IJRR
+31(9), 2012): in the LIPM the 0-step capture region is the support polygon, and a
+capture point xi = c + c_dot / omega outside it means that a step must be taken
+(Pratt et al., "Capture point: a step toward humanoid push recovery", Humanoids 2006).
+
+:func:`recovery_swing` is that test in double support: when xi lies ``margin`` beyond
+both feet's support and the DCM error exceeds ``min_error`` (a push, not the sway), it
+names the foot that steps, chosen so that no leg crosses the other: beyond the support
+sideways, the foot on the capture point's side steps out; along the walk, the foot
+farther from the capture point (the rear one for a push ahead) steps past the other.
+The controller then starts that single support (``PhaseLogic.update``'s ``request``),
+the swing lifts on a fresh (7.10) clock for ``lift_time`` and comes down on the step
+timing's descent, its foothold placed by :func:`~hybrid_walk.capture.foot_placement`
+on the DCM error predicted at touchdown, its lateral shift limited to
+``max_shift_y`` (the prediction e exp(omega tau) also grows the sway's own lateral
+error: unlimited, it set the foot 17 cm wide and the trunk fell sideways).
+
+Off by default (``RecoveryParams.enabled = False``): the walks are the thesis's or the
+step adjustment's as before.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid_walk.checks import require_nonnegative
+
+
+@dataclass(frozen=True)
+class RecoveryParams:
+    """A step from double support when the capture point leaves the support; off by default.
+
+    Needs ``controller.step_adjustment.enabled`` (the placement and the DCM error).
+    """
+
+    enabled: bool = False
+    #: The capture point this far beyond the box of both feet's corners starts a step [m].
+    margin: float = 0.02
+    #: ... and the DCM error's norm above this [m] (a push: the nominal walks' |e| stays
+    #: below 2.2 cm in single support, 3.7 cm at the start).
+    min_error: float = 0.04
+    #: Earliest such step after the last touchdown [s] (the landed foot takes the load).
+    delay: float = 0.1
+    #: The swing lifts under (7.10)'s g_z for this long before its descent [s].
+    lift_time: float = 0.15
+    #: A foot whose sole centre lies more than this behind or ahead of the trunk frame's
+    #: origin (at the hips), along x, steps too [m] (:func:`overreach_swing`): after a long
+    #: capture step the rear leg is at its reach (measured: 0.3 m behind at the 0.53 m
+    #: trunk height, reach there ~0.215 m; it stands on its toe and the walk falls
+    #: sideways 1 s later), a kinematic limit of the step rather than the LIPM's; None: off.
+    reach: float | None = None
+    #: Along x, the stance of a step is the foot the lateral capture point lies this far
+    #: beyond the inner edge of [m] (:func:`lateral_stance`).
+    lateral_margin: float = 0.0
+    #: Largest lateral shift of the foothold of a requested step or an early-ended swing
+    #: from its nominal (6.1) [m]; None: ``step_adjustment.max_shift_y``.
+    max_shift_y: float | None = None
+
+    def __post_init__(self) -> None:
+        require_nonnegative(
+            self, "recovery", ("margin", "min_error", "delay", "lift_time", "lateral_margin")
+        )
+        for name in ("max_shift_y", "reach"):
+            if getattr(self, name) is not None:
+                require_nonnegative(self, "recovery", (name,))
+
+
+def box_excess(xi: np.ndarray, corners: np.ndarray) -> tuple[float, float]:
+    """Signed excess (dx, dy) [m] of the point xi (x, y) beyond the box of the corners (M, >= 2).
+
+    Per axis: 0 inside [lo, hi]; xi - hi above it (> 0); xi - lo below it (< 0).
+    """
+    out = []
+    for axis in (0, 1):
+        edges = corners[:, axis].tolist()
+        low, high = min(edges), max(edges)
+        x = float(xi[axis])
+        out.append(x - high if x > high else (x - low if x < low else 0.0))
+    return out[0], out[1]
+
+
+def lateral_stance(xi_y: float, corners: np.ndarray, margin: float) -> str | None:
+    """The foot ('r', 'l') that can stand alone for the lateral capture point xi_y [m], or None.
+
+    The left once xi_y lies ``margin`` [m] beyond its inner edge (the smallest y of its
+    corners, ``corners`` (8, >= 2) right then left), the right once below its inner edge
+    (the largest y of its corners) by ``margin``: the LIPM's lateral motion is then
+    captured over that foot (its capture point inside or beyond its inner edge), as the
+    thesis's sway starts single support from the trunk's y (Appendix B).
+    """
+    if xi_y > min(corners[4:8, 1].tolist()) + margin:
+        return "l"
+    if xi_y < max(corners[0:4, 1].tolist()) - margin:
+        return "r"
+    return None
+
+
+def recovery_swing(
+    xi: np.ndarray,
+    error: np.ndarray,
+    corners: np.ndarray,
+    params: RecoveryParams,
+    trunk_x: float | None = None,
+) -> str | None:
+    """The foot ('r' or 'l') that must step from double support now, or None.
+
+    Args:
+        xi: capture point (x, y), world [m].
+        error: DCM error (x, y) [m] (:func:`~hybrid_walk.capture.dcm_error`).
+        corners: the 8 corners (right 1..4, left 1..4), world, (8, >= 2) [m].
+        params: :class:`RecoveryParams`.
+        trunk_x: the trunk frame's x [m], for ``reach`` (:func:`overreach_swing`).
+
+    A step is needed when xi lies more than ``margin`` beyond the box of all 8 corners
+    and |error| > ``min_error`` (N-step capturability: not 0-step capturable), or a foot
+    is beyond ``reach``. Beyond the box sideways: the foot on xi's side steps out at
+    once (no step of the other foot can reach xi without crossing). Otherwise the foot
+    that stands is the one the lateral capture point is over (:func:`lateral_stance`,
+    ``lateral_margin``) and the other steps, so the single support does not fall toward
+    the swing foot; None until xi is over one (the sway or the push brings it), and
+    None while the foot beyond reach would be the stance.
+    """
+    dx, dy = box_excess(xi, corners)
+    outside = (
+        math.hypot(dx, dy) > params.margin
+        and math.hypot(float(error[0]), float(error[1])) > params.min_error
+    )
+    if outside and dy != 0.0:
+        return "l" if dy > 0.0 else "r"
+    far = None
+    if trunk_x is not None:
+        feet = (float(corners[0:4, 0].mean()), float(corners[4:8, 0].mean()))
+        far = overreach_swing(trunk_x, feet, params)
+    if not outside and far is None:
+        return None
+    stance = lateral_stance(float(xi[1]), corners, params.lateral_margin)
+    if stance is None or stance == far:
+        return None
+    return "r" if stance == "l" else "l"
+
+
+def overreach_swing(
+    trunk_x: float, sole_x: tuple[float, float], params: RecoveryParams
+) -> str | None:
+    """The foot ('r' or 'l') beyond ``reach`` along x from the trunk [m], the farther one; or None.
+
+    Args:
+        trunk_x: the trunk frame's x (at the hips), world [m].
+        sole_x: the right and the left sole centre's x, world [m].
+        params: :class:`RecoveryParams` (``reach`` None: never).
+    """
+    if params.reach is None:
+        return None
+    right, left = abs(trunk_x - sole_x[0]), abs(trunk_x - sole_x[1])
+    if max(right, left) <= params.reach:
+        return None
+    return "r" if right >= left else "l"
