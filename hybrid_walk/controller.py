@@ -24,7 +24,7 @@ from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
-from hybrid_walk.recovery import RecoveryParams, recovery_swing
+from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState
 from hybrid_walk.trunk_control import (
@@ -280,6 +280,8 @@ class WalkingController:
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
             target = self.ground.relative_target(target)
+        if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
+            target = self._reach_target(target, phase, q, R)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -407,10 +409,43 @@ class WalkingController:
             return target, False
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         xi = com[0:2] + com_velocity[0:2] / adjuster.omega
+        recovery = self.params.recovery
+        if recovery.enabled and recovery.outward_margin is not None and not adjuster.early:
+            stance = m.corner_in_world[4 * k : 4 * k + 4]
+            out = outward_excess(float(xi[1]), stance, SWING_SIDE[phase])
+            if out > recovery.outward_margin and (
+                math.hypot(*adjuster.error.tolist()) > recovery.min_error
+            ):  # pushed outward: the swing foot down at once (then a step out)
+                adjuster.early, adjuster.early_since = True, t
         early = adjuster.wants_early_touchdown(
             t, self.phase_logic.swing_start, xi, m.corner_in_world[4 * k : 4 * k + 4]
         )
         return target, early
+
+    def _reach_target(
+        self, target: TrunkTarget, phase: Phase, q: np.ndarray, R: np.ndarray
+    ) -> TrunkTarget:
+        """The trunk target no higher than every support leg reaches (``recovery.leg_reach``).
+
+        :func:`~hybrid_walk.recovery.reach_height` of each support foot, its hip at the
+        trunk frame's origin plus its offset (Appendix A), its hip-to-ankle length the
+        thigh and shank (L3 + L4) times ``leg_reach``, its ankle L6 above the sole.
+        """
+        m = self.model
+        robot = m.robot
+        ankle = robot.leg[-1].a
+        leg = self.params.recovery.leg_reach * (robot.leg_length - ankle)
+        sides = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+        top = math.inf
+        for side in sides:
+            k = 0 if side == "r" else 1
+            hip = q[0:3] + R @ np.asarray(robot.hip_offset[side])
+            top = min(top, reach_height(hip, m.sole_in_world[k], leg, ankle))
+        if top >= target.position[2]:
+            return target
+        position = target.position.copy()
+        position[2] = top
+        return dataclasses.replace(target, position=position)
 
     def _recovery_request(self, t: float) -> Phase | None:
         """In double support, the single support a capture step needs, or None.

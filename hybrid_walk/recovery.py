@@ -61,6 +61,18 @@ class RecoveryParams:
     #: Along x, the stance of a step is the foot the lateral capture point lies this far
     #: beyond the inner edge of [m] (:func:`lateral_stance`).
     lateral_margin: float = 0.0
+    #: In single support, a capture point this far beyond the stance foot's outer edge
+    #: (away from the swing foot) [m], with |e| > ``min_error``, ends the swing at once
+    #: (no ``early_min_swing``): no step of the swing foot reaches it without crossing,
+    #: so the swing foot comes down and the stance foot then steps out from double
+    #: support; None: off (the step timing's own call).
+    outward_margin: float | None = None
+    #: Lower the trunk's height reference so that every support leg reaches its sole
+    #: with its hip-to-ankle length shortened to this share [-] (:func:`reach_height`):
+    #: a long capture step leaves the rear leg short of its foot at the nominal height
+    #: (the leg's reach sqrt(l^2 - z^2) shrinks with the hip's height z; Koolen et al.
+    #: 2012 bound the step by it), and the foot then stands on its toe; None: off.
+    leg_reach: float | None = None
     #: Largest lateral shift of the foothold of a requested step or an early-ended swing
     #: from its nominal (6.1) [m]; None: ``step_adjustment.max_shift_y``.
     max_shift_y: float | None = None
@@ -69,7 +81,7 @@ class RecoveryParams:
         require_nonnegative(
             self, "recovery", ("margin", "min_error", "delay", "lift_time", "lateral_margin")
         )
-        for name in ("max_shift_y", "reach"):
+        for name in ("max_shift_y", "reach", "outward_margin", "leg_reach"):
             if getattr(self, name) is not None:
                 require_nonnegative(self, "recovery", (name,))
 
@@ -164,3 +176,25 @@ def overreach_swing(
     if max(right, left) <= params.reach:
         return None
     return "r" if right >= left else "l"
+
+
+def outward_excess(xi_y: float, stance_corners: np.ndarray, swing: str) -> float:
+    """How far the lateral capture point xi_y lies beyond the stance foot's outer edge [m].
+
+    ``stance_corners`` (4, >= 2): the stance foot's; ``swing``: the swing foot ('r', 'l').
+    The outer edge is the one away from the swing foot: the left foot's largest y when
+    the right swings, the right foot's smallest y when the left swings; <= 0 inside.
+    """
+    edges = stance_corners[:, 1].tolist()
+    return xi_y - max(edges) if swing == "r" else min(edges) - xi_y
+
+
+def reach_height(hip: np.ndarray, sole: np.ndarray, leg: float, ankle: float) -> float:
+    """The highest hip z [m] at which a leg of hip-to-ankle length ``leg`` [m] reaches its sole.
+
+    The ankle lies ``ankle`` [m] above the (level) sole point ``sole`` (3,), world; the hip
+    at ``hip`` (3,) (its x, y): z = z_sole + ankle + sqrt(leg^2 - d^2), d the hip's
+    horizontal distance from the ankle; at d >= leg, the ankle's height.
+    """
+    d2 = float((hip[0] - sole[0]) ** 2 + (hip[1] - sole[1]) ** 2)
+    return float(sole[2]) + ankle + math.sqrt(max(leg * leg - d2, 0.0))
