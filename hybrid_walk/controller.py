@@ -429,7 +429,9 @@ class WalkingController:
 
         :func:`~hybrid_walk.recovery.reach_height` of each support foot, its hip at the
         trunk frame's origin plus its offset (Appendix A), its hip-to-ankle length the
-        thigh and shank (L3 + L4) times ``leg_reach``, its ankle L6 above the sole.
+        thigh and shank (L3 + L4) times ``leg_reach``, its ankle L6 above the sole taken
+        on the ground (z = 0, or the ground estimate): a foot rolled onto its toe raises
+        its sole frame, not the reach its leg needs.
         """
         m = self.model
         robot = m.robot
@@ -440,7 +442,9 @@ class WalkingController:
         for side in sides:
             k = 0 if side == "r" else 1
             hip = q[0:3] + R @ np.asarray(robot.hip_offset[side])
-            top = min(top, reach_height(hip, m.sole_in_world[k], leg, ankle))
+            sole = m.sole_in_world[k].copy()  # on the ground: a foot rolled on its toe
+            sole[2] = 0.0 if self.ground is None else self.ground.height(sole[0], sole[1])
+            top = min(top, reach_height(hip, sole, leg, ankle))
         if top >= target.position[2]:
             return target
         position = target.position.copy()
