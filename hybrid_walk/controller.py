@@ -207,6 +207,8 @@ class WalkingController:
                 )
             self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
         recovery = self.params.recovery
+        #: The last swing's nominal foothold (x, y) with the reference's offset [m].
+        self._nominal_foothold: np.ndarray | None = None
         #: The step adjustment's limits for a pushed swing (``recovery.max_shift_y``).
         self._pushed_placement = None
         if recovery.enabled and recovery.max_shift_y is not None:
@@ -275,7 +277,14 @@ class WalkingController:
         if request is not None and phase == request:  # a requested step: a pushed swing
             adjuster.early, adjuster.early_since = True, t
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
-            adjuster.touchdown(t, logic.touchdowns[-1][1])
+            side = logic.touchdowns[-1][1]
+            if self.params.recovery.reanchor_landed and self._nominal_foothold is not None:
+                # The reference takes the foothold's shift where the foot landed, not
+                # where it was sent (a pushed swing may land short of its target).
+                landed = m.sole_in_world[0 if side == "r" else 1, 0:2]
+                if any(adjuster.shift.tolist()):
+                    adjuster.shift = landed - self._nominal_foothold
+            adjuster.touchdown(t, side)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
@@ -464,7 +473,9 @@ class WalkingController:
             return None
         xi = m.data.com[0][0:2] + m.Jcom.dot(m.v)[0:2] / adjuster.omega
         params = self.params.recovery
-        swing = recovery_swing(xi, adjuster.error, m.corner_in_world, params, float(m.q[0]))
+        swing = recovery_swing(
+            xi, adjuster.error, m.corner_in_world, params, float(m.q[0]), adjuster.omega
+        )
         if swing is None:
             return None
         return Phase.RIGHT if swing == "l" else Phase.LEFT
@@ -483,6 +494,7 @@ class WalkingController:
         )[0]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
+        self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
         placement = self._pushed_placement if adjuster.early else None
         shift = adjuster.swing_shift(
             nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"], placement

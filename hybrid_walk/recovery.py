@@ -73,15 +73,31 @@ class RecoveryParams:
     #: (the leg's reach sqrt(l^2 - z^2) shrinks with the hip's height z; Koolen et al.
     #: 2012 bound the step by it), and the foot then stands on its toe; None: off.
     leg_reach: float | None = None
+    #: At a touchdown, the trunk reference is re-anchored by the shift of the foothold
+    #: where the foot landed from its nominal (6.1), rather than by the shift it was sent
+    #: to (``step_adjustment.reanchor_*``): a pushed swing landing fast may land short of
+    #: its target, and the sway centred on the target then swings the trunk past the foot.
+    reanchor_landed: bool = False
+    #: One-step capturability of a requested step (Koolen et al. 2012, the 1-step
+    #: capture region): with the centre of pressure held at the stance foot's point
+    #: nearest the capture point, the capture point after ``step_time`` [s],
+    #: p + (xi - p) e^(omega step_time), must lie within ``step_reach`` [m] of the stance
+    #: foot's centre; else no step is started (the other foot cannot land there: a step
+    #: out from a capture point beyond a foot already on it only hastens the fall).
+    #: None: no test.
+    step_reach: float | None = None
+    step_time: float = 0.3
     #: Largest lateral shift of the foothold of a requested step or an early-ended swing
     #: from its nominal (6.1) [m]; None: ``step_adjustment.max_shift_y``.
     max_shift_y: float | None = None
 
     def __post_init__(self) -> None:
         require_nonnegative(
-            self, "recovery", ("margin", "min_error", "delay", "lift_time", "lateral_margin")
+            self,
+            "recovery",
+            ("margin", "min_error", "delay", "lift_time", "lateral_margin", "step_time"),
         )
-        for name in ("max_shift_y", "reach", "outward_margin", "leg_reach"):
+        for name in ("max_shift_y", "reach", "outward_margin", "leg_reach", "step_reach"):
             if getattr(self, name) is not None:
                 require_nonnegative(self, "recovery", (name,))
 
@@ -122,6 +138,7 @@ def recovery_swing(
     corners: np.ndarray,
     params: RecoveryParams,
     trunk_x: float | None = None,
+    omega: float = 0.0,
 ) -> str | None:
     """The foot ('r' or 'l') that must step from double support now, or None.
 
@@ -131,6 +148,7 @@ def recovery_swing(
         corners: the 8 corners (right 1..4, left 1..4), world, (8, >= 2) [m].
         params: :class:`RecoveryParams`.
         trunk_x: the trunk frame's x [m], for ``reach`` (:func:`overreach_swing`).
+        omega: the LIPM's omega [rad/s], for ``step_reach`` (:func:`one_step_capturable`).
 
     A step is needed when xi lies more than ``margin`` beyond the box of all 8 corners
     and |error| > ``min_error`` (N-step capturability: not 0-step capturable), or a foot
@@ -147,7 +165,8 @@ def recovery_swing(
         and math.hypot(float(error[0]), float(error[1])) > params.min_error
     )
     if outside and dy != 0.0:
-        return "l" if dy > 0.0 else "r"
+        swing = "l" if dy > 0.0 else "r"
+        return swing if _capturable(xi, corners, swing, params, omega) else None
     far = None
     if trunk_x is not None:
         feet = (float(corners[0:4, 0].mean()), float(corners[4:8, 0].mean()))
@@ -157,7 +176,36 @@ def recovery_swing(
     stance = lateral_stance(float(xi[1]), corners, params.lateral_margin)
     if stance is None or stance == far:
         return None
-    return "r" if stance == "l" else "l"
+    swing = "r" if stance == "l" else "l"
+    return swing if _capturable(xi, corners, swing, params, omega) else None
+
+
+def _capturable(
+    xi: np.ndarray, corners: np.ndarray, swing: str, params: RecoveryParams, omega: float
+) -> bool:
+    """:func:`one_step_capturable` on the stance foot of ``swing`` (True with no ``step_reach``)."""
+    if params.step_reach is None:
+        return True
+    stance = corners[4:8] if swing == "r" else corners[0:4]
+    return one_step_capturable(xi, stance, omega, params.step_time, params.step_reach)
+
+
+def one_step_capturable(
+    xi: np.ndarray, stance: np.ndarray, omega: float, step_time: float, reach: float
+) -> bool:
+    """Whether a step of ``step_time`` [s] can land on the capture point (Koolen et al. 2012).
+
+    The centre of pressure p held at the stance foot's point nearest xi (its corners'
+    box, ``stance`` (4, >= 2)), the capture point at the touchdown is
+    p + (xi - p) e^(omega step_time) (xi_dot = omega (xi - p)); capturable when that lies
+    within ``reach`` [m] of the stance foot's centre.
+    """
+    lo = stance[:, 0:2].min(axis=0)
+    hi = stance[:, 0:2].max(axis=0)
+    p = np.minimum(np.maximum(xi[0:2], lo), hi)
+    landing = p + (xi[0:2] - p) * math.exp(omega * step_time)
+    centre = stance[:, 0:2].mean(axis=0)
+    return float(np.hypot(*(landing - centre))) <= reach
 
 
 def overreach_swing(

@@ -452,18 +452,20 @@ ROBUST_TIMING = {
 #: Issue 12's N-step push recovery (:mod:`hybrid_walk.recovery`), on top of ``HOLD`` and
 #: ``ROBUST_TIMING``: a pushed swing (ended early by the step timing, or a recovery step)
 #: lands at 5 cm/s with a 0.05 s time constant and up to 0.3 m/s (the nominal soft
-#: landing stays: 2 mm/s, 0.1 s, 0.15 m/s), so its foothold takes the DCM error predicted
-#: 0.1 s ahead rather than 0.3; a step is started from double support when the capture
-#: point leaves both feet (Koolen et al. 2012) or a foot is 0.2 m behind or ahead of the
-#: hips; an outward push in single support brings the swing foot down at once.
+#: landing stays: 2 mm/s, 0.1 s, 0.15 m/s), the reference re-anchored to where it landed;
+#: a step is started from double support when the capture point leaves both feet
+#: (Koolen et al. 2012) or a foot is 0.2 m behind or ahead of the hips, if one step of
+#: 0.3 s can reach the capture point within 0.35 m; an outward push in single support
+#: brings the swing foot down at once.
 ROBUST_NSTEP = {
-    "controller.step_adjustment.capture_duration": "0.1",
     "swing.push_landing_speed": "0.05",
     "swing.push_landing_time": "0.05",
     "swing.push_landing_max_speed": "0.3",
     "controller.recovery.enabled": "true",
     "controller.recovery.reach": "0.2",
     "controller.recovery.outward_margin": "0",
+    "controller.recovery.reanchor_landed": "true",
+    "controller.recovery.step_reach": "0.35",
 }
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the

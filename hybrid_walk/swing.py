@@ -273,7 +273,11 @@ class HybridSwing:
                 raise ValueError(
                     f"HybridSwing.{name} must be finite and >= 0 (time > 0), got {value}"
                 )
-        for name in ("push_landing_speed", "push_landing_time", "push_landing_max_speed"):
+        for name in (
+            "push_landing_speed",
+            "push_landing_time",
+            "push_landing_max_speed",
+        ):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"HybridSwing.{name} must be finite and > 0 or None, got {value}")

@@ -14,7 +14,12 @@ CASES = [
     # issue 12's changes: controller-side, no plant, no scenarios.
     *(
         (m, ["sim", "viz", "hybrid_walk.scenarios", "hybrid_walk.controller"])
-        for m in ("hybrid_walk.capture", "hybrid_walk.ground", "hybrid_walk.latency")
+        for m in (
+            "hybrid_walk.capture",
+            "hybrid_walk.ground",
+            "hybrid_walk.latency",
+            "hybrid_walk.recovery",
+        )
     ),
     ("sim", ["hybrid_walk.model", "hybrid_walk.controller", "viz"]),
     ("viz", ["sim", "hybrid_walk.controller"]),

@@ -12,6 +12,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from hybrid_walk.capture import StepAdjustmentParams
@@ -24,6 +25,7 @@ from hybrid_walk.recovery import (
     RecoveryParams,
     box_excess,
     lateral_stance,
+    one_step_capturable,
     outward_excess,
     overreach_swing,
     reach_height,
@@ -246,3 +248,71 @@ def test_a_forward_push_in_single_support_is_caught_with_the_pushed_landing() ->
     push_time = s.push.time  # the first left support's (resolved)
     first = min(t for t, _ in touchdowns if t > push_time)
     assert first - push_time < 0.3
+
+
+def test_one_step_capturability_against_the_integrated_lipm() -> None:
+    """The capture point after the step time, by RK4 on c'' = w^2 (c - p), and the reach."""
+    w, step_time = 4.09, 0.3
+    stance = FOOT + np.array([0.0, 0.085])  # the left foot alone
+    for xi0 in (np.array([0.3, 0.1]), np.array([0.05, 0.2]), np.array([0.0, -0.1])):
+        lo, hi = stance.min(axis=0), stance.max(axis=0)
+        p = np.clip(xi0, lo, hi)  # the CoP at the foot's point nearest xi
+        c, v = p.copy(), (xi0 - p) * w  # a CoM over p moving so that its DCM is xi0
+        n = 3000
+        h = step_time / n
+        for _ in range(n):
+
+            def f(state: np.ndarray, p: np.ndarray = p) -> np.ndarray:
+                return np.r_[state[2:4], w * w * (state[0:2] - p)]
+
+            y = np.r_[c, v]
+            k1 = f(y)
+            k2 = f(y + 0.5 * h * k1)
+            k3 = f(y + 0.5 * h * k2)
+            k4 = f(y + h * k3)
+            y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            c, v = y[0:2], y[2:4]
+        distance = float(np.hypot(*(c + v / w - stance.mean(axis=0))))
+        assert one_step_capturable(xi0, stance, w, step_time, distance + 1e-6)
+        assert not one_step_capturable(xi0, stance, w, step_time, distance - 1e-6)
+
+
+def test_a_recovery_step_that_cannot_reach_the_capture_point_is_not_started() -> None:
+    """Beyond the left edge the left foot steps out, if a 0.1 s step lands within 0.35 m.
+
+    From the right foot's inner edge (y -0.047), xi at 0.15 is at 0.296 after 0.1 s
+    (e^0.409 = 1.505), 0.334 m from that foot's centre; xi at 0.30 at 0.475 (0.56 m). With
+    a 0.3 s step (e^1.227 = 3.41) even the first is out of reach (0.71 m).
+    """
+    params = dataclasses.replace(PARAMS, step_reach=0.35, step_time=0.1)
+    corners, w = feet(), 4.09
+    near, far = np.array([0.05, 0.15]), np.array([0.05, 0.30])
+    assert recovery_swing(near, PUSHED, corners, params, omega=w) == "l"
+    assert recovery_swing(far, PUSHED, corners, params, omega=w) is None
+    assert recovery_swing(far, PUSHED, corners, PARAMS, omega=w) == "l"  # no test
+    slow = dataclasses.replace(params, step_time=0.3)
+    assert recovery_swing(near, PUSHED, corners, slow, omega=w) is None
+
+
+def test_the_reference_takes_the_landed_foothold_with_reanchor_landed() -> None:
+    """A touchdown in a tick: the step's shift is the left sole's landed (x, y) - nominal."""
+    model = RobotModel()
+    q = stand_configuration(model)  # the trunk between the feet: back inside the right edge
+    v = np.zeros(model.model.nv)
+    recovery = RecoveryParams(enabled=True, reanchor_landed=True)
+    params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), recovery=recovery)
+    controller = WalkingController(WalkReference(), params=params)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    logic.phase, logic.trigger_1, logic._lifted = Phase.RIGHT, True, True  # left swinging
+    nominal = np.array([0.02, 0.1])
+    controller._nominal_foothold = nominal
+    adjuster.shift = np.array([0.08, 0.06])  # where it was sent: not where it landed
+    out = controller.compute(1.0, q, v, np.full(8, 100.0))
+    assert out.phase == Phase.DOUBLE and logic.touchdowns == [(1.0, "l")]
+    data = model.model.createData()
+    pin.framesForwardKinematics(model.model, data, q)
+    sole = data.oMf[model.model.getFrameId("l_sole")].translation
+    (_, side, dx, dy), *_ = adjuster.steps
+    assert side == "l"
+    np.testing.assert_allclose([dx, dy], sole[0:2] - nominal, atol=1e-12)
+    np.testing.assert_allclose(adjuster.offset, [1.0, 0.5] * (sole[0:2] - nominal), atol=1e-12)
