@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_walk.runner import check_fall
-from hybrid_walk.scenarios import scenario, with_overrides
+from hybrid_walk.scenarios import ROBUST_NSTEP, ROBUST_TIMING, scenario, with_overrides
 
 #: name: (preset, overrides); the perturbed ones reach the issue-12 changes' branches.
 WALKS: dict[str, tuple[str, dict[str, str]]] = {
@@ -65,6 +65,10 @@ WALKS.update(
                 "push.impulse": "30",
                 "push.time": "3.1",
             },
+        ),
+        "forward-hold+nstep+push-double-0": (
+            "forward-hold",
+            {**ROBUST_TIMING, **ROBUST_NSTEP, "push.impulse": "37.5", "push.phase": "double"},
         ),
         "forward-hold+slope-3": (
             "forward-hold",
