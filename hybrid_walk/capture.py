@@ -303,23 +303,17 @@ class StepAdjuster:
         return self.error
 
     def swing_shift(
-        self,
-        nominal: np.ndarray,
-        stance: np.ndarray,
-        side: float,
-        t: float = 0.0,
-        params: StepAdjustmentParams | None = None,
+        self, nominal: np.ndarray, stance: np.ndarray, side: float, t: float = 0.0
     ) -> np.ndarray:
         """Shift (x, y) [m] of the swing target from its nominal: :func:`foot_placement`.
 
         While the swing ends early with ``capture_duration`` > 0, the placement takes
-        :meth:`predicted_error` at t [s] in place of the current error. ``params``: the
-        placement's gain and limits if not :attr:`params` (a pushed swing's).
+        :meth:`predicted_error` at t [s] in place of the current error.
         """
         error = self.error
         if self.early and self.params.capture_duration > 0.0:
             error = self.predicted_error(t)
-        target = foot_placement(nominal, error, stance, side, params or self.params)
+        target = foot_placement(nominal, error, stance, side, self.params)
         self.shift = target - np.asarray(nominal, dtype=float)[0:2]
         return self.shift
 

@@ -206,15 +206,8 @@ class WalkingController:
                     f"(foot_reference), not {type(self.swing_law).__name__}"
                 )
             self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
-        recovery = self.params.recovery
         #: The last swing's nominal foothold (x, y) with the reference's offset [m].
         self._nominal_foothold: np.ndarray | None = None
-        #: The step adjustment's limits for a pushed swing (``recovery.max_shift_y``).
-        self._pushed_placement = None
-        if recovery.enabled and recovery.max_shift_y is not None:
-            self._pushed_placement = dataclasses.replace(
-                self.params.step_adjustment, max_shift_y=recovery.max_shift_y
-            )
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -495,10 +488,7 @@ class WalkingController:
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
         self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
-        placement = self._pushed_placement if adjuster.early else None
-        shift = adjuster.swing_shift(
-            nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"], placement
-        )
+        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time

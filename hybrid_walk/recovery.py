@@ -10,16 +10,21 @@ capture point xi = c + c_dot / omega outside it means that a step must be taken
 (Pratt et al., "Capture point: a step toward humanoid push recovery", Humanoids 2006).
 
 :func:`recovery_swing` is that test in double support: when xi lies ``margin`` beyond
-both feet's support and the DCM error exceeds ``min_error`` (a push, not the sway), it
-names the foot that steps, chosen so that no leg crosses the other: beyond the support
-sideways, the foot on the capture point's side steps out; along the walk, the foot
-farther from the capture point (the rear one for a push ahead) steps past the other.
-The controller then starts that single support (``PhaseLogic.update``'s ``request``),
-the swing lifts on a fresh (7.10) clock for ``lift_time`` and comes down on the step
-timing's descent, its foothold placed by :func:`~hybrid_walk.capture.foot_placement`
-on the DCM error predicted at touchdown, its lateral shift limited to
-``max_shift_y`` (the prediction e exp(omega tau) also grows the sway's own lateral
-error: unlimited, it set the foot 17 cm wide and the trunk fell sideways).
+both feet's support and the DCM error exceeds ``min_error`` (a push, not the sway), or a
+foot is beyond ``reach`` of the hips, it names the foot that steps, chosen so that no leg
+crosses the other: beyond the support sideways, the foot on the capture point's side
+steps out; otherwise the foot the lateral capture point is not over steps
+(:func:`lateral_stance`), so the single support does not fall toward its swing foot.
+With ``step_reach`` the step is started only if it can land on the capture point
+(:func:`one_step_capturable`, the 1-step capture region). The controller then starts that
+single support (``PhaseLogic.update``'s ``request``); the swing lifts on a fresh (7.10)
+clock for ``lift_time`` and comes down on the step timing's descent, its foothold placed
+by :func:`~hybrid_walk.capture.foot_placement` on the DCM error predicted at touchdown.
+In single support, ``outward_margin`` brings the swing foot down at once when the
+capture point leaves the stance foot's outer edge (:func:`outward_excess`);
+``reanchor_landed`` re-anchors the trunk reference to where a foot landed rather than
+to where it was sent; ``leg_reach`` lowers the trunk so that every support leg reaches
+its foot (:func:`reach_height`; measured, it gains nothing here).
 
 Off by default (``RecoveryParams.enabled = False``): the walks are the thesis's or the
 step adjustment's as before.
@@ -87,9 +92,6 @@ class RecoveryParams:
     #: None: no test.
     step_reach: float | None = None
     step_time: float = 0.3
-    #: Largest lateral shift of the foothold of a requested step or an early-ended swing
-    #: from its nominal (6.1) [m]; None: ``step_adjustment.max_shift_y``.
-    max_shift_y: float | None = None
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -97,7 +99,7 @@ class RecoveryParams:
             "recovery",
             ("margin", "min_error", "delay", "lift_time", "lateral_margin", "step_time"),
         )
-        for name in ("max_shift_y", "reach", "outward_margin", "leg_reach", "step_reach"):
+        for name in ("reach", "outward_margin", "leg_reach", "step_reach"):
             if getattr(self, name) is not None:
                 require_nonnegative(self, "recovery", (name,))
 

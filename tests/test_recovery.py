@@ -316,3 +316,37 @@ def test_the_reference_takes_the_landed_foothold_with_reanchor_landed() -> None:
     assert side == "l"
     np.testing.assert_allclose([dx, dy], sole[0:2] - nominal, atol=1e-12)
     np.testing.assert_allclose(adjuster.offset, [1.0, 0.5] * (sole[0:2] - nominal), atol=1e-12)
+
+
+def _pushed_sideways(recovery: RecoveryParams, touchdown: float | None = None):
+    """One double-support tick at 0.5 s, the trunk between the feet moving at 0.6 m/s to +y.
+
+    xi_y = c_y + 0.6 / omega ~ 0.15 m, beyond the left foot's outer edge (0.123) by more
+    than 2 cm, and the DCM error ~ 0.15 m: a step of the left foot is due.
+    """
+    model = RobotModel()
+    q = stand_configuration(model)
+    v = np.zeros(model.model.nv)
+    v[1] = 0.6
+    params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), recovery=recovery)
+    controller = WalkingController(WalkReference(), params=params)
+    if touchdown is not None:
+        controller.phase_logic.touchdowns.append((touchdown, "r"))
+    out = controller.compute(0.5, q, v, np.full(8, 100.0))
+    return controller, out
+
+
+def test_the_controller_requests_the_step_and_lifts_the_foot_on_a_fresh_clock() -> None:
+    recovery = RecoveryParams(enabled=True, lift_time=0.15)
+    controller, out = _pushed_sideways(recovery)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    xi_y = controller.model.data.com[0][1] + 0.6 / adjuster.omega
+    assert xi_y > 0.123 + recovery.margin
+    assert out.phase == Phase.RIGHT and logic.requested  # the left foot steps out
+    assert adjuster.early and adjuster.early_since == 0.5  # a pushed swing from now
+    # (7.10)'s lift from the request (g_z = 12 until the lift time's end), not from the
+    # last touchdown (0: long decayed by 0.5 s).
+    assert out.swing_gravity[2] == pytest.approx(HybridSwing().gz_high)
+    # No step within ``delay`` of the last touchdown; none either with the feature off.
+    assert _pushed_sideways(recovery, touchdown=0.45)[1].phase == Phase.DOUBLE
+    assert _pushed_sideways(RecoveryParams(), touchdown=None)[1].phase == Phase.DOUBLE
