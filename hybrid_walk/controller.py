@@ -417,7 +417,7 @@ class WalkingController:
             out = outward_excess(float(xi[1]), stance, SWING_SIDE[phase])
             if out > recovery.outward_margin and (
                 math.hypot(*adjuster.error.tolist()) > recovery.min_error
-            ):  # pushed outward: the swing foot down at once (then a step out)
+            ):  # pushed outward: no step of the swing foot reaches xi; it comes down
                 adjuster.early, adjuster.early_since = True, t
         early = adjuster.wants_early_touchdown(
             t, self.phase_logic.swing_start, xi, m.corner_in_world[4 * k : 4 * k + 4]
@@ -457,8 +457,8 @@ class WalkingController:
         """In double support, the single support a capture step needs, or None.
 
         :func:`~hybrid_walk.recovery.recovery_swing` on the capture point of this tick's
-        CoM, the adjuster's DCM error and the trunk's x, no sooner than ``recovery.delay`` after the
-        last touchdown; the stepping foot's other is the stance.
+        CoM, the adjuster's DCM error and the trunk's x, no sooner than ``recovery.delay``
+        after the last touchdown; the stepping foot's other is the stance.
         """
         m, adjuster, logic = self.model, self.step_adjuster, self.phase_logic
         assert adjuster is not None
