@@ -25,6 +25,7 @@ from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
+from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
 from hybrid_walk.trunk_control import (
@@ -90,8 +91,13 @@ class ControllerParams:
     #: Change (issue 12): the trunk reference's clock waits for a late swing
     #: (:mod:`hybrid_walk.gait_clock`); off by default (the reference at t).
     gait_clock: GaitClockParams = field(default_factory=GaitClockParams)
+    #: Change (issue 12): N-step recovery, a capture step started from double support
+    #: when the capture point leaves it (:mod:`hybrid_walk.recovery`); off by default.
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
 
     def __post_init__(self) -> None:
+        if self.recovery.enabled and not self.step_adjustment.enabled:
+            raise ValueError("controller.recovery needs controller.step_adjustment.enabled")
         if self.bias_friction not in BIAS_FRICTION:
             raise ValueError(
                 f"bias_friction must be one of {BIAS_FRICTION}, got {self.bias_friction!r}"
@@ -209,6 +215,8 @@ class WalkingController:
             GaitClock(self.params.gait_clock) if self.params.gait_clock.enabled else None
         )
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
+        #: The last swing's nominal foothold (x, y) with the reference's offset [m].
+        self._nominal_foothold: np.ndarray | None = None
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -264,21 +272,34 @@ class WalkingController:
         else:
             target = self._waiting_reference(t, normal_forces, lead)
         adjuster = self.step_adjuster
-        early = False
+        early, request = False, None
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
             if adjuster.follows_slip:  # and moved with their slip
                 last = logic.phase
                 stance = (last != Phase.LEFT, last != Phase.RIGHT)
                 adjuster.follow_slip(m.sole_in_world, normal_forces, stance)
             target, early = self._adjust_step(t, target, R, v)
+            if self.params.recovery.enabled and logic.phase == Phase.DOUBLE:
+                request = self._recovery_request(t)
         touchdowns = len(logic.touchdowns)
-        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early)
+        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early, request)
+        if request is not None and phase == request:  # a requested step: a pushed swing
+            adjuster.early, adjuster.early_since = True, t
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
-            adjuster.touchdown(t, logic.touchdowns[-1][1])
+            side = logic.touchdowns[-1][1]
+            if self.params.recovery.reanchor_landed and self._nominal_foothold is not None:
+                # The reference takes the foothold's shift where the foot landed, not
+                # where it was sent (a pushed swing may land short of its target).
+                landed = m.sole_in_world[0 if side == "r" else 1, 0:2]
+                if any(adjuster.shift.tolist()):
+                    adjuster.shift = landed - self._nominal_foothold
+            adjuster.touchdown(t, side)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
             target = self.ground.relative_target(target)
+        if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
+            target = self._reach_target(target, phase, q, R)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -333,6 +354,8 @@ class WalkingController:
                 memory=self._swing_memory,
                 ground=self.ground,
             )
+            if logic.requested:  # a step from double support lifts on its own (7.10) clock
+                fields["last_touchdown"] = logic.swing_start
             if adjuster is None:
                 state = SwingState(**fields)
             else:
@@ -432,10 +455,67 @@ class WalkingController:
             return target, False
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         xi = com[0:2] + com_velocity[0:2] / adjuster.omega
+        recovery = self.params.recovery
+        if recovery.enabled and recovery.outward_margin is not None and not adjuster.early:
+            stance = m.corner_in_world[4 * k : 4 * k + 4]
+            out = outward_excess(float(xi[1]), stance, SWING_SIDE[phase])
+            if out > recovery.outward_margin and (
+                math.hypot(*adjuster.error.tolist()) > recovery.min_error
+            ):  # pushed outward: no step of the swing foot reaches xi; it comes down
+                adjuster.early, adjuster.early_since = True, t
         early = adjuster.wants_early_touchdown(
             t, self.phase_logic.swing_start, xi, m.corner_in_world[4 * k : 4 * k + 4]
         )
         return target, early
+
+    def _reach_target(
+        self, target: TrunkTarget, phase: Phase, q: np.ndarray, R: np.ndarray
+    ) -> TrunkTarget:
+        """The trunk target no higher than every support leg reaches (``recovery.leg_reach``).
+
+        :func:`~hybrid_walk.recovery.reach_height` of each support foot, its hip at the
+        trunk frame's origin plus its offset (Appendix A), its hip-to-ankle length the
+        thigh and shank (L3 + L4) times ``leg_reach``, its ankle L6 above the sole taken
+        on the ground (z = 0, or the ground estimate): a foot rolled onto its toe raises
+        its sole frame, not the reach its leg needs.
+        """
+        m = self.model
+        robot = m.robot
+        ankle = robot.leg[-1].a
+        leg = self.params.recovery.leg_reach * (robot.leg_length - ankle)
+        sides = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
+        top = math.inf
+        for side in sides:
+            k = 0 if side == "r" else 1
+            hip = q[0:3] + R @ np.asarray(robot.hip_offset[side])
+            sole = m.sole_in_world[k].copy()  # on the ground: a foot rolled on its toe
+            sole[2] = 0.0 if self.ground is None else self.ground.height(sole[0], sole[1])
+            top = min(top, reach_height(hip, sole, leg, ankle))
+        if top >= target.position[2]:
+            return target
+        position = target.position.copy()
+        position[2] = top
+        return dataclasses.replace(target, position=position)
+
+    def _recovery_request(self, t: float) -> Phase | None:
+        """In double support, the single support a capture step needs, or None.
+
+        :func:`~hybrid_walk.recovery.recovery_swing` on the capture point of this tick's
+        CoM, the adjuster's DCM error and the trunk's x, no sooner than ``recovery.delay``
+        after the last touchdown; the stepping foot's other is the stance.
+        """
+        m, adjuster, logic = self.model, self.step_adjuster, self.phase_logic
+        assert adjuster is not None
+        if logic.touchdowns and t - logic.last_touchdown < self.params.recovery.delay:
+            return None
+        xi = m.data.com[0][0:2] + m.Jcom.dot(m.v)[0:2] / adjuster.omega
+        params = self.params.recovery
+        swing = recovery_swing(
+            xi, adjuster.error, m.corner_in_world, params, float(m.q[0]), adjuster.omega
+        )
+        if swing is None:
+            return None
+        return Phase.RIGHT if swing == "l" else Phase.LEFT
 
     def _adjusted_swing(self, fields: dict, phase: Phase) -> SwingState:
         """The swing state of ``fields`` with the capture-point shift and the step timing's descent.
@@ -451,8 +531,11 @@ class WalkingController:
         )[0]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
+        self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
         shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
         descent = adjuster.early_since if adjuster.early else None
+        if descent is not None and self.phase_logic.requested:  # it lifts first
+            descent += self.params.recovery.lift_time
         return SwingState(**fields, foot_shift=lateral + shift, descent_start=descent)
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
