@@ -456,8 +456,10 @@ ROBUST_TIMING = {
 #: a step is started from double support when the capture point leaves both feet
 #: (Koolen et al. 2012) or a foot is 0.2 m behind or ahead of the hips, if one step of
 #: 0.3 s can reach the capture point within 0.35 m; an outward push in single support
-#: brings the swing foot down at once.
+#: brings the swing foot down at once. Measured with the step timing's box-and-error
+#: trigger (``early_margin`` 0.02 as well as ``early_error``), which it therefore sets.
 ROBUST_NSTEP = {
+    "controller.step_adjustment.early_margin": "0.02",
     "swing.push_landing_speed": "0.05",
     "swing.push_landing_time": "0.05",
     "swing.push_landing_max_speed": "0.3",
