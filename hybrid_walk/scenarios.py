@@ -443,8 +443,9 @@ ROBUST_STANCE = {
 #: ``ROBUST_PUSH``; Khadiv et al. 2016): a swing ends at once when the DCM error exceeds
 #: 4 cm (the nominal walks' stays below 2.2 cm in single support, so their swings keep
 #: the thesis's timing), and its foothold takes the DCM error grown over the 0.3 s to
-#: touchdown. Experimental, in no preset: it gains 2.5-20 N s in five single-support
-#: cells of the survival maps and loses 10 in one (the README's step-timing section).
+#: touchdown. Part of ``HOLD``: on MuJoCo it gains 2.5-17.5 N s in six single-support
+#: cells of the survival maps and loses none; on ``sim`` it gains in four and loses one
+#: cell whose survival is not monotonic in the impulse (the README's step-timing section).
 ROBUST_TIMING = {
     "controller.step_adjustment.early_error": "0.04",
     "controller.step_adjustment.capture_duration": "0.3",
@@ -514,9 +515,10 @@ STAIRS_CLOCK = {
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
-#: ahead and the slip following. ``ROBUST_LATENCY`` is not in them: it is for a plant
-#: whose torques arrive late, with its delay; ``STAIRS_EDGES``, ``STAIRS_CLOCK`` and
-#: ``ROBUST_TIMING`` are not either (experimental; the README has their measures).
+#: ahead, the slip following and the step timing on the push. ``ROBUST_LATENCY`` is not
+#: in them: it is for a plant whose torques arrive late, with its delay; ``STAIRS_EDGES``,
+#: ``STAIRS_CLOCK`` and ``ROBUST_NSTEP`` are not either (experimental; the README has
+#: their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -524,6 +526,7 @@ HOLD = {
     **ROBUST_TERRAIN,
     **ROBUST_SLOPE,
     **ROBUST_SLIP,
+    **ROBUST_TIMING,
 }
 
 
