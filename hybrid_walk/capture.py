@@ -401,12 +401,12 @@ class StepAdjuster:
         return self.error
 
     def swing_shift(
-        self, nominal: np.ndarray, stance: np.ndarray, side: float, t: float = 0.0
+        self, nominal: np.ndarray, stance: np.ndarray, side: float, t: float
     ) -> np.ndarray:
         """Shift (x, y) [m] of the swing target from its nominal: :func:`foot_placement`.
 
         While the swing ends early with ``capture_duration`` > 0, the placement takes
-        :meth:`predicted_error` at t [s] in place of the current error.
+        :meth:`predicted_error` at the controller's time t [s] in place of the current error.
         """
         error = self.error
         if self.early and self.params.capture_duration > 0.0:

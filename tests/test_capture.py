@@ -144,7 +144,7 @@ def test_acceleration_bounds_keep_the_lipm_cop_in_the_support() -> None:
 def test_adjuster_reference_takes_its_shares_of_the_shift_at_touchdown() -> None:
     adjuster = StepAdjuster(StepAdjustmentParams(enabled=True, dead_band=0.0), G)
     adjuster.error = np.array([0.04, -0.02])
-    shift = adjuster.swing_shift(np.array([0.2, -0.085]), np.array([0.1, 0.085]), -1.0)
+    shift = adjuster.swing_shift(np.array([0.2, -0.085]), np.array([0.1, 0.085]), -1.0, 0.5)
     np.testing.assert_allclose(shift, [0.04, -0.02])
     adjuster.touchdown(1.0, "r")
     np.testing.assert_allclose(adjuster.offset, [0.04, -0.01])  # x whole, y half

@@ -200,7 +200,8 @@ def test_adjusted_swing_state_is_the_replaced_state() -> None:
         )[0]
         k = 0 if out.phase == Phase.RIGHT else 1
         side = 1.0 if state.side == "l" else -1.0
-        shift = adjuster.swing_shift(nominal[0:2], controller.model.sole_in_world[k, 0:2], side)
+        stance = controller.model.sole_in_world[k, 0:2]
+        shift = adjuster.swing_shift(nominal[0:2], stance, side, plant.t)
         descent = adjuster.early_since if adjuster.early else None
         slow = dataclasses.replace(state, foot_shift=lateral + shift, descent_start=descent)
         np.testing.assert_array_equal(fast.foot_shift, slow.foot_shift)
