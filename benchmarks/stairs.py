@@ -21,6 +21,7 @@ import dataclasses
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from rows import landing_speeds
 
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
@@ -68,8 +69,7 @@ def measure(case: str, variant: str, plant: str, duration: float) -> dict:
     below = np.where(stance, ground, -np.inf).max(axis=1)  # the highest stance ground
     above = q[:, 2] - below
     late = (t >= 1.0) & np.isfinite(below)
-    landed = [x for x in f.steps if x.contact is not None and x.touchdown is not None]
-    speeds = [x.landing_speed for x in landed] or [0.0]
+    landing_mean, landing_max = landing_speeds(f)
     return {
         "outcome": f.outcome,
         "end": float(t[-1]),
@@ -79,8 +79,8 @@ def measure(case: str, variant: str, plant: str, duration: float) -> dict:
         "height_error": f.height_error_max,
         "above_error": float(np.abs(above[late] - s.reference.height).max(initial=0.0)),
         "tilt": float(np.degrees(f.tilt_max)),
-        "landing_mean": float(np.mean(speeds)),
-        "landing_max": float(np.max(speeds)),
+        "landing_mean": landing_mean,
+        "landing_max": landing_max,
     }
 
 

@@ -20,6 +20,7 @@ import dataclasses
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from rows import landing_speeds
 
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
@@ -65,8 +66,7 @@ def measure(walk: str, plant: str, overrides: dict[str, str], duration: float) -
     t, q = log["t"], log["q"]
     ground = terrain_height(s.terrain, q[:, 0], q[:, 1])
     above = q[:, 2] - ground
-    landed = [x for x in f.steps if x.contact is not None and x.touchdown is not None]
-    speeds = [x.landing_speed for x in landed] or [0.0]
+    landing_mean, landing_max = landing_speeds(f)
     return {
         "outcome": f.outcome,
         "end": float(t[-1]),
@@ -75,8 +75,8 @@ def measure(walk: str, plant: str, overrides: dict[str, str], duration: float) -
         "height_error": f.height_error_max,
         "drift": float(np.abs(above - above[0]).max()),
         "tilt": float(np.degrees(f.tilt_max)),
-        "landing_mean": float(np.mean(speeds)),
-        "landing_max": float(np.max(speeds)),
+        "landing_mean": landing_mean,
+        "landing_max": landing_max,
     }
 
 

@@ -167,16 +167,21 @@ def test_trunk_law_products_are_the_matmul_forms() -> None:
         )
 
 
-def test_adjusted_swing_state_is_the_replaced_state() -> None:
-    """The swing state of the step adjustment, built twice, is the one of two replaces."""
-    s = with_overrides(scenario("forward-hold"), {"run.duration": "2.0"})
+def _single_support_ticks(preset: str, duration: float):
+    """(controller, plant, output) after each single-support tick of a closed-loop walk."""
+    s = with_overrides(scenario(preset), {"run.duration": str(duration)})
     controller, plant = s.build()
-    compared = 0
-    while plant.t < 2.0:
+    while plant.t < duration:
         out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
         plant.step(out.tau)
-        if out.phase == Phase.DOUBLE:
-            continue
+        if out.phase != Phase.DOUBLE:
+            yield controller, plant, out
+
+
+def test_adjusted_swing_state_is_the_replaced_state() -> None:
+    """The swing state of the step adjustment, built twice, is the one of two replaces."""
+    compared = 0
+    for controller, plant, out in _single_support_ticks("forward-hold", 2.0):
         logic, adjuster = controller.phase_logic, controller.step_adjuster
         adjuster.early, adjuster.early_since = bool(compared % 2), plant.t  # both descents
         fields = dict(
@@ -245,17 +250,11 @@ def test_foot_reference_on_floats_is_the_array_form_and_computed_once() -> None:
     """(6.1)'s target on floats against the arrays' steps, on a forward-hold walk's states
     (ground, foot shift) and with a height profile; a second call on the same state gives
     the first's arrays, a new state is computed anew."""
-    s = with_overrides(scenario("forward-hold"), {"run.duration": "2.0"})
-    controller, plant = s.build()
-    law, model = controller.swing_law, controller.model
     profile = HybridSwing(height_profile=0.04, swing_duration=0.9)
     rng = np.random.default_rng(RNG_SEED)
     compared = 0
-    while plant.t < 2.0:
-        out = controller.compute(plant.t, plant.q, plant.v, plant.corner_force[:, 2])
-        plant.step(out.tau)
-        if out.phase == Phase.DOUBLE:
-            continue
+    for controller, plant, out in _single_support_ticks("forward-hold", 2.0):
+        law, model = controller.swing_law, controller.model
         logic = controller.phase_logic
         state = SwingState(
             "l" if out.phase == Phase.RIGHT else "r",
