@@ -450,17 +450,15 @@ ROBUST_TIMING = {
     "controller.step_adjustment.early_error": "0.04",
     "controller.step_adjustment.capture_duration": "0.3",
 }
-#: Issue 12's N-step push recovery (:mod:`hybrid_walk.recovery`), on top of ``HOLD`` and
+#: Issue 12's N-step push recovery (:mod:`hybrid_walk.recovery`), on top of
 #: ``ROBUST_TIMING``: a pushed swing (ended early by the step timing, or a recovery step)
 #: lands at 5 cm/s with a 0.05 s time constant and up to 0.3 m/s (the nominal soft
 #: landing stays: 2 mm/s, 0.1 s, 0.15 m/s), the reference re-anchored to where it landed;
 #: a step is started from double support when the capture point leaves both feet
 #: (Koolen et al. 2012) or a foot is 0.2 m behind or ahead of the hips, if one step of
 #: 0.3 s can reach the capture point within 0.35 m; an outward push in single support
-#: brings the swing foot down at once. Measured with the step timing's box-and-error
-#: trigger (``early_margin`` 0.02 as well as ``early_error``), which it therefore sets.
+#: brings the swing foot down at once. Part of ``HOLD``.
 ROBUST_NSTEP = {
-    "controller.step_adjustment.early_margin": "0.02",
     "swing.push_landing_speed": "0.05",
     "swing.push_landing_time": "0.05",
     "swing.push_landing_max_speed": "0.3",
@@ -515,10 +513,10 @@ STAIRS_CLOCK = {
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
-#: ahead, the slip following and the step timing on the push. ``ROBUST_LATENCY`` is not
-#: in them: it is for a plant whose torques arrive late, with its delay; ``STAIRS_EDGES``,
-#: ``STAIRS_CLOCK`` and ``ROBUST_NSTEP`` are not either (experimental; the README has
-#: their measures).
+#: ahead, the slip following, the step timing on the push and the N-step recovery.
+#: ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late, with its
+#: delay; ``STAIRS_EDGES`` and ``STAIRS_CLOCK`` are not either (experimental; the README
+#: has their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -527,6 +525,7 @@ HOLD = {
     **ROBUST_SLOPE,
     **ROBUST_SLIP,
     **ROBUST_TIMING,
+    **ROBUST_NSTEP,
 }
 
 
