@@ -323,8 +323,9 @@ class StepAdjuster:
         #: Last DCM error (x, y) [m] and omega [rad/s], for the log and tests.
         self.error = np.zeros(2)
         self.omega = 0.0
-        #: The capture point (x, y) [m] and the stance foot's box (lo, hi) of the last
-        #: single-support tick (:meth:`wants_early_touchdown`).
+        #: The capture point xi = c + c_dot / omega (x, y) of the last :meth:`measure` [m],
+        #: and the stance foot's box (lo, hi) of the last single-support tick
+        #: (:meth:`wants_early_touchdown`, with ``capture_axes = "outside"``).
         self.xi = np.zeros(2)
         self.support_lo = np.zeros(2)
         self.support_hi = np.zeros(2)
@@ -398,6 +399,7 @@ class StepAdjuster:
         """The DCM error of this tick (stored in :attr:`error`) [m]."""
         self.omega = self.omega_at(float(com[2]))
         self.error = dcm_error(trunk, trunk_ref, com_velocity, velocity_ref, self.omega)
+        self.xi = com[0:2] + com_velocity[0:2] / self.omega
         return self.error
 
     def swing_shift(
@@ -446,8 +448,9 @@ class StepAdjuster:
         if not p.step_timing:
             return False
         self.xi = np.asarray(xi, dtype=float)[0:2]
-        self.support_lo = corners[:, 0:2].min(axis=0)
-        self.support_hi = corners[:, 0:2].max(axis=0)
+        if p.capture_axes == "outside":  # the box only predicted_error reads
+            self.support_lo = corners[:, 0:2].min(axis=0)
+            self.support_hi = corners[:, 0:2].max(axis=0)
         if not self.early and t - swing_start >= p.early_min_swing:
             out = p.early_margin is None or beyond_support(xi, corners) > p.early_margin
             pushed = p.early_error is None or math.hypot(*self.error.tolist()) > p.early_error

@@ -454,18 +454,15 @@ class WalkingController:
         if phase == Phase.DOUBLE or not adjuster.params.step_timing:
             return target, False
         k = 0 if STANCE_SIDE[phase] == "r" else 1
-        xi = com[0:2] + com_velocity[0:2] / adjuster.omega
+        xi, stance = adjuster.xi, m.corner_in_world[4 * k : 4 * k + 4]
         recovery = self.params.recovery
         if recovery.enabled and recovery.outward_margin is not None and not adjuster.early:
-            stance = m.corner_in_world[4 * k : 4 * k + 4]
             out = outward_excess(float(xi[1]), stance, SWING_SIDE[phase])
             if out > recovery.outward_margin and (
                 math.hypot(*adjuster.error.tolist()) > recovery.min_error
             ):  # pushed outward: no step of the swing foot reaches xi; it comes down
                 adjuster.early, adjuster.early_since = True, t
-        early = adjuster.wants_early_touchdown(
-            t, self.phase_logic.swing_start, xi, m.corner_in_world[4 * k : 4 * k + 4]
-        )
+        early = adjuster.wants_early_touchdown(t, self.phase_logic.swing_start, xi, stance)
         return target, early
 
     def _reach_target(
@@ -500,18 +497,17 @@ class WalkingController:
     def _recovery_request(self, t: float) -> Phase | None:
         """In double support, the single support a capture step needs, or None.
 
-        :func:`~hybrid_walk.recovery.recovery_swing` on the capture point of this tick's
-        CoM, the adjuster's DCM error and the trunk's x, no sooner than ``recovery.delay``
-        after the last touchdown; the stepping foot's other is the stance.
+        :func:`~hybrid_walk.recovery.recovery_swing` on the adjuster's capture point and
+        DCM error of this tick and the trunk's x, no sooner than ``recovery.delay`` after
+        the last touchdown; the stepping foot's other is the stance.
         """
         m, adjuster, logic = self.model, self.step_adjuster, self.phase_logic
         assert adjuster is not None
         if logic.touchdowns and t - logic.last_touchdown < self.params.recovery.delay:
             return None
-        xi = m.data.com[0][0:2] + m.Jcom.dot(m.v)[0:2] / adjuster.omega
         params = self.params.recovery
         swing = recovery_swing(
-            xi, adjuster.error, m.corner_in_world, params, float(m.q[0]), adjuster.omega
+            adjuster.xi, adjuster.error, m.corner_in_world, params, float(m.q[0]), adjuster.omega
         )
         if swing is None:
             return None
