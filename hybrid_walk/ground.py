@@ -174,8 +174,7 @@ class GroundEstimate:
                     t, self._swing_start, swing, normal_forces[rows], np.array(ground)
                 )
         if self.params.trunk_ground == "lowest":
-            x, y = trunk_xy[0], trunk_xy[1]
-            under = [h for side in support if (h := self.foot_height(side, x, y)) is not None]
+            under = self._support_heights(trunk_xy[0], trunk_xy[1])
             target = min(under) if under else None
         else:
             target = self.support_height(trunk_xy[0], trunk_xy[1])
@@ -260,11 +259,14 @@ class GroundEstimate:
 
     def support_height(self, x: float, y: float) -> float | None:
         """Mean over the support's feet (those with a plane) of their planes at (x, y) [m]."""
-        # foot_height of each support foot with a plane (planes kept by update, as floats).
-        heights = [
+        heights = self._support_heights(x, y)
+        return sum(heights) / len(heights) if heights else None
+
+    def _support_heights(self, x: float, y: float) -> list[float]:
+        """:meth:`foot_height` of each support foot with a plane (kept by update, as floats)."""
+        return [
             z + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, z, s_x, s_y in self._support_planes
         ]
-        return sum(heights) / len(heights) if heights else None
 
     def height(self, x: float, y: float) -> float:
         """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
