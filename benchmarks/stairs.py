@@ -25,7 +25,13 @@ from rows import landing_speeds
 
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
-from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    STAIRS_CLOCK,
+    STAIRS_EDGES,
+    STAIRS_RISER,
+    scenario,
+    with_overrides,
+)
 
 RISE, COUNT = 0.05, 5
 #: name: (walk, terrain overrides, levels gained per step: +1 up, -1 down).
@@ -48,6 +54,15 @@ VARIANTS = {
     "clock": STAIRS_CLOCK,
     "no-clock": {k: v for k, v in STAIRS_CLOCK.items() if "gait_clock" not in k},
     "mean-ground": {**STAIRS_CLOCK, "controller.ground.trunk_ground": "mean"},
+    "riser": {**STAIRS_CLOCK, **STAIRS_RISER},
+    "riser-feel": {**STAIRS_CLOCK, "controller.ground.edges.tread_from_support": "true"},
+    "riser-lead": {**STAIRS_CLOCK, "controller.gait_clock.double_max_lead": "0"},
+    "riser-lift": {
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        "controller.ground.clearance_lift": "true",
+        "controller.ground.clearance_share": "false",
+    },
 }
 
 

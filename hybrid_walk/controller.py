@@ -430,6 +430,14 @@ class WalkingController:
             if self.step_adjuster is not None:
                 x += float(self.step_adjuster.offset[0])
             ahead = self.direction * (x - float(self.model.sole_in_world[k, 0])) - reach
+        elif clock.params.double_max_lead is not None:  # the leading sole's far end
+            back, front = self._sole_span
+            reach = front if self.direction > 0 else back
+            x = float(at_x.position[0])
+            if self.step_adjuster is not None:
+                x += float(self.step_adjuster.offset[0])
+            lead_x = max(self.direction * float(p[0]) for p in self.model.sole_in_world)
+            ahead = self.direction * x - lead_x - reach
         clock.decide(t, single, load, ahead, self.phase_logic.swing_start)
         return clock.combined(at_x, at_y)
 

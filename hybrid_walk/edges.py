@@ -49,6 +49,13 @@ class EdgeParams:
     #: toe of a foot landing on the tread marks an edge there and the next foothold
     #: moves past it, onto the next riser.
     tread_band: float = 0.0
+    #: With ``tread_band``: a touch is the landing on the tread beyond the known edge only
+    #: while the support still stands below that tread (its plane under the touching
+    #: corners more than ``rise_min`` below the tread's known height). Once the stance
+    #: foot stands on that tread, a touch ``rise_min`` above it is the next riser, met
+    #: with the toe a few cm above the tread (False, default: the band applies whatever
+    #: the support, so going up the second riser was read as a landing and never felt).
+    tread_from_support: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -110,7 +117,10 @@ class EdgeMemory:
             return False
         if p.tread_band > 0.0 and self.edge is not None:
             x, top = float(corners[touching, 0].mean()), float(corners[touching, 2].max())
-            if self.floor(x) is not None and top < self.top + p.tread_band:
+            below = not p.tread_from_support or float(ground[touching].max()) < (
+                self.top - p.rise_min
+            )
+            if self.floor(x) is not None and top < self.top + p.tread_band and below:
                 self.top = max(self.top, top)  # the tread's height, better known
                 return False  # a landing on the tread beyond the known edge, not a riser
         self.swing = swing

@@ -60,6 +60,15 @@ class GaitClockParams:
     #: False: only on ``max_lead`` (walking backward, the ramp running on through the
     #: sway's wait carries the trunk past the stance heel: backward-hold falls at 5.2 s).
     ramp_waits_with_sway: bool = True
+    #: The ramp's clock in double support: the ramp waits while the trunk reference leads
+    #: the leading sole's far end (the most advanced foot's toe walking forward, its heel
+    #: backward) by more than this [m]. On stairs a swing stopped short of a riser
+    #: (:mod:`hybrid_walk.edges`) leaves both feet behind the clock's footholds, and the
+    #: reference ran on past both toes in the double support before the crossing: the
+    #: centre of mass left the support polygon (the reference kept over the support, as
+    #: ZMP/CoM references are, Kajita et al., ICRA 2003). None (default): the ramp runs
+    #: in double support.
+    double_max_lead: float | None = None
     #: The reference clocks' rate ds/dt while they wait [-], in [0, 1): 0 holds them.
     rate: float = 0.0
     #: A swing foot whose corners' normal forces have a norm above this has touched [N]
@@ -69,6 +78,10 @@ class GaitClockParams:
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "gait_clock", ("late_after", "rate", "contact_force"))
+        if self.double_max_lead is not None and not math.isfinite(self.double_max_lead):
+            raise ValueError(
+                f"gait_clock.double_max_lead must be finite or None, got {self.double_max_lead}"
+            )
         if not math.isfinite(self.max_lead):
             raise ValueError(f"gait_clock.max_lead must be finite, got {self.max_lead}")
         if self.rate >= 1.0:
@@ -144,7 +157,8 @@ class GaitClock:
             single: the gait is in single support (the phase of the last tick).
             swing_load: norm of the swing foot's corner normal forces [N] (0 in double).
             lead: how far the trunk reference at s_x leads the stance sole's far end in
-                the walking direction [m] (unused in double support).
+                the walking direction [m]; in double support the leading sole's (read
+                only with ``double_max_lead``).
             swing_start: the current single support's start [s] (the phase logic's): a
                 new one restarts the lateness count also without a double support between.
         """
@@ -157,6 +171,8 @@ class GaitClock:
         up = single and swing_load < p.contact_force
         wait_y = up and s_y - self._entry > p.late_after
         wait_x = up and (lead > p.max_lead or (wait_y and p.ramp_waits_with_sway))
+        if not single and p.double_max_lead is not None:
+            wait_x = lead > p.double_max_lead
         for axis, wait, rate in (("x", wait_x, self.rate_x), ("y", wait_y, self.rate_y)):
             waits = self.waits[axis]
             if wait and rate == 1.0:

@@ -53,6 +53,21 @@ class GroundParams:
     #: least this, and the foot's forward target advances with its height (the toes stay
     #: clear of a riser while it rises). 0: off.
     step_clearance: float = 0.0
+    #: With ``step_clearance``: through (7.10)'s hold (and a crossing's longer one) g_z is
+    #: the height bound's spring-damper itself, g + k (c - z) - c_d z' (z above the
+    #: estimate), two-sided: a virtual spring that lifts the sole to the clearance, as the
+    #: height springs of virtual model control (Pratt et al., "Virtual model control: an
+    #: intuitive approach for bipedal locomotion", IJRR 2001), not only one that stops
+    #: (7.10)'s rise there. Walking backward (7.10)'s g_z lifts the sole 2.5 cm in its
+    #: hold, so the forward step, which waits for the rise, was a third of its length.
+    #: False (default): the bound one-sided, as before.
+    clearance_lift: bool = False
+    #: With ``step_clearance``: the foot's forward target advances with its height (True,
+    #: default). False: it goes to (6.1)'s target at once, and only a swing across an edge
+    #: already felt (``edges``) waits for the rise (:meth:`EdgeMemory.foothold`): walking
+    #: backward the lift is slow, and every step waiting for it was short (the reference
+    #: then ran past the stance heel), on flat ground too.
+    clearance_share: bool = True
     #: Swing clearance against the ground ahead (:meth:`GroundEstimate.height_ahead`): the
     #: height bound of (7.10)'s lift is taken above the higher of the plane under the foot
     #: and under its target, so walking up a slope the foot keeps clear of the ground it

@@ -511,6 +511,17 @@ STAIRS_CLOCK = {
     "controller.ground.trunk_ground": "lowest",
     "reference.height": "0.5",
 }
+#: Stairs, on top of ``STAIRS_EDGES`` and ``STAIRS_CLOCK`` (experimental, in no preset;
+#: benchmarks/stairs.py, variant ``riser``): a riser met by the toe a few cm above the
+#: tread the stance foot stands on is felt as the next edge (``edges.tread_from_support``:
+#: before, the tread band took it for the landing on the tread, and the second riser was
+#: never felt), and in double support the ramp waits while the reference leads the
+#: leading foot's toe (``gait_clock.double_max_lead``: after a swing stopped short of a
+#: riser it ran on past both feet).
+STAIRS_RISER = {
+    "controller.ground.edges.tread_from_support": "true",
+    "controller.gait_clock.double_max_lead": "0",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push and the N-step recovery.

@@ -330,7 +330,7 @@ class HybridSwing:
                 if ground.edges is not None:
                     x, x_dot = self._edge_target(model, state, x, x_dot, start)
             z = ground.height(x, y)
-            if clearance:
+            if clearance and ground.params.clearance_share:
                 x = start + share * (x - start)
                 x_dot *= share
         if self.height_profile > 0.0:
@@ -497,7 +497,10 @@ class HybridSwing:
                 z -= below
                 z_dot -= ground.gradient() @ xy_dot  # and its rate: z' - s . (x', y')
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
-            gz = min(gz, g_real + rise)
+            if ground is not None and ground.params.clearance_lift and state.t < descent:
+                gz = g_real + rise  # the bound's spring two-sided: a lift to the clearance
+            else:
+                gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])
 
     def _ahead_descent(self, model: RobotModel, state: SwingState, descent: float) -> float:

@@ -236,3 +236,55 @@ def test_walk_backward_up_5_deg_lifts_clear_of_the_ground_ahead() -> None:
     f = walk_figures(result.log, s.direction)
     assert f.touchdowns >= 5 and f.clean_steps == f.touchdowns
     assert min(step.apex for step in f.steps if step.touchdown) > 0.015
+
+
+@pytest.mark.parametrize("from_support", [False, True])
+def test_a_riser_met_above_the_tread_the_foot_stands_on_is_a_new_edge(from_support) -> None:
+    """Going up: the first riser felt at x = 0.5 m (its top 5 cm), the stance foot then on
+    that tread. The next swing's toe meets the second riser 3.1 cm above the tread, at
+    8.1 cm: within the tread band (5 + 3 cm) of the known top, it read as the landing on
+    the tread; with ``tread_from_support`` the support's plane (5 cm, not below the known
+    top) tells that it is a riser 3.1 cm above the stance tread. A landing from the lower
+    tread (support at 0) stays a landing either way."""
+    params = EdgeParams(enabled=True, tread_band=0.03, tread_from_support=from_support)
+    memory = EdgeMemory(params)
+    riser = np.array([0.0, -20.0, 0.0, -8.0])
+    assert memory.observe(1.0, 0.9, _sole(0.35, 0.085, 0.03, 0.05), riser, np.zeros(4))
+    assert memory.edge == pytest.approx(0.35 + FRONT)
+    # The landing on the tread beyond, from the floor: its height learned, not an edge.
+    landing = _sole(0.6, 0.085, 0.05, 0.05)
+    assert not memory.observe(3.0, 2.9, landing, np.full(4, 30.0), np.zeros(4))
+    assert memory.edge == pytest.approx(0.35 + FRONT) and memory.top == pytest.approx(0.05)
+    # Standing on that tread (support plane 5 cm), the toe against the next riser.
+    toe = _sole(0.65, 0.085, 0.076, 0.076)
+    assert memory.observe(5.0, 4.9, toe, riser, np.full(4, 0.05)) is from_support
+    if from_support:
+        assert memory.edge == pytest.approx(0.65 + FRONT)
+        assert memory.rise == pytest.approx(0.026) and memory.side == 1.0
+    else:
+        assert memory.edge == pytest.approx(0.35 + FRONT)
+
+
+def test_clearance_lift_is_the_bound_spring_two_sided(robot) -> None:
+    """A sole 2 cm above level ground in (7.10)'s hold, at rest: with ``clearance_lift``
+    g_z = g + k (c - 0.02), the bound's spring (above (7.10)'s g_z_high = 12 for c = 7
+    cm: 9.8 + 100 0.05 = 14.8); without, min(12, that) = 12; after the hold the
+    landing law's, the same both ways."""
+    q = stand_configuration(robot)
+    robot.update(q, np.zeros(robot.model.nv))
+    law = HybridSwing(max_height=0.04, landing="profile")
+    target = WalkReference()(0.1)
+    values = {}
+    for lift in (False, True):
+        ground = GroundEstimate(
+            GroundParams(enabled=True, step_clearance=0.07, clearance_lift=lift)
+        )
+        z0 = robot.sole_in_world[1, 2] - 0.02  # the left sole 2 cm above the plane
+        _stand(ground, z0, 0.0)
+        for t, key in ((0.2, "hold"), (0.6, "after")):
+            state = SwingState("l", t, 0.0, True, target, 1.0, 0.0, 5e-4, {}, ground=ground)
+            values[lift, key] = law.gravity(robot, state)[2]
+    g, k = robot.robot.gravity, law.height_stiffness
+    assert values[True, "hold"] == pytest.approx(g + k * 0.05, abs=1e-9)
+    assert values[False, "hold"] == pytest.approx(law.gz_high, abs=1e-12)
+    assert values[True, "after"] == pytest.approx(values[False, "after"], abs=1e-12)

@@ -151,3 +151,24 @@ def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
     assert log["corner_contact"][-1].reshape(2, 4).any(axis=1).all()
     f = walk_figures(log, s.direction)
     assert f.touchdowns >= 6 and f.clean_steps == f.touchdowns
+
+
+@pytest.mark.parametrize("double_max_lead", [None, 0.0])
+def test_ramp_clock_waits_in_double_support_past_the_leading_toe(double_max_lead):
+    """Double support throughout: the reference leads the leading toe by 2 cm over ticks
+    200-800. With ``double_max_lead`` = 0 the ramp's s_x is held there (t minus the 0.3 s
+    wait after it), the sway's never; None (default) runs both on the wall clock."""
+    p = GaitClockParams(enabled=True, double_max_lead=double_max_lead)
+    times = np.arange(2000) * H
+    n = len(times)
+    lead = [0.02 if 200 <= k < 800 else -0.05 for k in range(n)]
+    s = _drive(GaitClock(p), times, [False] * n, [0.0] * n, lead)
+    np.testing.assert_array_equal(s[:, 1], times)
+    if double_max_lead is None:
+        np.testing.assert_array_equal(s[:, 0], times)
+    else:
+        waited = times[800] - times[200]
+        assert s[-1, 0] == pytest.approx(times[-1] - waited, abs=1e-12)
+        assert np.ptp(s[201:801, 0]) == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match="double_max_lead"):
+        GaitClockParams(double_max_lead=float("nan"))
