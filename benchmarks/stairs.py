@@ -26,6 +26,7 @@ from rows import landing_speeds
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
 from hybrid_walk.scenarios import (
+    STAIRS_BACKWARD,
     STAIRS_CLOCK,
     STAIRS_EDGES,
     STAIRS_RISER,
@@ -57,19 +58,19 @@ VARIANTS = {
     "riser": {**STAIRS_CLOCK, **STAIRS_RISER},
     "riser-feel": {**STAIRS_CLOCK, "controller.ground.edges.tread_from_support": "true"},
     "riser-lead": {**STAIRS_CLOCK, "controller.gait_clock.double_max_lead": "0"},
-    "riser-lift": {
-        **STAIRS_CLOCK,
-        **STAIRS_RISER,
-        "controller.ground.clearance_lift": "true",
-        "controller.ground.clearance_share": "false",
-    },
+    "riser-anchor": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.edges.reanchor": "1"},
+    "riser-lift": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.clearance_lift": "true"},
 }
+#: The backward walks' variants with ``riser`` in their name add ``STAIRS_BACKWARD``.
+BACKWARD_RISER = STAIRS_BACKWARD
 
 
 def measure(case: str, variant: str, plant: str, duration: float) -> dict:
     """Run one case and variant; the figures of the module docstring."""
     walk, terrain, sign = CASES[case]
     overrides = {**STAIRS, **terrain, **STAIRS_EDGES, **VARIANTS[variant]}
+    if "riser" in variant and scenario(walk).direction < 0:
+        overrides.update(BACKWARD_RISER)
     s = with_overrides(scenario(walk), {**overrides, "run.duration": str(duration)})
     s = dataclasses.replace(s, plant=plant)
     log = s.execute().log

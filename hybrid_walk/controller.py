@@ -217,6 +217,8 @@ class WalkingController:
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
         #: The last swing's nominal foothold (x, y) with the reference's offset [m].
         self._nominal_foothold: np.ndarray | None = None
+        #: The share of edge steps' excess not yet in the reference's offset [m].
+        self._edge_pending = 0.0
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -274,6 +276,8 @@ class WalkingController:
         adjuster = self.step_adjuster
         early, request = False, None
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
+            if self._edge_pending != 0.0:  # the edge steps' share (edges.reanchor)
+                self._reanchor_step(dt)
             if adjuster.follows_slip:  # and moved with their slip
                 last = logic.phase
                 stance = (last != Phase.LEFT, last != Phase.RIGHT)
@@ -293,6 +297,8 @@ class WalkingController:
                 landed = m.sole_in_world[0 if side == "r" else 1, 0:2]
                 if any(adjuster.shift.tolist()):
                     adjuster.shift = landed - self._nominal_foothold
+            if self._swing_memory.pop(f"edge_moved_{side}", False):
+                self._reanchor_to_edge_step(target, side)
             adjuster.touchdown(t, side)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
@@ -404,6 +410,41 @@ class WalkingController:
             target=target,
         )
         return self._last
+
+    def _reanchor_to_edge_step(self, target: TrunkTarget, side: str) -> None:
+        """The reference's x offset moved by ``edges.reanchor`` times the edge step's excess.
+
+        The excess is the landed sole's x minus the clock's foothold of (6.1) now (the
+        reference with its offset, plus (6.1)'s offset and lead, plus the step's shift).
+        """
+        ground, adjuster = self.ground, self.step_adjuster
+        assert adjuster is not None
+        if ground is None or ground.edges is None or ground.edges.params.reanchor <= 0.0:
+            return
+        law = self.swing_law
+        clock_x = (
+            float(target.position[0])
+            + law.foot_x_offset  # type: ignore[attr-defined]
+            + self.direction * law.lead  # type: ignore[attr-defined]
+            + float(adjuster.shift[0])
+        )
+        landed = float(self.model.sole_in_world[0 if side == "r" else 1, 0])
+        self._edge_pending += ground.edges.params.reanchor * (landed - clock_x)
+
+    def _reanchor_step(self, dt: float) -> None:
+        """Move the reference's x offset toward the edge steps' pending share [m].
+
+        At most ``edges.reanchor_rate`` dt per tick (a 12 cm jump at once flung the
+        trunk forward as the trailing leg lifted).
+        """
+        adjuster, ground = self.step_adjuster, self.ground
+        assert adjuster is not None and ground is not None and ground.edges is not None
+        limit = ground.edges.params.reanchor_rate * dt
+        step = min(max(self._edge_pending, -limit), limit)
+        self._edge_pending -= step
+        offset = adjuster.offset.copy()
+        offset[0] += step
+        adjuster.offset = offset
 
     def _waiting_reference(self, t: float, normal_forces: np.ndarray, lead: float) -> TrunkTarget:
         """The trunk reference on the gait clock's times (:mod:`hybrid_walk.gait_clock`) + lead.

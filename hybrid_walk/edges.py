@@ -56,10 +56,26 @@ class EdgeParams:
     #: with the toe a few cm above the tread (False, default: the band applies whatever
     #: the support, so going up the second riser was read as a landing and never felt).
     tread_from_support: bool = False
+    #: At the touchdown of a swing whose foothold an edge moved (clear of it, or short of
+    #: a riser felt in flight), the trunk reference's x offset (the step adjuster's,
+    #: ``controller.step_adjustment``) takes this share of the landed foot's distance from
+    #: the clock's foothold of (6.1): the reference re-anchored to the actual footholds,
+    #: as DCM walking plans its reference from the footsteps (Englsberger, Ott and
+    #: Albu-Schaeffer, "Three-dimensional bipedal walking control based on divergent
+    #: component of motion", T-RO 2015). Without it, after a crossing step 7 cm longer
+    #: than the clock's the trunk stayed over the new stance heel and fell back when the
+    #: trailing leg lifted; after a step stopped short the reference ran on past both
+    #: feet. 0 (default): no re-anchoring.
+    reanchor: float = 0.0
+    #: The re-anchoring's rate limit [m/s]: the offset moves toward its share at most
+    #: this fast (the trunk walks at 6 cm/s).
+    reanchor_rate: float = 0.1
 
     def __post_init__(self) -> None:
         require_nonnegative(
-            self, "ground.edges", ("rise_min", "contact_force", "margin", "tread_band")
+            self,
+            "ground.edges",
+            ("rise_min", "contact_force", "margin", "tread_band", "reanchor", "reanchor_rate"),
         )
 
 

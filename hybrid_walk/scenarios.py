@@ -522,6 +522,12 @@ STAIRS_RISER = {
     "controller.ground.edges.tread_from_support": "true",
     "controller.gait_clock.double_max_lead": "0",
 }
+#: Stairs walking backward, on top of ``STAIRS_RISER``: the step does not wait for the
+#: foot's rise to ``step_clearance`` (``ground.clearance_share``): the backward swing
+#: lifts 2.5-3.6 cm in (7.10)'s hold, so its steps were a third of their length and the
+#: clock's reference ran past the stance heel on the flat floor before the first edge
+#: (5.7-6.1 s). A crossing of an edge already felt still waits for the rise.
+STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push and the N-step recovery.

@@ -363,6 +363,7 @@ class HybridSwing:
             plan[1] = crossing
         if target != x:
             x, x_dot = target, 0.0
+            state.memory[f"edge_moved_{state.side}"] = True  # for the re-anchoring
         if crossing:
             k = SIDE_INDEX[state.side]
             sole = model.sole_in_world[k]
