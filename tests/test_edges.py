@@ -22,7 +22,13 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.model import RobotModel
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import ROBUST_SLOPE, SCENARIOS, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    ROBUST_SLOPE,
+    SCENARIOS,
+    STAIRS_EDGES,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.swing import HybridSwing, SwingState
 
 BACK, FRONT = 0.0503, 0.1503  # Mari-2's sole: heel and toe corners from its centre [m]
@@ -288,3 +294,44 @@ def test_clearance_lift_is_the_bound_spring_two_sided(robot) -> None:
     assert values[True, "hold"] == pytest.approx(g + k * 0.05, abs=1e-9)
     assert values[False, "hold"] == pytest.approx(law.gz_high, abs=1e-12)
     assert values[True, "after"] == pytest.approx(values[False, "after"], abs=1e-12)
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_clearance_share_holds_the_step_until_the_foot_rises(robot, share) -> None:
+    """A sole resting on the ground (rise 0) at the start of its swing: with the share
+    (default) (6.1)'s target x stays at the lift-off x; without it, it is (6.1)'s own
+    x = x_ref + offset + d, the same as with no clearance at all."""
+    q = stand_configuration(robot)
+    robot.update(q, np.zeros(robot.model.nv))
+    law = HybridSwing()
+    target = WalkReference()(2.0)
+    lift_x = float(robot.sole_in_world[1, 0])
+    nominal = float(target.position[0]) + law.foot_x_offset + law.lead
+    assert abs(nominal - lift_x) > 0.05  # the reference has moved on: a real step
+    ground = GroundEstimate(GroundParams(enabled=True, step_clearance=0.07, clearance_share=share))
+    _stand(ground, float(robot.sole_in_world[1, 2]), 0.0)
+    state = SwingState("l", 2.0, 2.0, True, target, 1.0, 0.0, 5e-4, {}, ground=ground)
+    x = law.foot_reference(robot, state)[0][0]
+    assert x == pytest.approx(lift_x if share else nominal, abs=1e-12)
+
+
+def test_reanchoring_moves_the_offset_at_its_rate_limit() -> None:
+    """A pending 5 cm share: each tick of dt moves the reference's x offset by
+    reanchor_rate dt (1 cm in 0.1 s at 0.1 m/s) until none is left, never past it."""
+    s = with_overrides(
+        scenario("forward-hold"),
+        {**STAIRS_EDGES, "controller.ground.edges.reanchor": "1"},
+    )
+    controller, _ = dataclasses.replace(s, plant="sim").build()
+    adjuster = controller.step_adjuster
+    start = adjuster.offset.copy()
+    controller._edge_pending = 0.05
+    controller._reanchor_step(0.1)
+    assert adjuster.offset[0] - start[0] == pytest.approx(0.01, abs=1e-15)
+    assert controller._edge_pending == pytest.approx(0.04, abs=1e-15)
+    for _ in range(10):
+        controller._reanchor_step(0.1)
+    assert adjuster.offset[0] - start[0] == pytest.approx(0.05, abs=1e-15)
+    assert controller._edge_pending == 0.0 and adjuster.offset[1] == start[1]
+    with pytest.raises(ValueError, match="reanchor_rate"):
+        EdgeParams(reanchor_rate=-1.0)
