@@ -27,6 +27,7 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
 from hybrid_walk.scenarios import (
     STAIRS_BACKWARD,
+    STAIRS_CLIMB,
     STAIRS_CLOCK,
     STAIRS_EDGES,
     STAIRS_RISER,
@@ -59,6 +60,7 @@ VARIANTS = {
     "riser-feel": {**STAIRS_CLOCK, "controller.ground.edges.tread_from_support": "true"},
     "riser-lead": {**STAIRS_CLOCK, "controller.gait_clock.double_max_lead": "0"},
     "riser-anchor": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.edges.reanchor": "1"},
+    "riser-climb": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CLIMB},
     "riser-lift": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.clearance_lift": "true"},
 }
 #: The backward walks' variants with ``riser`` in their name add ``STAIRS_BACKWARD``.

@@ -522,6 +522,15 @@ STAIRS_RISER = {
     "controller.ground.edges.tread_from_support": "true",
     "controller.gait_clock.double_max_lead": "0",
 }
+#: Stairs up, on top of ``STAIRS_RISER`` (experimental; benchmarks/stairs.py, variant
+#: ``riser-climb``): the reference re-anchored to the edge steps' footholds
+#: (``edges.reanchor``, at 0.1 m/s), and the clearance raised to 9 cm, so that a crossing
+#: waits until the sole is 0.8 of it, 7.2 cm, above the support, 2 cm over a 5 cm riser
+#: (at 7 cm, 5.6 cm: the toe clipped the riser's top and was taken for a new edge).
+STAIRS_CLIMB = {
+    "controller.ground.edges.reanchor": "1",
+    "controller.ground.step_clearance": "0.09",
+}
 #: Stairs walking backward, on top of ``STAIRS_RISER``: the step does not wait for the
 #: foot's rise to ``step_clearance`` (``ground.clearance_share``): the backward swing
 #: lifts 2.5-3.6 cm in (7.10)'s hold, so its steps were a third of their length and the
