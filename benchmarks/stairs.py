@@ -9,6 +9,11 @@ controller's reference (max after 1 s), the trunk's height above the ground unde
 stance feet (max |error| against the standing height), the tilt and the landing speeds.
 Stairs rise along +x from x = 0.5 m (forward); the backward walk's are mirrored: their
 last edge at x = -0.5 m, so it starts on the top tread (down) or the bottom one (up).
+Variants: ``clock`` is ``STAIRS_CLOCK``; ``riser`` adds ``STAIRS_RISER`` (and walking
+backward ``STAIRS_BACKWARD``, as every variant named ``riser*``); ``riser-feel`` /
+``riser-lead`` take one of ``STAIRS_RISER``'s two changes alone; ``riser-anchor`` adds
+the re-anchoring (``edges.reanchor = 1``), ``riser-climb`` ``STAIRS_CLIMB``, ``riser-lift``
+the two-sided clearance spring (``ground.clearance_lift``).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1]

@@ -517,7 +517,11 @@ STAIRS_CLOCK = {
 #: before, the tread band took it for the landing on the tread, and the second riser was
 #: never felt), and in double support the ramp waits while the reference leads the
 #: leading foot's toe (``gait_clock.double_max_lead``: after a swing stopped short of a
-#: riser it ran on past both feet).
+#: riser it ran on past both feet). 40 s, forward up: falls at 24.7 s on sim (22.7 s
+#: before), one foot on the second tread; 24.9 s on MuJoCo (22.1 s); forward down
+#: unchanged (40 s, 3 of 5 steps, all clean, both plants). With ``STAIRS_BACKWARD`` the
+#: backward walks reach the first edge: up 12.9 / 13.2 s, down 16.3 / 16.9 s (sim /
+#: MuJoCo; 5.7 and 6.1 s before), down one step.
 STAIRS_RISER = {
     "controller.ground.edges.tread_from_support": "true",
     "controller.gait_clock.double_max_lead": "0",
