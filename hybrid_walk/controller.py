@@ -21,6 +21,7 @@ from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceler
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
+from hybrid_walk.hip_strategy import HipStrategy, HipStrategyParams, rolled
 from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
@@ -94,10 +95,15 @@ class ControllerParams:
     #: Change (issue 12): N-step recovery, a capture step started from double support
     #: when the capture point leaves it (:mod:`hybrid_walk.recovery`); off by default.
     recovery: RecoveryParams = field(default_factory=RecoveryParams)
+    #: Change (issue 12): the hip strategy in roll, the trunk's roll reference against a
+    #: lateral capture point beyond the support (:mod:`hybrid_walk.hip_strategy`); off.
+    hip: HipStrategyParams = field(default_factory=HipStrategyParams)
 
     def __post_init__(self) -> None:
         if self.recovery.enabled and not self.step_adjustment.enabled:
             raise ValueError("controller.recovery needs controller.step_adjustment.enabled")
+        if self.hip.enabled and not self.step_adjustment.enabled:
+            raise ValueError("controller.hip needs controller.step_adjustment.enabled")
         if self.bias_friction not in BIAS_FRICTION:
             raise ValueError(
                 f"bias_friction must be one of {BIAS_FRICTION}, got {self.bias_friction!r}"
@@ -215,6 +221,8 @@ class WalkingController:
             GaitClock(self.params.gait_clock) if self.params.gait_clock.enabled else None
         )
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
+        #: The hip strategy in roll (``params.hip``), None when off.
+        self.hip = HipStrategy(self.params.hip) if self.params.hip.enabled else None
         #: The last swing's nominal foothold (x, y) with the reference's offset [m].
         self._nominal_foothold: np.ndarray | None = None
 
@@ -300,6 +308,11 @@ class WalkingController:
             target = self.ground.relative_target(target)
         if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
             target = self._reach_target(target, phase, q, R)
+        if self.hip is not None:  # the trunk rolled toward a sideways push
+            support_y = m.corner_in_world[CORNERS[phase], 1]
+            roll = self.hip.update(float(adjuster.xi[1]), support_y, adjuster.error, dt)
+            if roll != 0.0:
+                target = dataclasses.replace(target, rotation=rolled(target.rotation, roll))
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
