@@ -309,10 +309,14 @@ class WalkingController:
         if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
             target = self._reach_target(target, phase, q, R)
         if self.hip is not None:  # the trunk rolled toward a sideways push
-            support_y = m.corner_in_world[CORNERS[phase], 1]
-            roll = self.hip.update(float(adjuster.xi[1]), support_y, adjuster.error, dt)
+            single = phase != Phase.DOUBLE  # the stance foot's corners' y, its outer side
+            stance_y = m.corner_in_world[CORNERS[phase], 1] if single else None
+            outward = 1.0 if single and STANCE_SIDE[phase] == "l" else -1.0
+            roll = self.hip.update(float(adjuster.xi[1]), stance_y, outward, adjuster.error, dt)
             if roll != 0.0:
-                target = dataclasses.replace(target, rotation=rolled(target.rotation, roll))
+                com = self.model.robot.trunk_com if self.params.hip.about_com else None
+                position, rotation = rolled(target.position, target.rotation, roll, com)
+                target = dataclasses.replace(target, position=position, rotation=rotation)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last

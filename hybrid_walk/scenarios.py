@@ -468,6 +468,13 @@ ROBUST_NSTEP = {
     "controller.recovery.reanchor_landed": "true",
     "controller.recovery.step_reach": "0.35",
 }
+#: Issue 12's hip strategy in roll (:mod:`hybrid_walk.hip_strategy`), on top of ``HOLD``
+#: (not in it; the lead may fold it in): in single support, a capture point within 1 cm
+#: of the stance foot's outer edge or beyond it, with |e| > 4 cm, rolls the trunk's
+#: reference toward the push about the trunk's CoM (15 rad/m, at most 0.3 rad), so the
+#: moment rows of (4.19) make the ground push the CoM back (Pratt et al. 2006's flywheel;
+#: Stephens 2007). The README's lateral section has its ablation.
+ROBUST_LATERAL = {"controller.hip.enabled": "true"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is

@@ -248,12 +248,6 @@ class HybridSwing:
     push_landing_speed: float | None = None
     push_landing_time: float | None = None
     push_landing_max_speed: float | None = None
-    #: Change (issue 12, lateral recovery): a pushed swing's PD of (6.9) (``Kp``, ``Kd`` or
-    #: ``Kx``, ``Dx``) scaled by this [-]. (7.9)'s 100 N m/rad gives the foot about
-    #: 400 N/m sideways over the 0.5 m leg, a rise time near 0.3 s: a capture step against
-    #: a capture point diverging as e^(omega t) (omega ~ 4 rad/s) lands where it was
-    #: (Englsberger et al. 2011). 1: the nominal gains.
-    push_gain: float = 1.0
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -271,7 +265,6 @@ class HybridSwing:
             "landing_integral",
             "landing_settle_rate",
             "landing_press",
-            "push_gain",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0) or (
@@ -624,8 +617,6 @@ class HybridSwing:
         else:
             e, e_dot = self.joint_errors(model, state)
             tau = self._arrays["Kp"] * e + self._arrays["Kd"] * e_dot
-        if self.push_gain != 1.0 and state.descent_start is not None:  # a pushed swing
-            tau = self.push_gain * tau
         return tau + virtual_gravity_torques(model, state.side, g), g
 
 
