@@ -1,0 +1,157 @@
+"""Hip strategy in roll (issue 12, :mod:`hybrid_walk.hip_strategy`).
+
+The excess and the demand against their closed forms; the roll about the trunk's CoM
+against the invariant it must keep (the CoM's world position); the latch and the
+return rate; the sides it acts on; the parameters' checks; the controller bit-identical
+in double support; and the measured gain on the outward push it is for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hybrid_walk.capture import StepAdjustmentParams
+from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.hip_strategy import (
+    HipStrategy,
+    HipStrategyParams,
+    lateral_excess,
+    roll_demand,
+    roll_matrix,
+    rolled,
+)
+from hybrid_walk.mari2 import MARI2
+from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import Phase
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import WalkReference
+from hybrid_walk.runner import run
+from hybrid_walk.scenarios import ROBUST_LATERAL, scenario, with_overrides
+
+#: A left stance foot's corners' y: 7.6 cm wide, centred at 0.082 [m].
+LEFT_Y = np.array([0.044, 0.044, 0.120, 0.120])
+PUSHED = np.array([0.0, 0.06])  # a DCM error beyond min_error [m]
+
+
+def test_lateral_excess_is_the_signed_distance_beyond_the_box() -> None:
+    assert lateral_excess(0.08, LEFT_Y) == 0.0
+    assert lateral_excess(0.135, LEFT_Y) == pytest.approx(0.015)
+    assert lateral_excess(0.03, LEFT_Y) == pytest.approx(-0.014)
+    # margin < 0: counted from 1 cm inside the edges
+    assert lateral_excess(0.115, LEFT_Y, -0.01) == pytest.approx(0.005)
+    assert lateral_excess(0.115, LEFT_Y, 0.01) == 0.0
+
+
+def test_roll_demand_turns_the_top_toward_the_push_and_saturates() -> None:
+    p = HipStrategyParams(enabled=True, gain=15.0, max_roll=0.3)
+    assert roll_demand(0.01, p) == pytest.approx(-0.15)
+    assert roll_demand(-0.01, p) == pytest.approx(0.15)
+    assert roll_demand(0.05, p) == pytest.approx(-0.3)
+    assert roll_demand(0.0, p) == 0.0
+    # A push along +y: the rolled trunk's z axis leans toward +y (its top toward the push).
+    _, R = rolled(np.zeros(3), np.eye(3), roll_demand(0.01, p))
+    assert R[1, 2] == pytest.approx(math.sin(0.15))
+
+
+def test_rolled_about_the_com_keeps_the_trunk_com_where_it_was() -> None:
+    """The invariant of the roll about the CoM: p + R c = p' + R' c, and R' = R_x R."""
+    rng = np.random.default_rng(12)
+    R = pin.rpy.rpyToMatrix(*rng.uniform(-0.2, 0.2, 3))
+    p = rng.uniform(-0.5, 0.5, 3)
+    c = np.asarray(MARI2.trunk_com)
+    p2, R2 = rolled(p, R, -0.25, c)
+    np.testing.assert_allclose(p2 + R2 @ c, p + R @ c, atol=1e-14)
+    np.testing.assert_allclose(R2, pin.rpy.rpyToMatrix(-0.25, 0.0, 0.0) @ R, atol=1e-14)
+    np.testing.assert_allclose(R2.T @ R2, np.eye(3), atol=1e-14)
+    # About the trunk frame: the origin stays, the CoM moves by (R_x - I) R c.
+    p3, _ = rolled(p, R, -0.25)
+    np.testing.assert_array_equal(p3, p)
+    np.testing.assert_allclose(roll_matrix(-0.25), pin.rpy.rpyToMatrix(-0.25, 0.0, 0.0))
+
+
+def test_the_roll_latches_at_its_largest_and_returns_at_its_rate() -> None:
+    p = HipStrategyParams(enabled=True, gain=15.0, max_roll=0.3, margin=0.0, return_rate=0.5)
+    hip = HipStrategy(p)
+    dt = 0.001
+    assert hip.update(0.13, LEFT_Y, 1.0, PUSHED, dt) == pytest.approx(-0.15)
+    # a smaller excess keeps the largest
+    assert hip.update(0.125, LEFT_Y, 1.0, PUSHED, dt) == pytest.approx(-0.15)
+    # back inside: toward level by return_rate dt per tick, never past it
+    for k in range(1, 11):
+        assert hip.update(0.10, LEFT_Y, 1.0, PUSHED, dt) == pytest.approx(-0.15 + k * 0.0005)
+    for _ in range(400):
+        roll = hip.update(0.10, None, 1.0, PUSHED, dt)
+    assert roll == 0.0
+
+
+def test_it_acts_only_on_the_outer_side_of_a_pushed_single_support() -> None:
+    p = HipStrategyParams(enabled=True, margin=0.0)
+    # left stance (outer side +y): an excess toward the swing foot (-y) asks nothing
+    assert HipStrategy(p).update(0.03, LEFT_Y, 1.0, PUSHED, 0.001) == 0.0
+    # double support: nothing
+    assert HipStrategy(p).update(0.13, None, 1.0, PUSHED, 0.001) == 0.0
+    # no push (|e| below min_error): nothing
+    assert HipStrategy(p).update(0.13, LEFT_Y, 1.0, np.array([0.0, 0.01]), 0.001) == 0.0
+    # a right stance (outer side -y) beyond its outer edge: a positive roll
+    right_y = -LEFT_Y
+    assert HipStrategy(p).update(-0.13, right_y, -1.0, PUSHED, 0.001) > 0.0
+
+
+def test_hip_parameters_are_checked_by_name() -> None:
+    with pytest.raises(ValueError, match="hip.gain"):
+        HipStrategyParams(gain=-1.0)
+    with pytest.raises(ValueError, match="hip.margin"):
+        HipStrategyParams(margin=math.nan)
+    with pytest.raises(ValueError, match="controller.hip needs"):
+        ControllerParams(hip=HipStrategyParams(enabled=True))
+
+
+def test_controller_is_bit_identical_in_double_support() -> None:
+    """Enabled, in double support (where it never acts): the same torques as without."""
+    model = RobotModel()
+    q = stand_configuration(model)
+    v = np.zeros(model.model.nv)
+    v[0:2] = (0.05, 0.3)  # a capture point far beyond the left foot
+    forces = np.full(8, 100.0)
+    step = StepAdjustmentParams(enabled=True)
+    outputs = []
+    for hip in (HipStrategyParams(), HipStrategyParams(enabled=True)):
+        params = ControllerParams(step_adjustment=step, hip=hip)
+        controller = WalkingController(WalkReference(), params=params)
+        for k in range(3):
+            out = controller.compute(0.5 + 0.001 * k, q, v, forces)
+        outputs.append(out)
+    assert outputs[0].phase == outputs[1].phase == Phase.DOUBLE
+    np.testing.assert_array_equal(outputs[0].tau, outputs[1].tau)
+
+
+@pytest.mark.slow
+def test_an_outward_push_in_single_support_is_held_with_the_hip_strategy() -> None:
+    """15 N s outward in the first left support: forward-hold falls, with ROBUST_LATERAL walks.
+
+    Measured: the trunk's reference rolls by about 0.06 rad, the capture point comes back
+    inside the stance foot and the walk goes on (17.5 N s still fells it).
+    """
+    push = {
+        "push.impulse": "15",
+        "push.direction": "90",
+        "push.phase": "single",
+        "push.stance": "left",
+        "push.step": "1",
+        "run.duration": "5.5",
+    }
+    outcomes = {}
+    for name, extra in (("hold", {}), ("lateral", ROBUST_LATERAL)):
+        s = with_overrides(scenario("forward-hold"), {**push, **extra}).resolved()
+        controller, plant = s.build()
+        result = run(controller, plant, s.run, sensor=s.contact_sensor())
+        outcomes[name] = (result, controller)
+    hold, _ = outcomes["hold"]
+    lateral, controller = outcomes["lateral"]
+    assert not hold.ok and "fell" in hold.message
+    assert lateral.ok, lateral.message
+    assert controller.hip is not None and controller.hip.roll == 0.0  # back to level
