@@ -5,13 +5,25 @@ Impacts, per touchdown, from the swing foot's first loaded sample (its first con
 - ``peak_force``, ``peak_rate``: the peak normal force of the landing foot and of its rate
   in the 30 ms after contact. Raw penalty-contact peaks: they depend on the step and the
   contact model (they need a log of every step, and do not converge with it);
-- ``landing_speed`` (downward) and ``sole_speed`` (|v|): the sole centre's mean velocity over
-  the 10 ms before contact, kinematic (from ``sole_pos``);
+- ``landing_speed`` (towards the ground, along its normal) and ``sole_speed`` (|v|): the sole
+  centre's mean velocity over the 10 ms before contact, kinematic (from ``sole_pos``). On a
+  slope the approach speed along the terrain's normal n, -(p(t_c) - p(t_c - 10 ms)) . n / 10 ms,
+  is what the impact sees; the world-vertical speed (``Step.vertical_speed``, the figure before
+  session 6) adds the foot's travel along the slope, |v_x| tan(angle) downhill. On level
+  ground the two are the same number;
 - ``impulse_10ms``, ``impulse_30ms``: the integral of the landing foot's normal force over
   the first 10 and 30 ms [N s] (trapezoids on the samples);
 - ``peak_force_lp``: the peak over the first 30 ms of the normal force low-passed by a
   2nd-order Butterworth filter at 50 Hz, zero phase (forward and backward,
   ``scipy.signal.sosfiltfilt``): the force at the bandwidth the trunk feels.
+
+The landing's first contact is the first loaded sample of the swing foot's last contact
+after the swing's apex, contacts split where the foot is unloaded for more than
+:data:`LANDING_GAP`: an earlier touch that the foot leaves again for longer (a corner of a
+tilted sole grazing the ground mid-swing, a toe dragging) is a scuff, not the landing, while a
+landing's bounce (a few ms) is part of it. The scuffs' normal force is integrated from
+lift-off to the landing (``Step.scuff_impulse``); ``WalkFigures.scuffed_steps`` counts the
+landed swings with more than :data:`SCUFF_IMPULSE`.
 
 The last four converge with the step (``benchmarks/impacts.py``). They need a log sampled
 finer than the filter: at least 1 kHz (``run.log_every`` <= 2 at 0.5 ms); coarser logs
@@ -41,6 +53,13 @@ IMPULSE_WINDOWS = (0.01, 0.03)
 LOWPASS_ORDER, LOWPASS_HZ = 2, 50.0
 #: Slowest log rate the low-passed figure accepts [Hz].
 MIN_LOWPASS_RATE = 1000.0
+
+#: A touch the swing foot leaves for longer than this [s] before touchdown is a scuff, not
+#: the landing's first contact (a landing's bounces are shorter; the impact window is 30 ms).
+LANDING_GAP = 0.05
+#: A swing's scuff impulse above this [N s] counts it in ``WalkFigures.scuffed_steps``
+#: (a 5 ms graze at 4 N).
+SCUFF_IMPULSE = 0.02
 
 #: The per-touchdown impact figures :func:`walk_figures` averages (``WalkFigures.impacts``).
 IMPACT_FIGURES = (
@@ -102,13 +121,15 @@ class Step:
     land_x: float  # sole x at touchdown (or at the end) [m]
     other_x: float  # the stance sole's x at touchdown [m]
     contact: float | None  # first ground contact of the swing foot after it lifted [s]
-    landing_speed: float  # downward speed of the sole at that contact [m/s]
+    landing_speed: float  # the sole's approach speed along the terrain normal at contact [m/s]
     peak_force: float  # peak normal force of the landing foot in the impact window [N]
     peak_rate: float  # peak rate of that force in the window [N/s]
     sole_speed: float = 0.0  # |velocity| of the sole over 10 ms up to contact [m/s]
     impulse_10ms: float = 0.0  # normal-force impulse, first 10 ms after contact [N s]
     impulse_30ms: float = 0.0  # normal-force impulse, first 30 ms after contact [N s]
     peak_force_lp: float = 0.0  # peak of the force low-passed at 50 Hz, first 30 ms [N]
+    vertical_speed: float = 0.0  # downward world-z speed of the sole at contact [m/s]
+    scuff_impulse: float = 0.0  # swing foot's normal force from lift-off to the landing [N s]
 
     def lands_ahead(self, direction: float) -> bool:
         """True if the foot landed beyond the other foot in the walking direction."""
@@ -129,6 +150,7 @@ class WalkFigures:
     alternating: bool
     clean_steps: int  # swings that lifted >= 1 cm and landed ahead of the other foot
     fallback_ticks: int  # QP fallbacks logged
+    scuffed_steps: int = 0  # landed swings whose foot touched before landing (> SCUFF_IMPULSE)
     steps: list[Step] = field(default_factory=list)
     #: Plant steps in which each joint's torque was clipped at its effort limit.
     saturated_steps: dict[str, int] = field(default_factory=dict)
@@ -177,6 +199,7 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
     t, phase, sole = log["t"], log["phase"], log["sole_pos"]
     n = len(t)
     clearance = sole[:, :, 2] - sole_ground(log)  # the soles' heights above the terrain
+    normal = terrain_normal(log_terrain(log))
     force = {side: foot_normal_force(log, side) for side in SIDES}
     rate = {side: np.gradient(f, t) if n > 1 else np.zeros(n) for side, f in force.items()}
     smooth = {side: lowpass(t, f) for side, f in force.items()}
@@ -194,14 +217,16 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
         touched = end < n and phase[end] == Phase.DOUBLE
         last = min(end, n - 1)
         apex = k + int(np.argmax(sole[k:end, s, 2]))  # the landing comes after the apex
-        first = _first_contact(force[swing][apex : last + 1])
+        first = _first_contact(force[swing][apex : last + 1], t[apex : last + 1])
         contact, speed, peak, peak_rate = None, 0.0, 0.0, 0.0
-        sole_speed, impulses, peak_lp = 0.0, [0.0, 0.0], 0.0
+        sole_speed, impulses, peak_lp, vertical = 0.0, [0.0, 0.0], 0.0, 0.0
+        scuff = _scuff_impulse(t, force[swing], k, apex + first if first is not None else last)
         if first is not None:
             c = apex + first
             after = slice(c, int(np.searchsorted(t, t[c] + window, side="right")))
             contact = float(t[c])
-            speed = _landing_speed(t, sole[:, s, 2], c)
+            speed = _landing_speed(t, sole[:, s], c, normal)
+            vertical = _landing_speed(t, sole[:, s], c, _UP)
             sole_speed = _sole_speed(t, sole[:, s], c)
             peak = float(force[swing][after].max())
             peak_rate = float(rate[swing][after].max())
@@ -224,6 +249,8 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
                 impulse_10ms=impulses[0],
                 impulse_30ms=impulses[1],
                 peak_force_lp=peak_lp,
+                vertical_speed=vertical,
+                scuff_impulse=scuff,
             )
         )
         k = end
@@ -248,10 +275,43 @@ def sole_ground(log: RunLog) -> np.ndarray:
     return terrain_height(terrain, sole[:, :, 0], sole[:, :, 1])
 
 
-def _landing_speed(t: np.ndarray, z: np.ndarray, c: int, before: float = 0.01) -> float:
-    """Mean downward speed of the sole centre over ``before`` seconds up to contact [m/s]."""
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+def terrain_normal(terrain: TerrainParams) -> np.ndarray:
+    """The terrain's unit normal under a sole, world (3,): a slope's, else vertical.
+
+    Steps' and stairs' treads are level (a riser is not ground a sole lands on).
+    """
+    if terrain.kind != "slope":
+        return _UP.copy()
+    s = math.tan(math.radians(terrain.angle))  # z = s x
+    return np.array([-s, 0.0, 1.0]) / math.hypot(s, 1.0)
+
+
+def _landing_speed(
+    t: np.ndarray, p: np.ndarray, c: int, normal: np.ndarray, before: float = 0.01
+) -> float:
+    """Mean approach speed of the sole centre along ``normal`` up to contact [m/s].
+
+    -(p(t_c) - p(t_c - before)) . n / before, over ``before`` seconds.
+    """
     b = int(np.searchsorted(t, t[c] - before))
-    return float(-(z[c] - z[b]) / (t[c] - t[b])) if c > b else 0.0
+    return float(-((p[c] - p[b]) @ normal) / (t[c] - t[b])) if c > b else 0.0
+
+
+def _scuff_impulse(t: np.ndarray, force: np.ndarray, start: int, landing: int) -> float:
+    """Normal-force impulse [N s] of a swing foot between lift-off and its landing contact.
+
+    From the first unloaded sample after ``start`` (the foot has left the ground) to the
+    sample before ``landing`` (trapezoids on the samples); 0 if it never lifted.
+    """
+    lifted = np.flatnonzero(force[start:landing] <= 0.0)
+    if not len(lifted):
+        return 0.0
+    a = start + int(lifted[0])
+    ff, tt = force[a:landing], t[a:landing]
+    return float(np.sum(0.5 * (ff[1:] + ff[:-1]) * np.diff(tt)))
 
 
 def _sole_speed(t: np.ndarray, p: np.ndarray, c: int, before: float = 0.01) -> float:
@@ -290,10 +350,21 @@ def lowpass(t: np.ndarray, x: np.ndarray, cutoff: float = LOWPASS_HZ) -> np.ndar
     return sosfiltfilt(sos, x)
 
 
-def _first_contact(force: np.ndarray) -> int | None:
-    """Index of the first loaded sample, or None."""
+def _first_contact(force: np.ndarray, t: np.ndarray | None = None) -> int | None:
+    """Index of the landing's first loaded sample, or None.
+
+    With the samples' times ``t`` [s], the first loaded sample of the last contact: after
+    the last gap of more than :data:`LANDING_GAP` between loaded samples (earlier touches
+    are scuffs); without, the first loaded sample.
+    """
     loaded = np.flatnonzero(force > 0.0)
-    return int(loaded[0]) if len(loaded) else None
+    if not len(loaded):
+        return None
+    if t is not None:
+        gaps = np.flatnonzero(np.diff(t[loaded]) > LANDING_GAP)
+        if len(gaps):
+            return int(loaded[gaps[-1] + 1])
+    return int(loaded[0])
 
 
 def walk_figures(log: RunLog, direction: float = 1.0, settle: float = 1.0) -> WalkFigures:
@@ -329,6 +400,7 @@ def walk_figures(log: RunLog, direction: float = 1.0, settle: float = 1.0) -> Wa
         alternating=all(a != b for a, b in zip(sides, sides[1:], strict=False)),
         clean_steps=sum(1 for s in landed if s.apex >= 0.01 and s.lands_ahead(direction)),
         fallback_ticks=int(np.sum(log["qp_status"] == 1)),
+        scuffed_steps=sum(1 for s in landed if s.scuff_impulse > SCUFF_IMPULSE),
         steps=found,
         saturated_steps=clipped,
         saturated_fraction=share,

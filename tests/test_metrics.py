@@ -113,3 +113,82 @@ def test_a_coarse_log_has_no_low_passed_peak_and_says_none() -> None:
     d = f.as_dict()
     assert d["impacts"]["peak_force_lp"] is None and d["steps"][0]["peak_force_lp"] is None
     json.dumps(d, allow_nan=False)  # strict JSON
+
+
+def slope_log(
+    angle: float, along: float, towards: float, touches: tuple[tuple[float, float], ...] = ()
+) -> RunLog:
+    """One left swing on a slope of ``angle`` [deg] (rising along +x): the sole moves at
+    ``along`` [m/s] along the slope and ``towards`` [m/s] towards it along its normal,
+    reaching it at T_CONTACT; the force as in landing_log, and 100 N on the foot over each
+    (start, duration) [s] of ``touches`` before it."""
+    a = math.radians(angle)
+    tangent, normal = (
+        np.array([math.cos(a), 0.0, math.sin(a)]),
+        np.array([-math.sin(a), 0, math.cos(a)]),
+    )
+    velocity = along * tangent - towards * normal
+    names = [f"j{i}" for i in range(12)]
+    meta = {"outcome": "ok", "parameters": {"terrain": {"kind": "slope", "angle": angle}}}
+    log = RunLog(names, meta=meta)
+    for k in range(2001):
+        t = k * DT
+        q = np.zeros(19)
+        q[2], q[6] = 0.5, 1.0
+        left = np.array([0.0, 0.1, 0.0]) + velocity * (max(min(t, T_CONTACT), 0.1) - T_CONTACT)
+        sole = np.array([[0.1, -0.1, math.tan(a) * 0.1], left])
+        force = np.zeros((8, 3))
+        force[0:4, 2] = 200.0
+        if k >= round(T_CONTACT / DT):
+            force[4:8, 2] = F0 / 4 * min((t - T_CONTACT) / RAMP, 1.0) + 1e-9
+        for start, duration in touches:
+            if round(start / DT) <= k < round((start + duration) / DT):
+                force[4, 2] = 100.0
+        log.append(
+            t=t,
+            q=q,
+            v=np.zeros(18),
+            tau=np.zeros(12),
+            trunk_ref=q[0:3],
+            trunk_ref_vel=np.zeros(3),
+            trunk_ref_rpy=np.zeros(3),
+            corner_force=force,
+            corner_contact=force[:, 2] > 0,
+            phase=int(Phase.RIGHT if 0.1 <= t < 0.6 else Phase.DOUBLE),
+            qp_status=0,
+            qp_solve_time=0.0,
+            swing_gravity=np.zeros(3),
+            sole_pos=sole,
+            saturated=np.zeros(12, dtype=int),
+        )
+    return log
+
+
+@pytest.mark.parametrize("angle", [-5.0, 0.0, 5.0])
+def test_landing_speed_is_along_the_slope_normal(angle: float) -> None:
+    """On a slope the landing speed is the approach along the terrain's normal, whatever the
+    foot's travel along it; the world-vertical speed is w cos(a) - u sin(a)."""
+    u, w = 0.1, 0.015
+    (step,) = [s for s in walk_figures(slope_log(angle, u, w)).steps if s.side == "l"]
+    a = math.radians(angle)
+    assert step.contact == pytest.approx(T_CONTACT)
+    assert step.landing_speed == pytest.approx(w, rel=1e-9)
+    assert step.vertical_speed == pytest.approx(w * math.cos(a) - u * math.sin(a), rel=1e-9)
+    assert step.scuff_impulse == 0.0
+
+
+def test_a_touch_left_again_is_a_scuff_not_the_landing() -> None:
+    """A 5 ms touch 0.2 s before the landing is a scuff: the landing's contact and speed
+    stay those of the real landing, and the touch's impulse, 100 N over 5 ms, is the
+    scuff's; a touch 5 ms before the landing (a bounce-length gap) is the landing's start."""
+    scuffed = walk_figures(slope_log(-5.0, 0.1, 0.015, touches=((0.3, 0.005),)))
+    (step,) = [s for s in scuffed.steps if s.side == "l"]
+    assert step.contact == pytest.approx(T_CONTACT)
+    assert step.landing_speed == pytest.approx(0.015, rel=1e-9)
+    # Ten loaded samples at 100 N between unloaded ones: trapezoids give 100 N x 10 DT.
+    assert step.scuff_impulse == pytest.approx(100.0 * 0.005, rel=1e-9)
+    assert scuffed.scuffed_steps == 1
+    early = walk_figures(slope_log(-5.0, 0.1, 0.015, touches=((T_CONTACT - 0.01, 0.005),)))
+    (step,) = [s for s in early.steps if s.side == "l"]
+    assert step.contact == pytest.approx(T_CONTACT - 0.01)
+    assert early.scuffed_steps == 0
