@@ -489,6 +489,22 @@ ROBUST_SLIP = {
     "controller.step_adjustment.slip_x": "1",
     "controller.step_adjustment.slip_corners": "2",
 }
+#: Issue 12's landing on slopes (on top of ``HOLD``; the lead may fold it in): the soft
+#: landing's virtual damper doubled (``swing.landing_damping`` 80 -> 160 1/s: the foot's
+#: vertical speed held closer to the descent profile, virtual model control, Pratt et al.,
+#: IJRR 2001) and its deceleration slowed (``swing.landing_time`` 0.1 -> 0.15 s), and the
+#: sole's pitch under position control (``swing.selection``'s pitch row, (7.8)'s 0.3 -> 1:
+#: the hybrid law's S, Raibert and Craig 1981, taking pitch as a position direction, as
+#: the thesis takes y and yaw). With (7.8)'s weak pitch the sole lagged its reference
+#: parallel to the ground: down 5 deg it landed heel first, its toe slapping down at
+#: 3.4-4.4 cm/s; walking backward uphill it pitched heel-up by 6-7 deg and swung on its
+#: trailing toe, dragging it through the whole swing (1.2-2.3 N s of ground force per
+#: swing on MuJoCo). Every slope walk lands below 2 cm/s with it.
+ROBUST_LANDING = {
+    "swing.landing_damping": "160",
+    "swing.landing_time": "0.15",
+    "swing.selection": "0.3,1,0,0.6,1,1",
+}
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
 #: by the swing foot, with footholds clear of them. Experimental: it does not climb the
