@@ -31,7 +31,7 @@ def _walk(name: str, angle: str, landing: bool):
 
 def test_forward_down_5_deg_lands_below_2_cm_s_with_the_landing() -> None:
     """Down 5 deg, ``forward-hold`` lands its second step at 2.2 cm/s along the slope's
-    normal (heel first, the sole 3.7 deg off the slope); with ``ROBUST_LANDING`` every
+    normal (heel first, the sole about 4 deg off the slope); with ``ROBUST_LANDING`` every
     landing is under 2 cm/s and no slower than 1 cm/s (the profile still lands)."""
     _, before = _walk("forward-hold", "-5", landing=False)
     assert max(st.landing_speed for st in before) > TARGET
