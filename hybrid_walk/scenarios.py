@@ -499,7 +499,11 @@ ROBUST_SLIP = {
 #: parallel to the ground: down 5 deg it landed heel first, its toe slapping down at
 #: 3.4-4.4 cm/s; walking backward uphill it pitched heel-up by 6-7 deg and swung on its
 #: trailing toe, dragging it through the whole swing (1.2-2.3 N s of ground force per
-#: swing on MuJoCo). Every slope walk lands below 2 cm/s with it.
+#: swing on MuJoCo). Measured (40 s, both plants): every slope walk lands at most 1.8 cm/s
+#: along the ground's normal with it, no swing scuffs; but the 30 ms impulse rises (flat,
+#: every step logged: 0.29-0.33 N s against 0.24-0.28 without and the stiff baseline's
+#: 0.15-0.18; the 50 Hz peak 11-12 N, the stiff's 11-13), and backward up 5 deg on MuJoCo
+#: some landings load 375 N within 15 ms: not yet in ``HOLD``.
 ROBUST_LANDING = {
     "swing.landing_damping": "160",
     "swing.landing_time": "0.15",
