@@ -502,7 +502,7 @@ ROBUST_SLIP = {
 #: swing on MuJoCo). Measured (40 s, both plants): every slope walk lands at most 1.8 cm/s
 #: along the ground's normal with it, no swing scuffs; but the 30 ms impulse rises (flat,
 #: every step logged: 0.29-0.33 N s against 0.24-0.28 without and the stiff baseline's
-#: 0.15-0.18; the 50 Hz peak 11-12 N, the stiff's 11-13), and backward up 5 deg on MuJoCo
+#: 0.15-0.18; the 50 Hz peak 11-12 N, the stiff's 11-13), and backward down 5 deg (+5) on MuJoCo
 #: some landings load 375 N within 15 ms: not yet in ``HOLD``.
 ROBUST_LANDING = {
     "swing.landing_damping": "160",
