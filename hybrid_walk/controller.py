@@ -25,6 +25,12 @@ from hybrid_walk.latency import LatencyParams, StatePredictor
 from hybrid_walk.mari2 import FOOT_CORNERS, MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import STANCE_SIDE, SWING_SIDE, Phase, PhaseLogic, PhaseParams
+from hybrid_walk.push_steps import (
+    DescentGate,
+    PushStepParams,
+    follow_up_swing,
+    weight_shift_y,
+)
 from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
 from hybrid_walk.references import TrunkTarget
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
@@ -94,6 +100,9 @@ class ControllerParams:
     #: Change (issue 12): N-step recovery, a capture step started from double support
     #: when the capture point leaves it (:mod:`hybrid_walk.recovery`); off by default.
     recovery: RecoveryParams = field(default_factory=RecoveryParams)
+    #: Change (issue 12): the steps of a push (:mod:`hybrid_walk.push_steps`): a pushed
+    #: swing's descent held until the foot nears its foothold; off by default.
+    push_steps: PushStepParams = field(default_factory=PushStepParams)
 
     def __post_init__(self) -> None:
         if self.recovery.enabled and not self.step_adjustment.enabled:
@@ -217,6 +226,14 @@ class WalkingController:
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
         #: The last swing's nominal foothold (x, y) with the reference's offset [m].
         self._nominal_foothold: np.ndarray | None = None
+        #: The pushed swing's descent gate (``params.push_steps``), None when off.
+        self._descent_gate = (
+            DescentGate(self.params.push_steps) if self.params.push_steps.active else None
+        )
+        #: Whether the last touchdown ended a pushed swing, and the follow-up steps since
+        #: the push (``push_steps.follow_error``).
+        self._landed_pushed = False
+        self._follow_chain = 0
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -287,6 +304,10 @@ class WalkingController:
             adjuster.early, adjuster.early_since = True, t
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
             side = logic.touchdowns[-1][1]
+            if self.params.push_steps.follows:
+                self._landed_pushed = adjuster.early
+                if not adjuster.early:
+                    self._follow_chain = 0
             if self.params.recovery.reanchor_landed and self._nominal_foothold is not None:
                 # The reference takes the foothold's shift where the foot landed, not
                 # where it was sent (a pushed swing may land short of its target).
@@ -294,6 +315,8 @@ class WalkingController:
                 if any(adjuster.shift.tolist()):
                     adjuster.shift = landed - self._nominal_foothold
             adjuster.touchdown(t, side)
+        if self.params.push_steps.weight_shift is not None:
+            target = self._weight_shift(target, phase)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
@@ -494,6 +517,33 @@ class WalkingController:
         position[2] = top
         return dataclasses.replace(target, position=position)
 
+    def _weight_shift(self, target: TrunkTarget, phase: Phase) -> TrunkTarget:
+        """The trunk reference's y on the foot a pushed swing landed (``push_steps.weight_shift``).
+
+        In the double support after it, while |e_x| > ``push_steps.follow_error``; ended
+        by the next single support.
+        """
+        params, adjuster = self.params.push_steps, self.step_adjuster
+        assert adjuster is not None and params.weight_shift is not None
+        if phase != Phase.DOUBLE:
+            self._landed_pushed = False
+            foothold = self._nominal_foothold
+            if not (params.weight_shift_swing and adjuster.early) or foothold is None:
+                return target
+            onto = float(foothold[1] + adjuster.shift[1])
+        elif self._landed_pushed:
+            landed = self.phase_logic.touchdowns[-1][1]
+            onto = float(self.model.sole_in_world[0 if landed == "r" else 1, 1])
+        else:
+            return target
+        if abs(float(adjuster.error[0])) <= (params.follow_error or 0.0):
+            return target
+        position = target.position.copy()
+        velocity = target.velocity.copy()
+        position[1] = weight_shift_y(float(position[1]), onto, params.weight_shift)
+        velocity[1] = 0.0
+        return dataclasses.replace(target, position=position, velocity=velocity)
+
     def _recovery_request(self, t: float) -> Phase | None:
         """In double support, the single support a capture step needs, or None.
 
@@ -506,9 +556,28 @@ class WalkingController:
         if logic.touchdowns and t - logic.last_touchdown < self.params.recovery.delay:
             return None
         params = self.params.recovery
-        swing = recovery_swing(
-            adjuster.xi, adjuster.error, m.corner_in_world, params, float(m.q[0]), adjuster.omega
-        )
+        swing = None
+        if self._landed_pushed and self.params.push_steps.weight_shift is None:
+            # the step after a capture step, at once (push_steps)
+            swing = follow_up_swing(
+                logic.touchdowns[-1][1],
+                True,
+                self._follow_chain,
+                adjuster.error,
+                self.params.push_steps,
+            )
+            if swing is not None:
+                self._landed_pushed = False
+                self._follow_chain += 1
+        if swing is None:
+            swing = recovery_swing(
+                adjuster.xi,
+                adjuster.error,
+                m.corner_in_world,
+                params,
+                float(m.q[0]),
+                adjuster.omega,
+            )
         if swing is None:
             return None
         return Phase.RIGHT if swing == "l" else Phase.LEFT
@@ -532,6 +601,11 @@ class WalkingController:
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
+        gate = self._descent_gate
+        if descent is not None and gate is not None and fields["t"] >= descent:
+            swing_k = 1 - k  # the descent waits for the foot to near its foothold
+            foothold = nominal[0:2] + shift
+            descent = gate.descent(descent, fields["t"], m.sole_in_world[swing_k, 0:2], foothold)
         return SwingState(**fields, foot_shift=lateral + shift, descent_start=descent)
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
