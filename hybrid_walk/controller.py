@@ -304,7 +304,8 @@ class WalkingController:
             adjuster.early, adjuster.early_since = True, t
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
             side = logic.touchdowns[-1][1]
-            if self.params.push_steps.follows:
+            push = self.params.push_steps
+            if push.follows:
                 self._landed_pushed = adjuster.early
                 if not adjuster.early:
                     self._follow_chain = 0
@@ -557,8 +558,7 @@ class WalkingController:
             return None
         params = self.params.recovery
         swing = None
-        if self._landed_pushed and self.params.push_steps.weight_shift is None:
-            # the step after a capture step, at once (push_steps)
+        if self._landed_pushed:  # the step after a capture step, at once (push_steps)
             swing = follow_up_swing(
                 logic.touchdowns[-1][1],
                 True,
@@ -598,6 +598,12 @@ class WalkingController:
         side = 1.0 if fields["side"] == "l" else -1.0
         self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
         shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
+        push = self.params.push_steps
+        if push.capture_width is not None and adjuster.early and push.follow_error is not None:
+            if abs(float(adjuster.error[0])) > push.follow_error:  # a push along the walk
+                y = float(m.sole_in_world[k, 1]) + side * push.capture_width
+                shift = np.array([shift[0], y - float(nominal[1])])
+                adjuster.shift = shift
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time

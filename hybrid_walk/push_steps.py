@@ -52,11 +52,12 @@ class PushStepParams:
     descent_reach: float | None = None
     #: ... or at the latest this long after the call [s].
     descent_wait: float = 0.2
-    #: A pushed swing's touchdown with the DCM error along x above this [m] starts the
-    #: other foot's step at once (:func:`follow_up_swing`); None: off.
+    #: A pushed swing's touchdown with the DCM error along x above this [m] is a capture
+    #: step the walk must follow (``follow_steps``, ``weight_shift``); None: off.
     follow_error: float | None = None
-    #: At most this many such steps after one capture step [-].
-    follow_steps: int = 1
+    #: After it, the other foot steps at once (:func:`follow_up_swing`), at most this
+    #: many times after one push [-]; 0: no such step (the recovery's own only).
+    follow_steps: int = 0
     #: After a pushed swing's touchdown with |e_x| above ``follow_error``, the trunk
     #: reference's y moves onto the landed foot (its sole's y plus this share [-] of the
     #: way back to the reference's) until the next single support, so the weight goes onto
@@ -66,15 +67,19 @@ class PushStepParams:
     #: ... and from the step timing's call on, in the pushed swing itself, onto its
     #: foothold (the DCM plan ends the swing over the next support).
     weight_shift_swing: bool = False
+    #: The pushed swing's foothold this far to the side of the stance foot's centre [m]
+    #: (narrower than the gait's, nearer the lateral capture point, which the push along
+    #: the walk leaves over the stance foot); None: the placement's own.
+    capture_width: float | None = None
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
-        for name in ("descent_reach", "follow_error", "weight_shift"):
+        for name in ("descent_reach", "follow_error", "weight_shift", "capture_width"):
             if getattr(self, name) is not None:
                 require_nonnegative(self, "push_steps", (name,))
         steps = self.follow_steps
-        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-            raise ValueError(f"push_steps.follow_steps must be an integer >= 1, got {steps!r}")
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+            raise ValueError(f"push_steps.follow_steps must be an integer >= 0, got {steps!r}")
 
     @property
     def active(self) -> bool:

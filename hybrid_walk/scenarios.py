@@ -468,6 +468,22 @@ ROBUST_NSTEP = {
     "controller.recovery.reanchor_landed": "true",
     "controller.recovery.step_reach": "0.35",
 }
+#: Issue 12's steps of a push along the walk (:mod:`hybrid_walk.push_steps`), on top of
+#: ``HOLD``: a pushed swing (the step timing's, or a recovery step) whose DCM error along x
+#: exceeds 3 cm lands 12 cm beside the stance foot's centre (narrower than the gait's 16 cm,
+#: nearer the lateral capture point, which a push along the walk leaves over the stance
+#: foot), and the trunk reference's y moves half-way onto that foothold from the call, and
+#: onto the landed foot in the double support after it, so the weight reaches the next
+#: support (a DCM reference from the planned footholds, Englsberger et al. 2015, rather than
+#: the sway's clock). Without it, the capture step lands with the CoM beyond the diagonal
+#: between the two feet's toe corners and the walk falls sideways. Not in ``HOLD`` (the
+#: lead's call; the README's push section has its ablation).
+ROBUST_RUN = {
+    "controller.push_steps.follow_error": "0.03",
+    "controller.push_steps.weight_shift": "0.5",
+    "controller.push_steps.weight_shift_swing": "true",
+    "controller.push_steps.capture_width": "0.12",
+}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
