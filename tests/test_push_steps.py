@@ -1,0 +1,201 @@
+"""The steps of a push along the walk (issue 12, :mod:`hybrid_walk.push_steps`).
+
+The descent gate against its distance and wait; the follow-up step's choice; the trunk
+reference's weight shift and the narrow capture step in a controller tick, against the
+soles' positions by Pinocchio's own forward kinematics; the parameters' checks; the
+controller bit-identical with them off; and the measured push along the walk that
+``ROBUST_RUN`` catches and ``HOLD`` does not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hybrid_walk.capture import StepAdjustmentParams
+from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import Phase
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.push_steps import (
+    DescentGate,
+    PushStepParams,
+    descent_ready,
+    follow_up_swing,
+    weight_shift_y,
+)
+from hybrid_walk.recovery import RecoveryParams
+from hybrid_walk.references import WalkReference
+from hybrid_walk.runner import run
+from hybrid_walk.scenarios import ROBUST_RUN, scenario, with_overrides
+
+ALONG = np.array([0.1, 0.01])  # a DCM error along the walk [m]
+
+
+def test_the_descent_waits_for_the_foot_or_for_its_longest_wait() -> None:
+    params = PushStepParams(descent_reach=0.04, descent_wait=0.2)
+    target = np.array([0.4, -0.08])
+    near = target + np.array([0.03, -0.02])  # 3.6 cm away: within 4 cm
+    far = target + np.array([-0.03, 0.03])  # 4.2 cm away
+    assert descent_ready(near, target, 1.0, 1.05, params)
+    assert not descent_ready(far, target, 1.0, 1.05, params)
+    assert not descent_ready(far, target, 1.0, 1.1999, params)
+    assert descent_ready(far, target, 1.0, 1.25, params)  # the longest wait
+    assert descent_ready(far, target, 1.0, 1.0, PushStepParams())  # off: at the call
+    gate = DescentGate(params)
+    assert gate.descent(1.0, 1.05, far, target) is None
+    assert gate.descent(1.0, 1.08, near, target) == 1.08  # released, then latched
+    assert gate.descent(1.0, 1.10, far, target) == 1.08
+    assert gate.descent(2.0, 2.01, far, target) is None  # a new call: a new latch
+
+
+def test_the_foot_that_did_not_land_follows_a_pushed_touchdown() -> None:
+    params = PushStepParams(follow_error=0.03, follow_steps=2)
+    assert follow_up_swing("r", True, 0, ALONG, params) == "l"
+    assert follow_up_swing("l", True, 1, -ALONG, params) == "r"
+    assert follow_up_swing("l", True, 2, ALONG, params) is None  # at most follow_steps
+    assert follow_up_swing("r", False, 0, ALONG, params) is None  # the sway's touchdown
+    assert follow_up_swing("r", True, 0, np.array([0.03, 0.2]), params) is None  # sideways
+    assert follow_up_swing("r", True, 0, ALONG, PushStepParams(follow_error=0.03)) is None
+
+
+def test_weight_shift_moves_the_share_back_from_the_foot() -> None:
+    assert weight_shift_y(0.09, -0.08, 0.0) == -0.08
+    assert weight_shift_y(0.09, -0.08, 1.0) == pytest.approx(0.09, abs=1e-15)
+    assert weight_shift_y(0.09, -0.08, 0.5) == pytest.approx(0.005, abs=1e-15)
+
+
+def test_push_step_parameters_are_checked_by_name() -> None:
+    for bad in (
+        {"descent_reach": -0.01},
+        {"descent_wait": -1.0},
+        {"follow_error": -0.03},
+        {"weight_shift": -0.5},
+        {"capture_width": -0.1},
+    ):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            PushStepParams(**bad)
+    for steps in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="follow_steps"):
+            PushStepParams(follow_steps=steps)
+
+
+def _sole(model: RobotModel, q: np.ndarray, side: str) -> np.ndarray:
+    """A sole's world position by Pinocchio's own frame kinematics."""
+    data = model.model.createData()
+    pin.framesForwardKinematics(model.model, data, q)
+    return data.oMf[model.model.getFrameId(f"{side}_sole")].translation.copy()
+
+
+RUN = PushStepParams(
+    follow_error=0.03, weight_shift=0.5, weight_shift_swing=True, capture_width=0.12
+)
+
+
+def _pushed_left_support(push: PushStepParams, ticks: int = 2):
+    """Ticks of a left single support pushed forward (trunk at 0.5 m/s, the swing called early)."""
+    model = RobotModel()
+    q = stand_configuration(model)
+    v = np.zeros(model.model.nv)
+    v[0] = 0.5  # DCM error ~ 0.5 / omega ~ 0.12 m along x
+    params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), push_steps=push)
+    controller = WalkingController(WalkReference(), params=params)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.5  # right foot swinging
+    adjuster.early, adjuster.early_since = True, 0.9
+    forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))  # the right foot in the air
+    outs = [controller.compute(1.0 + 0.0005 * k, q, v, forces) for k in range(ticks)]
+    return controller, model, q, outs
+
+
+def test_a_pushed_swing_steps_narrow_and_the_reference_shifts_onto_its_foothold() -> None:
+    controller, model, q, outs = _pushed_left_support(RUN)
+    adjuster = controller.step_adjuster
+    assert [out.phase for out in outs] == [Phase.LEFT, Phase.LEFT]
+    assert adjuster.error[0] > RUN.follow_error  # a push along the walk
+    # The foothold: 12 cm beside the stance (left) sole's centre, on the right.
+    left = _sole(model, q, "l")
+    foothold_y = controller._nominal_foothold[1] + adjuster.shift[1]
+    assert foothold_y == pytest.approx(left[1] - 0.12, abs=1e-12)
+    # The second tick's reference y: half-way from the foothold to the sway's.
+    reference_y = WalkReference()(1.0005).position[1] + adjuster.offset[1]
+    assert outs[1].target.position[1] == pytest.approx(
+        0.5 * reference_y + 0.5 * foothold_y, abs=1e-12
+    )
+    assert outs[1].target.velocity[1] == 0.0
+    # Off (the default), the reference is the sway's.
+    _, _, _, plain = _pushed_left_support(PushStepParams())
+    assert plain[1].target.position[1] == pytest.approx(reference_y, abs=1e-12)
+
+
+def _pushed_touchdown(push: PushStepParams):
+    """The tick the right foot lands from a pushed left support (trunk at 0.5 m/s)."""
+    model = RobotModel()
+    q = stand_configuration(model)  # the trunk between the feet: back inside the left edge
+    v = np.zeros(model.model.nv)
+    v[0] = 0.5
+    params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), push_steps=push)
+    controller = WalkingController(WalkReference(), params=params)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    logic.phase, logic.trigger_2, logic._lifted = Phase.LEFT, True, True
+    adjuster.early, adjuster.early_since = True, 0.9
+    out = controller.compute(1.0, q, v, np.full(8, 100.0))  # the right foot down
+    assert out.phase == Phase.DOUBLE and logic.touchdowns == [(1.0, "r")]
+    return out, model, q, WalkReference()(1.0).position[1] + adjuster.offset[1]
+
+
+def test_after_a_pushed_touchdown_the_reference_is_on_the_landed_foot() -> None:
+    out, model, q, reference_y = _pushed_touchdown(RUN)
+    right = _sole(model, q, "r")
+    assert out.target.position[1] == pytest.approx(0.5 * reference_y + 0.5 * right[1], abs=1e-12)
+    # A DCM error along x within follow_error: the sway's reference.
+    within = PushStepParams(follow_error=1.0, weight_shift=0.5)
+    out, _, _, reference_y = _pushed_touchdown(within)
+    assert out.target.position[1] == pytest.approx(reference_y, abs=1e-12)
+
+
+def test_controller_is_bit_identical_with_push_steps_off() -> None:
+    """The default PushStepParams against thresholds nothing reaches: the same torques."""
+    model = RobotModel()
+    q = stand_configuration(model)
+    v = np.zeros(model.model.nv)
+    v[0:2] = (0.05, -0.03)
+    step = StepAdjustmentParams(enabled=True)
+    unreached = PushStepParams(
+        follow_error=10.0, follow_steps=1, weight_shift=0.5, weight_shift_swing=True,
+        capture_width=0.12, descent_reach=0.04,
+    )  # fmt: skip
+    taus = []
+    for push in (PushStepParams(), unreached):
+        params = ControllerParams(
+            step_adjustment=step, recovery=RecoveryParams(enabled=True), push_steps=push
+        )
+        controller = WalkingController(WalkReference(), params=params)
+        for k in range(3):
+            out = controller.compute(0.5 + 0.001 * k, q, v, np.full(8, 100.0))
+        taus.append(out.tau)
+    np.testing.assert_array_equal(taus[0], taus[1])
+
+
+def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
+    """30 N s forward in the first left support: forward-hold falls, with ROBUST_RUN walks.
+
+    Measured (sim): forward-hold falls at 4.27 s, sideways, both feet on one toe corner
+    each; with ROBUST_RUN it walks (to 32.5 N s).
+    """
+    push = {
+        "push.impulse": "30",
+        "push.direction": "0",
+        "push.phase": "single",
+        "push.stance": "left",
+        "push.step": "1",
+        "run.duration": "5.5",
+    }
+    results = {}
+    for name, extra in (("hold", {}), ("run", ROBUST_RUN)):
+        s = with_overrides(scenario("forward-hold"), {**push, **extra}).resolved()
+        controller, plant = s.build()
+        results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
+    assert not results["hold"].ok and "fell" in results["hold"].message
+    assert results["run"].ok, results["run"].message
