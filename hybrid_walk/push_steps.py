@@ -1,33 +1,39 @@
-"""The steps of a push: a capture step that lands where it is sent (issue 12).
+"""The steps of a push along the walk (issue 12).
 
-The step timing of :mod:`hybrid_walk.capture` ends a pushed swing at once (Khadiv et al.,
-"Step timing adjustment: a step toward generating robust gaits", Humanoids 2016): the
-foot starts its descent at the call, and lands wherever it is then. Along the walk the
-call comes when the foot is still far from its new foothold (measured: a 30 N s push
-forward in left single support sends the right foot to x = 0.39 m, it lands at 0.22 m,
-12 cm short of the capture point, and the walk falls sideways 1 s later from a double
-support in which neither foot can step). In Khadiv et al.'s step timing the swing's
-duration is a decision variable bounded below by what the swing foot can travel: the
-touchdown cannot come before the foot reaches its foothold.
+A push along the walk in single support (``forward-hold``, 30 N s forward in the first
+left support) is called by the step timing of :mod:`hybrid_walk.capture` late in the
+swing (Khadiv et al., "Step timing adjustment: a step toward generating robust gaits",
+Humanoids 2016): the right foot lands 0.15 m ahead of the left at its nominal width, the
+CoM still over the left foot laterally. Measured: both feet then tip onto their toes, the
+support shrinks to the diagonal between the right foot's inner and the left foot's outer
+toe corner, the CoM passes beyond it on the left 0.2 s later, and the walk falls sideways
+from a double support in which neither foot can step (the sway's clock would bring the
+weight onto the landed foot only ~0.5 s later).
 
-:func:`descent_ready` is that bound: the pushed swing's descent waits until the sole is
-within ``descent_reach`` [m] of its target (x, y), or for at most ``descent_wait`` [s]
-after the call; :class:`DescentGate` latches the time it was released, so the
-landing law's descent starts once, at that time.
+A pushed swing whose DCM error along x exceeds ``follow_error`` is a capture step the
+walk must follow (N-step capturability, Koolen et al., "Capturability-based analysis and
+control of legged locomotion, Part 1", IJRR 31(9), 2012). The steps after it are planned
+from the footholds, not the sway's clock (the footstep-driven DCM reference of
+Englsberger et al., "Three-dimensional bipedal walking control based on divergent
+component of motion", IEEE T-RO 31(2), 2015):
 
-:func:`follow_up_swing` plans the step after a capture step (N-step capturability,
-Koolen et al., "Capturability-based analysis and control of legged locomotion, Part 1",
-IJRR 31(9), 2012; the footstep-driven DCM of Englsberger et al., "Three-dimensional
-bipedal walking control based on divergent component of motion", IEEE T-RO 31(2), 2015):
-a pushed swing that lands with the DCM error along the walk still above
-``follow_error`` leaves the other foot, the trailing one, behind the hips at its reach
-(measured: 0.26 m behind, on its toe). Rather than wait for the sway's clock to shift the
-weight onto the landed foot, that foot steps at once (Khadiv et al. 2016's shortened
-double support), its foothold placed on the DCM error predicted at its touchdown, and so
-on for up to ``follow_steps`` steps while the error stays above ``follow_error``.
+- ``capture_width``: the capture step lands that far beside the stance foot's centre,
+  narrower than the gait, nearer the lateral capture point (the push left it over the
+  stance foot), so the CoM stays inside the two feet's support;
+- ``weight_shift`` (:func:`weight_shift_y`), ``weight_shift_swing``: the trunk reference's
+  y moves onto the next support, the capture step's foothold from the call and the
+  landed foot in the double support after it, so the weight reaches the foot that is to
+  stand next;
+- ``follow_steps`` (:func:`follow_up_swing`): the other foot steps at once after the
+  touchdown (Khadiv et al. 2016's shortened double support). Measured: it falls sideways
+  (the CoM over the lifted foot), not in ``ROBUST_RUN``;
+- ``descent_reach`` (:func:`descent_ready`, :class:`DescentGate`): the pushed swing's
+  descent waits until the sole is near its foothold (the swing's duration bounded below by
+  what the foot can travel, as in Khadiv et al.'s step timing), for at most
+  ``descent_wait``. Measured: it helps backward, loses forward; not in ``ROBUST_RUN``.
 
-Off by default (``PushStepParams.descent_reach = None``, ``follow_error = None``): the
-descent starts at the call, and no step follows a capture step but the recovery's own.
+Off by default (``follow_error = None``, ``descent_reach = None``): the controller is
+bit-identical to the step adjustment and the recovery alone.
 """
 
 from __future__ import annotations
@@ -42,7 +48,7 @@ from hybrid_walk.checks import require_nonnegative
 
 @dataclass(frozen=True)
 class PushStepParams:
-    """The pushed swing's descent held until its foot nears the foothold; off by default.
+    """The steps of a push along the walk (see the module); off by default.
 
     Needs ``controller.step_adjustment`` with its step timing (``early_error``).
     """
