@@ -476,8 +476,13 @@ ROBUST_NSTEP = {
 #: onto the landed foot in the double support after it, so the weight reaches the next
 #: support (a DCM reference from the planned footholds, Englsberger et al. 2015, rather than
 #: the sway's clock). Without it, the capture step lands with the CoM beyond the diagonal
-#: between the two feet's toe corners and the walk falls sideways. Not in ``HOLD`` (the
-#: lead's call; the README's push section has its ablation).
+#: between the two feet's toe corners and the walk falls sideways. Measured (bisection,
+#: first left support): ``sim`` forward +x single 25 -> 32.5 N s, the other three cells
+#: along the walk unchanged (backward -x single 17.5, double 35 / 32.5), no loss in the
+#: 12 other cells at their survived impulse; MuJoCo forward +x single 25, unchanged, and
+#: two losses of one bisection step (forward double 0 deg 37.5 -> 35, single 180 deg
+#: 47.5 -> 45). Each of its three parts alone fails at 30 N s. The nominal walks are
+#: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call).
 ROBUST_RUN = {
     "controller.push_steps.follow_error": "0.03",
     "controller.push_steps.weight_shift": "0.5",
