@@ -1,0 +1,163 @@
+"""The steps of a push along the walk (issue 12).
+
+A push along the walk in single support (``forward-hold``, 30 N s forward in the first
+left support) is called by the step timing of :mod:`hybrid_walk.capture` late in the
+swing (Khadiv et al., "Step timing adjustment: a step toward generating robust gaits",
+Humanoids 2016): the right foot lands 0.15 m ahead of the left at its nominal width, the
+CoM still over the left foot laterally. Measured: both feet then tip onto their toes, the
+support shrinks to the diagonal between the right foot's inner and the left foot's outer
+toe corner, the CoM passes beyond it on the left 0.2 s later, and the walk falls sideways
+from a double support in which neither foot can step (the sway's clock would bring the
+weight onto the landed foot only ~0.5 s later).
+
+A pushed swing whose DCM error along x exceeds ``follow_error`` is a capture step the
+walk must follow (N-step capturability, Koolen et al., "Capturability-based analysis and
+control of legged locomotion, Part 1", IJRR 31(9), 2012). The steps after it are planned
+from the footholds, not the sway's clock (the footstep-driven DCM reference of
+Englsberger et al., "Three-dimensional bipedal walking control based on divergent
+component of motion", IEEE T-RO 31(2), 2015):
+
+- ``capture_width``: the capture step lands that far beside the stance foot's centre,
+  narrower than the gait, nearer the lateral capture point (the push left it over the
+  stance foot), so the CoM stays inside the two feet's support;
+- ``weight_shift`` (:func:`weight_shift_y`), ``weight_shift_swing``: the trunk reference's
+  y moves onto the next support, the capture step's foothold from the call and the
+  landed foot in the double support after it, so the weight reaches the foot that is to
+  stand next;
+- ``follow_steps`` (:func:`follow_up_swing`): the other foot steps at once after the
+  touchdown (Khadiv et al. 2016's shortened double support). Measured: it falls sideways
+  (the CoM over the lifted foot), not in ``ROBUST_RUN``;
+- ``descent_reach`` (:func:`descent_ready`, :class:`DescentGate`): the pushed swing's
+  descent waits until the sole is near its foothold (the swing's duration bounded below by
+  what the foot can travel, as in Khadiv et al.'s step timing), for at most
+  ``descent_wait``. Measured: it helps backward, loses forward; not in ``ROBUST_RUN``.
+
+Off by default (``follow_error = None``, ``descent_reach = None``): the controller is
+bit-identical to the step adjustment and the recovery alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid_walk.checks import require_nonnegative
+
+
+@dataclass(frozen=True)
+class PushStepParams:
+    """The steps of a push along the walk (see the module); off by default.
+
+    Needs ``controller.step_adjustment`` with its step timing (``early_error``).
+    """
+
+    #: The descent of a pushed swing starts once the sole's centre is within this
+    #: horizontal distance of its target [m]; None: at the step timing's call.
+    descent_reach: float | None = None
+    #: ... or at the latest this long after the call [s].
+    descent_wait: float = 0.2
+    #: A pushed swing's touchdown with the DCM error along x above this [m] is a capture
+    #: step the walk must follow (``follow_steps``, ``weight_shift``); None: off.
+    follow_error: float | None = None
+    #: After it, the other foot steps at once (:func:`follow_up_swing`), at most this
+    #: many times after one push [-]; 0: no such step (the recovery's own only).
+    follow_steps: int = 0
+    #: After a pushed swing's touchdown with |e_x| above ``follow_error``, the trunk
+    #: reference's y moves onto the landed foot (its sole's y plus this share [-] of the
+    #: way back to the reference's) until the next single support, so the weight goes onto
+    #: the landed foot and the trailing foot can step (the DCM reference from the planned
+    #: footholds, Englsberger et al. 2015, rather than the sway's clock); None: off.
+    weight_shift: float | None = None
+    #: ... and from the step timing's call on, in the pushed swing itself, onto its
+    #: foothold (the DCM plan ends the swing over the next support).
+    weight_shift_swing: bool = False
+    #: The pushed swing's foothold this far to the side of the stance foot's centre [m]
+    #: (narrower than the gait's, nearer the lateral capture point, which the push along
+    #: the walk leaves over the stance foot); None: the placement's own.
+    capture_width: float | None = None
+
+    def __post_init__(self) -> None:
+        require_nonnegative(self, "push_steps", ("descent_wait",))
+        for name in ("descent_reach", "follow_error", "weight_shift", "capture_width"):
+            if getattr(self, name) is not None:
+                require_nonnegative(self, "push_steps", (name,))
+        steps = self.follow_steps
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+            raise ValueError(f"push_steps.follow_steps must be an integer >= 0, got {steps!r}")
+
+    @property
+    def active(self) -> bool:
+        """Whether the descent waits for the foot (``descent_reach`` set)."""
+        return self.descent_reach is not None
+
+    @property
+    def follows(self) -> bool:
+        """Whether a step follows a capture step (``follow_error`` set)."""
+        return self.follow_error is not None
+
+
+def weight_shift_y(reference_y: float, landed_y: float, share: float) -> float:
+    """The trunk reference's y [m] on the landed foot: landed + share (reference - landed)."""
+    return landed_y + share * (reference_y - landed_y)
+
+
+def follow_up_swing(
+    landed: str, pushed: bool, chain: int, error: np.ndarray, params: PushStepParams
+) -> str | None:
+    """The foot ('r', 'l') that steps at once after the touchdown of ``landed``, or None.
+
+    Args:
+        landed: the foot that last touched down ('r', 'l').
+        pushed: whether that swing was a pushed one (ended early, or a recovery step).
+        chain: how many follow-up steps this push has had so far.
+        error: the DCM error (x, y) now [m].
+        params: ``follow_error`` (None: never), ``follow_steps``.
+
+    The other foot steps when the landing was pushed, |e_x| > ``follow_error`` (the
+    landed foot alone cannot hold the DCM, Koolen et al. 2012: not 0-step capturable
+    along the walk) and ``chain`` < ``follow_steps``.
+    """
+    if params.follow_error is None or not pushed or chain >= params.follow_steps:
+        return None
+    if abs(float(error[0])) <= params.follow_error:
+        return None
+    return "l" if landed == "r" else "r"
+
+
+def descent_ready(
+    sole: np.ndarray, target: np.ndarray, called: float, t: float, params: PushStepParams
+) -> bool:
+    """Whether a pushed swing may start its descent at t [s].
+
+    Args:
+        sole: the swing sole's centre (x, y), world [m].
+        target: its foothold (x, y), world [m].
+        called: the step timing's call (the swing ended early) [s].
+        t: now [s].
+        params: ``descent_reach`` (None: at once) and ``descent_wait``.
+    """
+    if params.descent_reach is None or t - called >= params.descent_wait:
+        return True
+    dx, dy = float(sole[0] - target[0]), float(sole[1] - target[1])
+    return math.hypot(dx, dy) <= params.descent_reach
+
+
+class DescentGate:
+    """The latched start of a pushed swing's descent (:func:`descent_ready`)."""
+
+    def __init__(self, params: PushStepParams) -> None:
+        self.params = params
+        self._called: float | None = None  # the call the latch belongs to [s]
+        self.start: float | None = None  # the released descent's start [s]
+
+    def descent(
+        self, called: float, t: float, sole: np.ndarray, target: np.ndarray
+    ) -> float | None:
+        """The descent's start [s] for the call at ``called``, or None while it waits."""
+        if self._called != called:
+            self._called, self.start = called, None
+        if self.start is None and descent_ready(sole, target, called, t, self.params):
+            self.start = t
+        return self.start
