@@ -468,8 +468,8 @@ ROBUST_NSTEP = {
     "controller.recovery.reanchor_landed": "true",
     "controller.recovery.step_reach": "0.35",
 }
-#: Issue 12's hip strategy in roll (:mod:`hybrid_walk.hip_strategy`), on top of ``HOLD``
-#: (not in it; the lead may fold it in): in single support, a capture point within 1 cm
+#: Issue 12's hip strategy in roll (:mod:`hybrid_walk.hip_strategy`), part of ``HOLD``:
+#: in single support, a capture point within 1 cm
 #: of the stance foot's outer edge or beyond it, with |e| > 4 cm, rolls the trunk's
 #: reference toward the push about the trunk's CoM (15 rad/m, at most 0.3 rad), so the
 #: moment rows of (4.19) make the ground push the CoM back (Pratt et al. 2006's flywheel;
@@ -591,8 +591,9 @@ STAIRS_CLIMB = {
 STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
-#: ahead, the slip following, the step timing on the push and the N-step recovery.
-#: ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late, with its
+#: ahead, the slip following, the step timing on the push, the N-step recovery and the
+#: hip strategy in roll. ``ROBUST_LANDING`` and ``ROBUST_RUN`` are not in them (each
+#: costs push cells; the README has their ablations). ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late, with its
 #: delay; ``STAIRS_EDGES`` and ``STAIRS_CLOCK`` are not either (experimental; the README
 #: has their measures).
 HOLD = {
@@ -604,6 +605,7 @@ HOLD = {
     **ROBUST_SLIP,
     **ROBUST_TIMING,
     **ROBUST_NSTEP,
+    **ROBUST_LATERAL,
 }
 
 
