@@ -517,7 +517,7 @@ ROBUST_SLIP = {
     "controller.step_adjustment.slip_x": "1",
     "controller.step_adjustment.slip_corners": "2",
 }
-#: Issue 12's landing on slopes (on top of ``HOLD``; the lead may fold it in): the soft
+#: Issue 12's landing on slopes, part of ``HOLD``: the soft
 #: landing's virtual damper doubled (``swing.landing_damping`` 80 -> 160 1/s: the foot's
 #: vertical speed held closer to the descent profile, virtual model control, Pratt et al.,
 #: IJRR 2001) and its deceleration slowed (``swing.landing_time`` 0.1 -> 0.15 s), and the
@@ -530,12 +530,21 @@ ROBUST_SLIP = {
 #: swing on MuJoCo). Measured (40 s, both plants): every slope walk lands at most 1.8 cm/s
 #: along the ground's normal with it, no swing scuffs; but the 30 ms impulse rises (flat,
 #: every step logged: 0.29-0.33 N s against 0.24-0.28 without and the stiff baseline's
-#: 0.15-0.18; the 50 Hz peak 11-12 N, the stiff's 11-13), and backward down 5 deg (+5) on MuJoCo
-#: some landings load 375 N within 15 ms: not yet in ``HOLD``.
+#: 0.15-0.18; the 50 Hz peak 11-12 N, the stiff's 11-13), backward down 5 deg (+5) on
+#: MuJoCo some landings load 375 N within 15 ms (the load transfer after a touchdown that
+#: now coincides with the first contact), and three push cells lose 2.5-5 N s (each
+#: still at 40 N s or more; the README has the maps).
 ROBUST_LANDING = {
     "swing.landing_damping": "160",
     "swing.landing_time": "0.15",
     "swing.selection": "0.3,1,0,0.6,1,1",
+}
+#: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD`` as it
+#: was before the landing joined it, the base of the ablations measured before (tests).
+NO_LANDING = {
+    "swing.landing_damping": "80",
+    "swing.landing_time": "0.1",
+    "swing.selection": "0.3,1,0,0.6,0.3,1",
 }
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
@@ -591,11 +600,11 @@ STAIRS_CLIMB = {
 STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
-#: ahead, the slip following, the step timing on the push, the N-step recovery and the
-#: hip strategy in roll. ``ROBUST_LANDING`` and ``ROBUST_RUN`` are not in them (each
-#: costs push cells; the README has their ablations). ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late, with its
-#: delay; ``STAIRS_EDGES`` and ``STAIRS_CLOCK`` are not either (experimental; the README
-#: has their measures).
+#: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
+#: strategy in roll and the landing on slopes. ``ROBUST_RUN`` is not in them (it gains on
+#: ``sim`` only; the README has its ablation). ``ROBUST_LATENCY`` is not either: it is
+#: for a plant whose torques arrive late, with its delay; nor ``STAIRS_*`` (experimental;
+#: the README has their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -606,6 +615,7 @@ HOLD = {
     **ROBUST_TIMING,
     **ROBUST_NSTEP,
     **ROBUST_LATERAL,
+    **ROBUST_LANDING,
 }
 
 

@@ -1,4 +1,5 @@
-"""Issue 12's landing on slopes (``ROBUST_LANDING``): slope walks against their figures.
+"""Issue 12's landing on slopes (``ROBUST_LANDING``, part of ``HOLD``): slope walks with it
+and with its three parameters at their previous values, against their figures.
 
 Measured on ``sim`` with the log's figures (:mod:`hybrid_walk.metrics`: the landing speed
 along the terrain's normal, the landing after the last gap of the swing foot's contact, the
@@ -8,7 +9,7 @@ touches before it as scuffs).
 from __future__ import annotations
 
 from hybrid_walk.metrics import walk_figures
-from hybrid_walk.scenarios import ROBUST_LANDING, scenario, with_overrides
+from hybrid_walk.scenarios import HOLD, NO_LANDING, ROBUST_LANDING, scenario, with_overrides
 
 DURATION = "6"  # three landings [s]
 TARGET = 0.02  # issue 12: landing speed at most 2 cm/s
@@ -19,8 +20,9 @@ def _walk(name: str, angle: str, landing: bool):
         scenario(name),
         {"terrain.kind": "slope", "terrain.angle": angle, "run.duration": DURATION},
     )
-    if landing:
-        s = with_overrides(s, ROBUST_LANDING)
+    assert ROBUST_LANDING.items() <= HOLD.items() and NO_LANDING.keys() == ROBUST_LANDING.keys()
+    if not landing:
+        s = with_overrides(s, NO_LANDING)
     result = s.execute()
     assert result.ok
     f = walk_figures(result.log, s.direction)

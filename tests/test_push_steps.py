@@ -28,7 +28,7 @@ from hybrid_walk.push_steps import (
 from hybrid_walk.recovery import RecoveryParams
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import ROBUST_RUN, scenario, with_overrides
+from hybrid_walk.scenarios import NO_LANDING, ROBUST_RUN, scenario, with_overrides
 
 ALONG = np.array([0.1, 0.01])  # a DCM error along the walk [m]
 
@@ -179,7 +179,8 @@ def test_controller_is_bit_identical_with_push_steps_off() -> None:
 
 
 def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
-    """30 N s forward in the first left support: forward-hold falls, with ROBUST_RUN walks.
+    """30 N s forward in the first left support, ``HOLD`` before the landing joined it
+    (``NO_LANDING``): forward-hold falls, with ROBUST_RUN walks.
 
     Measured (sim): forward-hold falls at 4.27 s, sideways, both feet on one toe corner
     each; with ROBUST_RUN it walks (to 32.5 N s).
@@ -194,7 +195,7 @@ def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
     }
     results = {}
     for name, extra in (("hold", {}), ("run", ROBUST_RUN)):
-        s = with_overrides(scenario("forward-hold"), {**push, **extra}).resolved()
+        s = with_overrides(scenario("forward-hold"), {**push, **NO_LANDING, **extra}).resolved()
         controller, plant = s.build()
         results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
     assert not results["hold"].ok and "fell" in results["hold"].message

@@ -33,7 +33,14 @@ from hybrid_walk.recovery import (
 )
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import HOLD, ROBUST_NSTEP, ROBUST_TIMING, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    NO_LANDING,
+    ROBUST_NSTEP,
+    ROBUST_TIMING,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.swing import HybridSwing, SwingState
 
 #: The feet side by side, 17 cm apart, 7.6 cm wide, 20 cm long (right 1..4, left 1..4);
@@ -222,7 +229,8 @@ def robot() -> RobotModel:
 
 
 def test_a_forward_push_in_single_support_is_caught_with_the_pushed_landing() -> None:
-    """25 N s forward in the first left support: HOLD without ROBUST_NSTEP falls, with walks.
+    """25 N s forward in the first left support, ``HOLD`` before the landing joined it
+    (``NO_LANDING``): without ROBUST_NSTEP it falls, with it walks.
 
     The capture step lands 0.24 s after the push (0.5 s with the soft landing), and the
     walk goes on (measured: the same push at 30 N s still fells it).
@@ -239,7 +247,7 @@ def test_a_forward_push_in_single_support_is_caught_with_the_pushed_landing() ->
     without = {k: v for k, v in HOLD.items() if k not in ROBUST_NSTEP}
     assert ROBUST_TIMING.items() <= without.items()
     for name, base, extra in (("timing", "forward", without), ("nstep", "forward-hold", {})):
-        s = with_overrides(scenario(base), {**push, **extra}).resolved()
+        s = with_overrides(scenario(base), {**push, **extra, **NO_LANDING}).resolved()
         controller, plant = s.build()
         result = run(controller, plant, s.run, sensor=s.contact_sensor())
         outcomes[name] = (result, controller.phase_logic.touchdowns)
