@@ -113,6 +113,21 @@ class ControllerParams:
             raise ValueError("controller.recovery needs controller.step_adjustment.enabled")
         if self.hip.enabled and not self.step_adjustment.enabled:
             raise ValueError("controller.hip needs controller.step_adjustment.enabled")
+        push = self.push_steps
+        for name in ("follow_error", "capture_width", "weight_shift", "descent_reach"):
+            if getattr(push, name) is not None and not self.step_adjustment.enabled:
+                raise ValueError(
+                    f"controller.push_steps.{name} needs controller.step_adjustment.enabled"
+                )
+        if push.follow_steps > 0 and not (push.follows and self.recovery.enabled):
+            raise ValueError(
+                "controller.push_steps.follow_steps > 0 needs controller.push_steps.follow_error"
+                " and controller.recovery.enabled"
+            )
+        if self.ground.edges.reanchor > 0.0 and not self.step_adjustment.enabled:
+            raise ValueError(
+                "controller.ground.edges.reanchor > 0 needs controller.step_adjustment.enabled"
+            )
         if self.bias_friction not in BIAS_FRICTION:
             raise ValueError(
                 f"bias_friction must be one of {BIAS_FRICTION}, got {self.bias_friction!r}"
@@ -244,6 +259,10 @@ class WalkingController:
         #: the push (``push_steps.follow_error``).
         self._landed_pushed = False
         self._follow_chain = 0
+        #: The step timing's call (``adjuster.early_since``) the push's decision belongs
+        #: to, and the decision: |e_x| > ``push_steps.follow_error`` at that call.
+        self._along_call: float | None = None
+        self._along = False
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -314,6 +333,8 @@ class WalkingController:
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early, request)
         if request is not None and phase == request:  # a requested step: a pushed swing
             adjuster.early, adjuster.early_since = True, t
+        if adjuster is not None and adjuster.early and self.params.push_steps.follows:
+            self._pushed_along()  # decided once, at the step timing's call
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
             side = logic.touchdowns[-1][1]
             push = self.params.push_steps
@@ -321,6 +342,7 @@ class WalkingController:
                 self._landed_pushed = adjuster.early
                 if not adjuster.early:
                     self._follow_chain = 0
+                    self._along = False
             if self.params.recovery.reanchor_landed and self._nominal_foothold is not None:
                 # The reference takes the foothold's shift where the foot landed, not
                 # where it was sent (a pushed swing may land short of its target).
@@ -330,6 +352,7 @@ class WalkingController:
             if self._swing_memory.pop(f"edge_moved_{side}", False):
                 self._reanchor_to_edge_step(target, side)
             adjuster.touchdown(t, side)
+            self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
@@ -584,11 +607,34 @@ class WalkingController:
         position[2] = top
         return dataclasses.replace(target, position=position)
 
-    def _weight_shift(self, target: TrunkTarget, phase: Phase) -> TrunkTarget:
-        """The trunk reference's y on the foot a pushed swing landed (``push_steps.weight_shift``).
+    def _pushed_along(self) -> bool:
+        """Whether the pushed swing is a push along the walk (``push_steps.follow_error``).
 
-        In the double support after it, while |e_x| > ``push_steps.follow_error``; ended
-        by the next single support.
+        |e_x| > ``follow_error`` at the step timing's call, decided once per call (keyed
+        on ``adjuster.early_since``: re-testing it every tick chattered as |e_x| crossed
+        the threshold) and kept for that swing and the double support after it; a
+        touchdown that was not early resets it.
+        """
+        adjuster, follow = self.step_adjuster, self.params.push_steps.follow_error
+        assert adjuster is not None
+        if follow is None:
+            return False
+        if adjuster.early and self._along_call != adjuster.early_since:
+            self._along_call = adjuster.early_since
+            self._along = abs(float(adjuster.error[0])) > follow
+        return self._along
+
+    def _weight_shift(self, target: TrunkTarget, phase: Phase) -> TrunkTarget:
+        """The trunk reference's y on the next support (``push_steps.weight_shift``).
+
+        y = y_n + share (y_ref - y_n) (:func:`~hybrid_walk.push_steps.weight_shift_y`),
+        for a push along the walk (:meth:`_pushed_along`, decided at the step timing's
+        call). In single support (``weight_shift_swing``), while the swing ends early:
+        y_n is the pushed swing's foothold (its nominal foothold plus the adjuster's
+        shift), from the swing's second tick on (the first has no foothold yet). In the
+        double support after a pushed touchdown: y_n is the landed sole's y; ended by the
+        next single support. With y_n fixed, the velocity and acceleration along y are the
+        reference's times the share (the derivative of the blend).
         """
         params, adjuster = self.params.push_steps, self.step_adjuster
         assert adjuster is not None and params.weight_shift is not None
@@ -603,13 +649,18 @@ class WalkingController:
             onto = float(self.model.sole_in_world[0 if landed == "r" else 1, 1])
         else:
             return target
-        if abs(float(adjuster.error[0])) <= (params.follow_error or 0.0):
+        if not self._pushed_along():
             return target
+        share = params.weight_shift
         position = target.position.copy()
         velocity = target.velocity.copy()
-        position[1] = weight_shift_y(float(position[1]), onto, params.weight_shift)
-        velocity[1] = 0.0
-        return dataclasses.replace(target, position=position, velocity=velocity)
+        acceleration = target.acceleration.copy()
+        position[1] = weight_shift_y(float(position[1]), onto, share)
+        velocity[1] *= share
+        acceleration[1] *= share
+        return dataclasses.replace(
+            target, position=position, velocity=velocity, acceleration=acceleration
+        )
 
     def _recovery_request(self, t: float) -> Phase | None:
         """In double support, the single support a capture step needs, or None.
@@ -665,11 +716,10 @@ class WalkingController:
         self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
         shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
         push = self.params.push_steps
-        if push.capture_width is not None and adjuster.early and push.follow_error is not None:
-            if abs(float(adjuster.error[0])) > push.follow_error:  # a push along the walk
-                y = float(m.sole_in_world[k, 1]) + side * push.capture_width
-                shift = np.array([shift[0], y - float(nominal[1])])
-                adjuster.shift = shift
+        if push.capture_width is not None and adjuster.early and self._pushed_along():
+            y = float(m.sole_in_world[k, 1]) + side * push.capture_width  # a push along
+            shift = np.array([shift[0], y - float(nominal[1])])  # the walk: a narrow step
+            adjuster.shift = shift
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time

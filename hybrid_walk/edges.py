@@ -77,6 +77,11 @@ class EdgeParams:
             "ground.edges",
             ("rise_min", "contact_force", "margin", "tread_band", "reanchor", "reanchor_rate"),
         )
+        if self.reanchor > 0.0 and self.reanchor_rate <= 0.0:
+            raise ValueError(
+                f"ground.edges.reanchor > 0 needs ground.edges.reanchor_rate > 0, "
+                f"got {self.reanchor_rate}"
+            )
 
 
 def clear_of_edge(

@@ -63,6 +63,8 @@ class HipStrategyParams:
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "hip", ("gain", "max_roll", "min_error", "return_rate"))
+        if self.return_rate <= 0.0:  # 0: a roll latched for ever
+            raise ValueError(f"hip.return_rate must be > 0, got {self.return_rate}")
         if not math.isfinite(self.margin):
             raise ValueError(f"hip.margin must be finite, got {self.margin}")
 

@@ -86,6 +86,16 @@ class PushStepParams:
         steps = self.follow_steps
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
             raise ValueError(f"push_steps.follow_steps must be an integer >= 0, got {steps!r}")
+        if self.weight_shift is not None and self.weight_shift > 1.0:
+            raise ValueError(f"push_steps.weight_shift must be in [0, 1], got {self.weight_shift}")
+        if self.capture_width is not None and self.capture_width <= 0.0:
+            raise ValueError(f"push_steps.capture_width must be > 0, got {self.capture_width}")
+        if self.follow_error is None:
+            for name in ("capture_width", "weight_shift", "weight_shift_swing"):
+                if getattr(self, name) not in (None, False):
+                    raise ValueError(f"push_steps.{name} needs push_steps.follow_error")
+        if self.weight_shift_swing and self.weight_shift is None:
+            raise ValueError("push_steps.weight_shift_swing needs push_steps.weight_shift")
 
     @property
     def active(self) -> bool:

@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+from hybrid_walk.controller import ControllerParams
 from hybrid_walk.edges import EdgeMemory, EdgeParams, clear_of_edge
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.metrics import walk_figures
@@ -335,3 +336,12 @@ def test_reanchoring_moves_the_offset_at_its_rate_limit() -> None:
     assert controller._edge_pending == 0.0 and adjuster.offset[1] == start[1]
     with pytest.raises(ValueError, match="reanchor_rate"):
         EdgeParams(reanchor_rate=-1.0)
+
+
+def test_reanchoring_needs_a_rate_and_the_step_adjustment() -> None:
+    with pytest.raises(ValueError, match="reanchor_rate > 0"):
+        EdgeParams(reanchor=1.0, reanchor_rate=0.0)
+    EdgeParams(reanchor=0.0, reanchor_rate=0.0)  # off: any rate
+    edges = GroundParams(enabled=True, edges=EdgeParams(enabled=True, reanchor=1.0))
+    with pytest.raises(ValueError, match="edges.reanchor > 0 needs controller.step_adjustment"):
+        ControllerParams(ground=edges)

@@ -106,6 +106,8 @@ def test_hip_parameters_are_checked_by_name() -> None:
         HipStrategyParams(gain=-1.0)
     with pytest.raises(ValueError, match="hip.margin"):
         HipStrategyParams(margin=math.nan)
+    with pytest.raises(ValueError, match="hip.return_rate must be > 0"):
+        HipStrategyParams(return_rate=0.0)  # a roll latched for ever
     with pytest.raises(ValueError, match="controller.hip needs"):
         ControllerParams(hip=HipStrategyParams(enabled=True))
 

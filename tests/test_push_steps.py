@@ -79,6 +79,30 @@ def test_push_step_parameters_are_checked_by_name() -> None:
     for steps in (-1, 1.5, True):
         with pytest.raises(ValueError, match="follow_steps"):
             PushStepParams(follow_steps=steps)
+    with pytest.raises(ValueError, match="weight_shift must be in"):
+        PushStepParams(follow_error=0.03, weight_shift=1.5)
+    with pytest.raises(ValueError, match="capture_width must be > 0"):
+        PushStepParams(follow_error=0.03, capture_width=0.0)
+    for name, value in (("capture_width", 0.12), ("weight_shift", 0.5)):
+        with pytest.raises(ValueError, match=f"{name} needs push_steps.follow_error"):
+            PushStepParams(**{name: value})
+    with pytest.raises(ValueError, match="weight_shift_swing needs push_steps.follow_error"):
+        PushStepParams(weight_shift=None, weight_shift_swing=True)
+    with pytest.raises(ValueError, match="weight_shift_swing needs push_steps.weight_shift"):
+        PushStepParams(follow_error=0.03, weight_shift_swing=True)
+
+
+def test_push_steps_need_the_step_adjustment_and_the_recovery() -> None:
+    for name, value in (("follow_error", 0.03), ("descent_reach", 0.04)):
+        with pytest.raises(ValueError, match=f"push_steps.{name} needs controller.step_adj"):
+            ControllerParams(push_steps=PushStepParams(**{name: value}))
+    step = StepAdjustmentParams(enabled=True)
+    with pytest.raises(ValueError, match="follow_steps > 0 needs"):
+        ControllerParams(step_adjustment=step, push_steps=PushStepParams(follow_steps=1))
+    with pytest.raises(ValueError, match="follow_steps > 0 needs.*recovery.enabled"):
+        ControllerParams(
+            step_adjustment=step, push_steps=PushStepParams(follow_error=0.03, follow_steps=1)
+        )
 
 
 def _sole(model: RobotModel, q: np.ndarray, side: str) -> np.ndarray:
@@ -118,12 +142,24 @@ def test_a_pushed_swing_steps_narrow_and_the_reference_shifts_onto_its_foothold(
     left = _sole(model, q, "l")
     foothold_y = controller._nominal_foothold[1] + adjuster.shift[1]
     assert foothold_y == pytest.approx(left[1] - 0.12, abs=1e-12)
-    # The second tick's reference y: half-way from the foothold to the sway's.
-    reference_y = WalkReference()(1.0005).position[1] + adjuster.offset[1]
+    # The first tick has no foothold yet (the swing computes it after the reference):
+    # the sway's reference, not a foothold left from an earlier swing.
+    first = WalkReference()(1.0)
+    assert outs[0].target.position[1] == pytest.approx(
+        first.position[1] + adjuster.offset[1], abs=1e-12
+    )
+    # The second tick's reference y: half-way from the foothold to the sway's, its
+    # velocity and acceleration the sway's times the share (d/dt of the blend).
+    sway = WalkReference()(1.0005)
+    reference_y = sway.position[1] + adjuster.offset[1]
     assert outs[1].target.position[1] == pytest.approx(
         0.5 * reference_y + 0.5 * foothold_y, abs=1e-12
     )
-    assert outs[1].target.velocity[1] == 0.0
+    assert abs(sway.velocity[1]) > 1e-5 and abs(sway.acceleration[1]) > 1e-3  # both moving
+    assert outs[1].target.velocity[1] == pytest.approx(0.5 * sway.velocity[1], abs=1e-15)
+    assert outs[1].target.acceleration[1] == pytest.approx(
+        0.5 * sway.acceleration[1], abs=1e-15
+    )
     # Off (the default), the reference is the sway's.
     _, _, _, plain = _pushed_left_support(PushStepParams())
     assert plain[1].target.position[1] == pytest.approx(reference_y, abs=1e-12)
@@ -140,8 +176,11 @@ def _pushed_touchdown(push: PushStepParams):
     logic, adjuster = controller.phase_logic, controller.step_adjuster
     logic.phase, logic.trigger_2, logic._lifted = Phase.LEFT, True, True
     adjuster.early, adjuster.early_since = True, 0.9
+    controller._nominal_foothold = np.array([0.3, -0.2])  # the landing swing's
     out = controller.compute(1.0, q, v, np.full(8, 100.0))  # the right foot down
     assert out.phase == Phase.DOUBLE and logic.touchdowns == [(1.0, "r")]
+    # Forgotten at the touchdown: the next swing's first tick must not shift onto it.
+    assert controller._nominal_foothold is None
     return out, model, q, WalkReference()(1.0).position[1] + adjuster.offset[1]
 
 
