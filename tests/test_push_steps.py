@@ -157,9 +157,7 @@ def test_a_pushed_swing_steps_narrow_and_the_reference_shifts_onto_its_foothold(
     )
     assert abs(sway.velocity[1]) > 1e-5 and abs(sway.acceleration[1]) > 1e-3  # both moving
     assert outs[1].target.velocity[1] == pytest.approx(0.5 * sway.velocity[1], abs=1e-15)
-    assert outs[1].target.acceleration[1] == pytest.approx(
-        0.5 * sway.acceleration[1], abs=1e-15
-    )
+    assert outs[1].target.acceleration[1] == pytest.approx(0.5 * sway.acceleration[1], abs=1e-15)
     # Off (the default), the reference is the sway's.
     _, _, _, plain = _pushed_left_support(PushStepParams())
     assert plain[1].target.position[1] == pytest.approx(reference_y, abs=1e-12)
