@@ -488,18 +488,22 @@ class HybridSwing:
             k = SIDE_INDEX[state.side]
             x, y, z = model.sole_in_world[k].tolist()
             z_dot = model.J_soles[6 * k + 2] @ model.v
+            spring = 0.0
             if ground is not None:  # the bound above the ground estimate under the sole
                 xy_dot = model.J_soles[6 * k : 6 * k + 2] @ model.v
                 below, xy_dot, under = self._ground_below(model, state, x, y, xy_dot)
                 if ground.params.ahead:
                     # (7.10)'s lift raised by a virtual spring on the rise still ahead,
                     # k_a (g_ahead - g_under): up a slope the foot lifts with the ground.
-                    gz += ground.params.ahead_stiffness * (below - under)
+                    spring = ground.params.ahead_stiffness * (below - under)
+                    gz += spring
                 z -= below
                 z_dot -= ground.gradient() @ xy_dot  # and its rate: z' - s . (x', y')
             rise = self.height_stiffness * (bound - z) - self.height_damping * z_dot
             if ground is not None and ground.params.clearance_lift and state.t < descent:
-                gz = g_real + rise  # the bound's spring two-sided: a lift to the clearance
+                # The bound's spring two-sided (a lift to the clearance), the spring on
+                # the rise ahead added to it.
+                gz = g_real + rise + spring
             else:
                 gz = min(gz, g_real + rise)
         return np.array([0.0, 0.0, gz])

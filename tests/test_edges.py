@@ -297,6 +297,36 @@ def test_clearance_lift_is_the_bound_spring_two_sided(robot) -> None:
     assert values[True, "after"] == pytest.approx(values[False, "after"], abs=1e-12)
 
 
+def test_clearance_lift_keeps_the_spring_on_the_rise_ahead(robot) -> None:
+    """Up a 5 deg slope with ``ahead`` and ``clearance_lift``, in (7.10)'s hold: the
+    two-sided bound spring and the spring on the rise ahead add, g_z(k_a) - g_z(0) =
+    k_a (g_target - g_under), the ground at the swing target and under the sole."""
+    q = stand_configuration(robot)
+    robot.update(q, np.zeros(robot.model.nv))
+    law = HybridSwing(max_height=0.04, landing="profile")
+    target = WalkReference()(2.0)  # a step of ~7 cm (the clearance's share off)
+    slope = math.tan(math.radians(5.0))
+    gz = {}
+    for stiffness in (0.0, 200.0):
+        params = GroundParams(
+            enabled=True,
+            step_clearance=0.07,
+            clearance_lift=True,
+            clearance_share=False,
+            ahead=True,
+            ahead_stiffness=stiffness,
+        )
+        ground = GroundEstimate(params)
+        _stand(ground, float(robot.sole_in_world[0, 2]), slope)
+        state = SwingState("l", 2.2, 2.0, True, target, 1.0, 2.0, 5e-4, {}, ground=ground)
+        gz[stiffness] = law.gravity(robot, state)[2]
+    x, y = robot.sole_in_world[1, 0:2].tolist()
+    aim = law.foot_reference(robot, state)[0]
+    rise = ground.height(float(aim[0]), float(aim[1])) - ground.height(x, y)
+    assert rise > 1e-3  # the target up the slope, ahead of the sole
+    assert gz[200.0] - gz[0.0] == pytest.approx(200.0 * rise, abs=1e-9)
+
+
 @pytest.mark.parametrize("share", [True, False])
 def test_clearance_share_holds_the_step_until_the_foot_rises(robot, share) -> None:
     """A sole resting on the ground (rise 0) at the start of its swing: with the share
