@@ -217,12 +217,16 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
         touched = end < n and phase[end] == Phase.DOUBLE
         last = min(end, n - 1)
         apex = k + int(np.argmax(sole[k:end, s, 2]))  # the landing comes after the apex
-        first = _first_contact(force[swing][apex : last + 1], t[apex : last + 1])
+        if np.all(force[swing][k : last + 1] > 0.0):  # never unloaded: dragged throughout
+            c = last  # the landing is the swing's last contact, the phase's touchdown
+            scuff = _scuff_impulse(t, force[swing], k, c, lifted=False)
+        else:
+            first = _first_contact(force[swing][apex : last + 1], t[apex : last + 1])
+            c = apex + first if first is not None else None
+            scuff = _scuff_impulse(t, force[swing], k, last if c is None else c)
         contact, speed, peak, peak_rate = None, 0.0, 0.0, 0.0
         sole_speed, impulses, peak_lp, vertical = 0.0, [0.0, 0.0], 0.0, 0.0
-        scuff = _scuff_impulse(t, force[swing], k, apex + first if first is not None else last)
-        if first is not None:
-            c = apex + first
+        if c is not None:
             after = slice(c, int(np.searchsorted(t, t[c] + window, side="right")))
             contact = float(t[c])
             speed = _landing_speed(t, sole[:, s], c, normal)
@@ -300,16 +304,22 @@ def _landing_speed(
     return float(-((p[c] - p[b]) @ normal) / (t[c] - t[b])) if c > b else 0.0
 
 
-def _scuff_impulse(t: np.ndarray, force: np.ndarray, start: int, landing: int) -> float:
+def _scuff_impulse(
+    t: np.ndarray, force: np.ndarray, start: int, landing: int, lifted: bool = True
+) -> float:
     """Normal-force impulse [N s] of a swing foot between lift-off and its landing contact.
 
     From the first unloaded sample after ``start`` (the foot has left the ground) to the
-    sample before ``landing`` (trapezoids on the samples); 0 if it never lifted.
+    sample before ``landing`` (trapezoids on the samples); 0 if it never unloads there.
+    ``lifted=False`` (a foot that never unloaded, dragged through the whole swing): from
+    ``start`` itself, the whole swing a scuff.
     """
-    lifted = np.flatnonzero(force[start:landing] <= 0.0)
-    if not len(lifted):
-        return 0.0
-    a = start + int(lifted[0])
+    a = start
+    if lifted:
+        unloaded = np.flatnonzero(force[start:landing] <= 0.0)
+        if not len(unloaded):
+            return 0.0
+        a = start + int(unloaded[0])
     ff, tt = force[a:landing], t[a:landing]
     return float(np.sum(0.5 * (ff[1:] + ff[:-1]) * np.diff(tt)))
 

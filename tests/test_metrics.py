@@ -192,3 +192,19 @@ def test_a_touch_left_again_is_a_scuff_not_the_landing() -> None:
     (step,) = [s for s in early.steps if s.side == "l"]
     assert step.contact == pytest.approx(T_CONTACT - 0.01)
     assert early.scuffed_steps == 0
+
+
+def test_a_foot_dragged_through_its_swing_is_a_scuff_from_the_start() -> None:
+    """A foot that never unloads (100 N from the swing's start at 0.1 s until the
+    landing's ramp at T_CONTACT): the whole swing, to the sample before the touchdown at
+    0.6 s, is the scuff, and the landing is the swing's last contact (the touchdown), not
+    its apex."""
+    dragged = walk_figures(slope_log(0.0, 0.1, 0.015, touches=((0.1, T_CONTACT - 0.1),)))
+    (step,) = [s for s in dragged.steps if s.side == "l"]
+    assert step.contact == pytest.approx(0.6)
+    # 100 N from 0.1 s to the last sample before T_CONTACT, half a sample down to the
+    # ramp's start, F0 over the ramp (half) and after it to the sample before 0.6 s.
+    drag = 100.0 * (T_CONTACT - DT - 0.1) + 0.5 * 100.0 * DT
+    landing = F0 * (RAMP / 2 + (0.6 - DT - T_CONTACT) - RAMP)
+    assert step.scuff_impulse == pytest.approx(drag + landing, rel=1e-6)
+    assert dragged.scuffed_steps == 1
