@@ -349,7 +349,8 @@ class WalkingController:
                 landed = m.sole_in_world[0 if side == "r" else 1, 0:2]
                 if any(adjuster.shift.tolist()):
                     adjuster.shift = landed - self._nominal_foothold
-            if self._swing_memory.pop(f"edge_moved_{side}", False):
+            moved = self._swing_memory.pop(f"edge_moved_{side}", None)  # this swing's own
+            if moved is not None and moved == logic.swing_start:
                 self._reanchor_to_edge_step(target, side)
             adjuster.touchdown(t, side)
             self._nominal_foothold = None  # the next swing's, once it has computed it
@@ -359,9 +360,8 @@ class WalkingController:
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
             target = self.ground.relative_target(target)
-        if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
-            target = self._reach_target(target, phase, q, R)
-        if self.hip is not None:  # the trunk rolled toward a sideways push
+        if self.hip is not None:  # the trunk rolled toward a sideways push,
+            # before the leg-reach cap, which sees the rolled trunk's position
             single = phase != Phase.DOUBLE  # the stance foot's corners' y, its outer side
             stance_y = m.corner_in_world[CORNERS[phase], 1] if single else None
             outward = 1.0 if single and STANCE_SIDE[phase] == "l" else -1.0
@@ -370,6 +370,8 @@ class WalkingController:
                 com = self.model.robot.trunk_com if self.params.hip.about_com else None
                 position, rotation = rolled(target.position, target.rotation, roll, com)
                 target = dataclasses.replace(target, position=position, rotation=rotation)
+        if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
+            target = self._reach_target(target, phase, q, R)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last

@@ -363,7 +363,8 @@ class HybridSwing:
             plan[1] = crossing
         if target != x:
             x, x_dot = target, 0.0
-            state.memory[f"edge_moved_{state.side}"] = True  # for the re-anchoring
+            # For the re-anchoring at this swing's touchdown: the swing it belongs to.
+            state.memory[f"edge_moved_{state.side}"] = state.swing_start
         if crossing:
             k = SIDE_INDEX[state.side]
             sole = model.sole_in_world[k]

@@ -16,8 +16,12 @@ CASES = [
         (m, ["sim", "viz", "hybrid_walk.scenarios", "hybrid_walk.controller"])
         for m in (
             "hybrid_walk.capture",
+            "hybrid_walk.edges",
+            "hybrid_walk.gait_clock",
             "hybrid_walk.ground",
+            "hybrid_walk.hip_strategy",
             "hybrid_walk.latency",
+            "hybrid_walk.push_steps",
             "hybrid_walk.recovery",
         )
     ),
