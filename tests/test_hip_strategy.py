@@ -3,7 +3,8 @@
 The excess and the demand against their closed forms; the roll about the trunk's CoM
 against the invariant it must keep (the CoM's world position); the latch and the
 return rate; the sides it acts on; the parameters' checks; the controller bit-identical
-in double support; and the measured gain on the outward push it is for.
+in a pushed single support when it does not act; and the measured gain on the outward
+push it is for.
 """
 
 from __future__ import annotations
@@ -112,23 +113,38 @@ def test_hip_parameters_are_checked_by_name() -> None:
         ControllerParams(hip=HipStrategyParams(enabled=True))
 
 
-def test_controller_is_bit_identical_in_double_support() -> None:
-    """Enabled, in double support (where it never acts): the same torques as without."""
+def _pushed_left_support(hip: HipStrategyParams, ticks: int = 3) -> list:
+    """Ticks of a left single support pushed outward (+y at 0.8 m/s: the capture point
+    7 cm beyond the left foot's outer edge), the swing called early, from 1 s."""
     model = RobotModel()
     q = stand_configuration(model)
     v = np.zeros(model.model.nv)
-    v[0:2] = (0.05, 0.3)  # a capture point far beyond the left foot
-    forces = np.full(8, 100.0)
-    step = StepAdjustmentParams(enabled=True)
-    outputs = []
-    for hip in (HipStrategyParams(), HipStrategyParams(enabled=True)):
-        params = ControllerParams(step_adjustment=step, hip=hip)
-        controller = WalkingController(WalkReference(), params=params)
-        for k in range(3):
-            out = controller.compute(0.5 + 0.001 * k, q, v, forces)
-        outputs.append(out)
-    assert outputs[0].phase == outputs[1].phase == Phase.DOUBLE
-    np.testing.assert_array_equal(outputs[0].tau, outputs[1].tau)
+    v[0:2] = (0.05, 0.8)
+    params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), hip=hip)
+    controller = WalkingController(WalkReference(), params=params)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.5  # right foot swinging
+    adjuster.early, adjuster.early_since = True, 0.9
+    forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))  # the right foot in the air
+    outs = [controller.compute(1.0 + 0.0005 * k, q, v, forces) for k in range(ticks)]
+    assert [out.phase for out in outs] == [Phase.LEFT] * ticks
+    return outs
+
+
+def test_controller_is_bit_identical_when_it_does_not_act() -> None:
+    """In a pushed single support, the capture point beyond the stance foot's outer edge
+    (where it acts): off against enabled with a DCM error threshold nothing reaches
+    (min_error = 10 m): the same torques and reference. Enabled as the walks use it, the
+    roll changes them, so the comparison can fail."""
+    off = _pushed_left_support(HipStrategyParams())
+    unreached = _pushed_left_support(HipStrategyParams(enabled=True, min_error=10.0))
+    acting = _pushed_left_support(HipStrategyParams(enabled=True))
+    for a, b in zip(off, unreached, strict=True):
+        np.testing.assert_array_equal(a.tau, b.tau)
+        np.testing.assert_array_equal(a.target.rotation, b.target.rotation)
+        np.testing.assert_array_equal(a.target.position, b.target.position)
+    assert not np.array_equal(off[-1].target.rotation, acting[-1].target.rotation)
+    assert not np.array_equal(off[-1].tau, acting[-1].tau)
 
 
 def test_an_outward_push_in_single_support_is_held_with_the_hip_strategy() -> None:

@@ -3,8 +3,8 @@
 The descent gate against its distance and wait; the follow-up step's choice; the trunk
 reference's weight shift and the narrow capture step in a controller tick, against the
 soles' positions by Pinocchio's own forward kinematics; the parameters' checks; the
-controller bit-identical with them off; and the measured push along the walk that
-``ROBUST_RUN`` catches and ``HOLD`` does not.
+controller bit-identical with them off in a pushed single support; and the measured push
+along the walk that ``ROBUST_RUN`` catches and ``HOLD`` does not.
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from hybrid_walk.push_steps import (
     follow_up_swing,
     weight_shift_y,
 )
-from hybrid_walk.recovery import RecoveryParams
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
 from hybrid_walk.scenarios import NO_LANDING, ROBUST_RUN, scenario, with_overrides
@@ -117,8 +116,9 @@ RUN = PushStepParams(
 )
 
 
-def _pushed_left_support(push: PushStepParams, ticks: int = 2):
-    """Ticks of a left single support pushed forward (trunk at 0.5 m/s, the swing called early)."""
+def _pushed_left_support(push: PushStepParams, ticks: int = 2, called: float = 0.9):
+    """Ticks of a left single support pushed forward (trunk at 0.5 m/s, the swing called
+    early at ``called`` [s]), from 1 s."""
     model = RobotModel()
     q = stand_configuration(model)
     v = np.zeros(model.model.nv)
@@ -127,7 +127,7 @@ def _pushed_left_support(push: PushStepParams, ticks: int = 2):
     controller = WalkingController(WalkReference(), params=params)
     logic, adjuster = controller.phase_logic, controller.step_adjuster
     logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.5  # right foot swinging
-    adjuster.early, adjuster.early_since = True, 0.9
+    adjuster.early, adjuster.early_since = True, called
     forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))  # the right foot in the air
     outs = [controller.compute(1.0 + 0.0005 * k, q, v, forces) for k in range(ticks)]
     return controller, model, q, outs
@@ -193,26 +193,27 @@ def test_after_a_pushed_touchdown_the_reference_is_on_the_landed_foot() -> None:
 
 
 def test_controller_is_bit_identical_with_push_steps_off() -> None:
-    """The default PushStepParams against thresholds nothing reaches: the same torques."""
-    model = RobotModel()
-    q = stand_configuration(model)
-    v = np.zeros(model.model.nv)
-    v[0:2] = (0.05, -0.03)
-    step = StepAdjustmentParams(enabled=True)
+    """In a pushed single support (the swing called early, where every option acts), the
+    default PushStepParams against all options on with thresholds nothing reaches
+    (|e_x| ~ 0.12 m against follow_error = 10 m; the descent released at the call, the
+    sole within descent_reach = 10 m): the same torques and reference. The options
+    reached (``RUN``) change them, so the comparison can fail."""
     unreached = PushStepParams(
-        follow_error=10.0, follow_steps=1, weight_shift=0.5, weight_shift_swing=True,
-        capture_width=0.12, descent_reach=0.04,
+        follow_error=10.0, weight_shift=0.5, weight_shift_swing=True, capture_width=0.12,
+        descent_reach=10.0,
     )  # fmt: skip
-    taus = []
-    for push in (PushStepParams(), unreached):
-        params = ControllerParams(
-            step_adjustment=step, recovery=RecoveryParams(enabled=True), push_steps=push
-        )
-        controller = WalkingController(WalkReference(), params=params)
-        for k in range(3):
-            out = controller.compute(0.5 + 0.001 * k, q, v, np.full(8, 100.0))
-        taus.append(out.tau)
-    np.testing.assert_array_equal(taus[0], taus[1])
+    runs = [
+        _pushed_left_support(push, ticks=3, called=1.0)
+        for push in (PushStepParams(), unreached, RUN)
+    ]
+    for controller, _, _, outs in runs:
+        assert controller.step_adjuster.early and [o.phase for o in outs] == [Phase.LEFT] * 3
+    (_, _, _, off), (_, _, _, on), (_, _, _, reached) = runs
+    for a, b in zip(off, on, strict=True):
+        np.testing.assert_array_equal(a.tau, b.tau)
+        np.testing.assert_array_equal(a.target.position, b.target.position)
+        np.testing.assert_array_equal(a.target.velocity, b.target.velocity)
+    assert not np.array_equal(off[-1].tau, reached[-1].tau)
 
 
 def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
