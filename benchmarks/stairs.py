@@ -68,8 +68,6 @@ VARIANTS = {
     "riser-climb": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CLIMB},
     "riser-lift": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.clearance_lift": "true"},
 }
-#: The backward walks' variants with ``riser`` in their name add ``STAIRS_BACKWARD``.
-BACKWARD_RISER = STAIRS_BACKWARD
 
 
 def measure(case: str, variant: str, plant: str, duration: float) -> dict:
@@ -77,7 +75,7 @@ def measure(case: str, variant: str, plant: str, duration: float) -> dict:
     walk, terrain, sign = CASES[case]
     overrides = {**STAIRS, **terrain, **STAIRS_EDGES, **VARIANTS[variant]}
     if "riser" in variant and scenario(walk).direction < 0:
-        overrides.update(BACKWARD_RISER)
+        overrides.update(STAIRS_BACKWARD)
     s = with_overrides(scenario(walk), {**overrides, "run.duration": str(duration)})
     s = dataclasses.replace(s, plant=plant)
     log = s.execute().log

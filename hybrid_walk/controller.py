@@ -104,8 +104,15 @@ class ControllerParams:
     #: Change (issue 12): the hip strategy in roll, the trunk's roll reference against a
     #: lateral capture point beyond the support (:mod:`hybrid_walk.hip_strategy`); off.
     hip: HipStrategyParams = field(default_factory=HipStrategyParams)
-    #: Change (issue 12): the steps of a push (:mod:`hybrid_walk.push_steps`): a pushed
-    #: swing's descent held until the foot nears its foothold; off by default.
+    #: Change (issue 12): the steps of a push along the walk (:mod:`hybrid_walk.push_steps`),
+    #: needing ``step_adjustment``: ``descent_reach`` / ``descent_wait``, a pushed swing's
+    #: descent held until the foot nears its foothold; ``follow_error``, the DCM error
+    #: along x above which a pushed swing is a capture step, decided at the step timing's
+    #: call, and, for such a step, ``capture_width`` (its foothold that far beside the
+    #: stance foot), ``weight_shift`` (the trunk reference's y onto the landed foot in the
+    #: double support after it), ``weight_shift_swing`` (and onto the foothold during the
+    #: swing), ``follow_steps`` (the other foot steps at once, needs ``recovery``); all off
+    #: by default.
     push_steps: PushStepParams = field(default_factory=PushStepParams)
 
     def __post_init__(self) -> None:
@@ -253,7 +260,7 @@ class WalkingController:
         self._edge_pending = 0.0
         #: The pushed swing's descent gate (``params.push_steps``), None when off.
         self._descent_gate = (
-            DescentGate(self.params.push_steps) if self.params.push_steps.active else None
+            DescentGate(self.params.push_steps) if self.params.push_steps.gates_descent else None
         )
         #: Whether the last touchdown ended a pushed swing, and the follow-up steps since
         #: the push (``push_steps.follow_error``).
@@ -680,7 +687,6 @@ class WalkingController:
         if self._landed_pushed:  # the step after a capture step, at once (push_steps)
             swing = follow_up_swing(
                 logic.touchdowns[-1][1],
-                True,
                 self._follow_chain,
                 adjuster.error,
                 self.params.push_steps,

@@ -42,7 +42,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from hybrid_walk.log import RunLog
 from hybrid_walk.mari2 import FOOT_CORNERS
-from hybrid_walk.perturbations import TerrainParams, terrain_height
+from hybrid_walk.perturbations import TerrainParams, terrain_height, terrain_normal
 from hybrid_walk.phase import Phase
 from hybrid_walk.references import StepReference
 
@@ -280,17 +280,6 @@ def sole_ground(log: RunLog) -> np.ndarray:
 
 
 _UP = np.array([0.0, 0.0, 1.0])
-
-
-def terrain_normal(terrain: TerrainParams) -> np.ndarray:
-    """The terrain's unit normal under a sole, world (3,): a slope's, else vertical.
-
-    Steps' and stairs' treads are level (a riser is not ground a sole lands on).
-    """
-    if terrain.kind != "slope":
-        return _UP.copy()
-    s = math.tan(math.radians(terrain.angle))  # z = s x
-    return np.array([-s, 0.0, 1.0]) / math.hypot(s, 1.0)
 
 
 def _landing_speed(

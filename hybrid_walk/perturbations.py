@@ -127,6 +127,18 @@ def terrain_height(params: TerrainParams, x: np.ndarray, y: np.ndarray) -> np.nd
     return np.broadcast_to(z, shape).astype(float)
 
 
+def terrain_normal(params: TerrainParams) -> np.ndarray:
+    """The unit normal of ``terrain.*`` under a sole, world (3,): a slope's, else vertical.
+
+    The geometry of :func:`terrain_height`: a slope z = tan(angle) x; steps' and stairs'
+    treads are level (a riser is not ground a sole lands on).
+    """
+    if params.kind != "slope":
+        return np.array([0.0, 0.0, 1.0])
+    s = math.tan(math.radians(params.angle))  # z = s x
+    return np.array([-s, 0.0, 1.0]) / math.hypot(s, 1.0)
+
+
 @dataclass(frozen=True)
 class Mismatch:
     """The plant's robot against the controller's model (the controller keeps the nominal).

@@ -98,7 +98,7 @@ class PushStepParams:
             raise ValueError("push_steps.weight_shift_swing needs push_steps.weight_shift")
 
     @property
-    def active(self) -> bool:
+    def gates_descent(self) -> bool:
         """Whether the descent waits for the foot (``descent_reach`` set)."""
         return self.descent_reach is not None
 
@@ -114,22 +114,22 @@ def weight_shift_y(reference_y: float, landed_y: float, share: float) -> float:
 
 
 def follow_up_swing(
-    landed: str, pushed: bool, chain: int, error: np.ndarray, params: PushStepParams
+    landed: str, chain: int, error: np.ndarray, params: PushStepParams
 ) -> str | None:
-    """The foot ('r', 'l') that steps at once after the touchdown of ``landed``, or None.
+    """The foot ('r', 'l') that steps at once after the pushed touchdown of ``landed``, or None.
 
     Args:
-        landed: the foot that last touched down ('r', 'l').
-        pushed: whether that swing was a pushed one (ended early, or a recovery step).
+        landed: the foot that last touched down ('r', 'l'), ending a pushed swing (ended
+            early, or a recovery step: the caller's to tell).
         chain: how many follow-up steps this push has had so far.
         error: the DCM error (x, y) now [m].
         params: ``follow_error`` (None: never), ``follow_steps``.
 
-    The other foot steps when the landing was pushed, |e_x| > ``follow_error`` (the
-    landed foot alone cannot hold the DCM, Koolen et al. 2012: not 0-step capturable
-    along the walk) and ``chain`` < ``follow_steps``.
+    The other foot steps when |e_x| > ``follow_error`` (the landed foot alone cannot
+    hold the DCM, Koolen et al. 2012: not 0-step capturable along the walk) and
+    ``chain`` < ``follow_steps``.
     """
-    if params.follow_error is None or not pushed or chain >= params.follow_steps:
+    if params.follow_error is None or chain >= params.follow_steps:
         return None
     if abs(float(error[0])) <= params.follow_error:
         return None

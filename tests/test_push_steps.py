@@ -51,12 +51,11 @@ def test_the_descent_waits_for_the_foot_or_for_its_longest_wait() -> None:
 
 def test_the_foot_that_did_not_land_follows_a_pushed_touchdown() -> None:
     params = PushStepParams(follow_error=0.03, follow_steps=2)
-    assert follow_up_swing("r", True, 0, ALONG, params) == "l"
-    assert follow_up_swing("l", True, 1, -ALONG, params) == "r"
-    assert follow_up_swing("l", True, 2, ALONG, params) is None  # at most follow_steps
-    assert follow_up_swing("r", False, 0, ALONG, params) is None  # the sway's touchdown
-    assert follow_up_swing("r", True, 0, np.array([0.03, 0.2]), params) is None  # sideways
-    assert follow_up_swing("r", True, 0, ALONG, PushStepParams(follow_error=0.03)) is None
+    assert follow_up_swing("r", 0, ALONG, params) == "l"
+    assert follow_up_swing("l", 1, -ALONG, params) == "r"
+    assert follow_up_swing("l", 2, ALONG, params) is None  # at most follow_steps
+    assert follow_up_swing("r", 0, np.array([0.03, 0.2]), params) is None  # sideways
+    assert follow_up_swing("r", 0, ALONG, PushStepParams(follow_error=0.03)) is None
 
 
 def test_weight_shift_moves_the_share_back_from_the_foot() -> None:
