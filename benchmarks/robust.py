@@ -65,6 +65,7 @@ MODEL_VARIANTS = [
     ("+ integral", "", ROBUST_CONTROLLER),
     ("robust", "-robust", {}),
     ("push", "-push", {}),
+    ("hold", "-hold", {}),
 ]
 
 

@@ -517,33 +517,26 @@ ROBUST_SLIP = {
     "controller.step_adjustment.slip_x": "1",
     "controller.step_adjustment.slip_corners": "2",
 }
-#: Issue 12's landing on slopes, part of ``HOLD``: the soft
-#: landing's virtual damper doubled (``swing.landing_damping`` 80 -> 160 1/s: the foot's
-#: vertical speed held closer to the descent profile, virtual model control, Pratt et al.,
-#: IJRR 2001) and its deceleration slowed (``swing.landing_time`` 0.1 -> 0.15 s), and the
-#: sole's pitch under position control (``swing.selection``'s pitch row, (7.8)'s 0.3 -> 1:
-#: the hybrid law's S, Raibert and Craig 1981, taking pitch as a position direction, as
-#: the thesis takes y and yaw). With (7.8)'s weak pitch the sole lagged its reference
-#: parallel to the ground: down 5 deg it landed heel first, its toe slapping down at
-#: 3.4-4.4 cm/s; walking backward uphill it pitched heel-up by 6-7 deg and swung on its
-#: trailing toe, dragging it through the whole swing (1.2-2.3 N s of ground force per
-#: swing on MuJoCo). Measured (40 s, both plants): every slope walk lands at most 1.8 cm/s
-#: along the ground's normal with it, no swing scuffs; but the 30 ms impulse rises (flat,
-#: every step logged: 0.29-0.33 N s against 0.24-0.28 without and the stiff baseline's
-#: 0.15-0.18; the 50 Hz peak 11-12 N, the stiff's 11-13), backward down 5 deg (+5) on
-#: MuJoCo some landings load 375 N within 15 ms (the load transfer after a touchdown that
-#: now coincides with the first contact), and three push cells lose 2.5-5 N s (each
-#: still at 40 N s or more; the README has the maps).
+#: Issue 12's landing on slopes, part of ``HOLD``: the soft landing's virtual damper
+#: doubled (``swing.landing_damping`` 80 -> 160 1/s: the foot's vertical speed held closer
+#: to the descent profile, virtual model control, Pratt et al., IJRR 2001) and the sole's
+#: pitch under position control (``swing.selection``'s pitch row, (7.8)'s 0.3 -> 1: the
+#: hybrid law's S, Raibert and Craig 1981, taking pitch as a position direction, as the
+#: thesis takes y and yaw). With (7.8)'s weak pitch the sole lagged its reference parallel
+#: to the ground: down 5 deg it landed heel first, its toe slapping down at 3.4-4.4 cm/s;
+#: walking backward it pitched heel-up and swung on its trailing toe, scuffing in 18 of 20
+#: swings on every terrain. A slower deceleration (``swing.landing_time`` 0.15 s) landed
+#: softer on slopes but felled ``forward-hold`` with a 10 kg payload 20 cm aside (12.3 s),
+#: so it is not in. The README's "Landing on slopes" has the walks, the impacts and the
+#: maps.
 ROBUST_LANDING = {
     "swing.landing_damping": "160",
-    "swing.landing_time": "0.15",
     "swing.selection": "0.3,1,0,0.6,1,1",
 }
 #: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD`` as it
 #: was before the landing joined it, the base of the ablations measured before (tests).
 NO_LANDING = {
     "swing.landing_damping": "80",
-    "swing.landing_time": "0.1",
     "swing.selection": "0.3,1,0,0.6,0.3,1",
 }
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
