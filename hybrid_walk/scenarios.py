@@ -519,24 +519,28 @@ ROBUST_SLIP = {
 }
 #: Issue 12's landing on slopes, part of ``HOLD``: the soft landing's virtual damper
 #: doubled (``swing.landing_damping`` 80 -> 160 1/s: the foot's vertical speed held closer
-#: to the descent profile, virtual model control, Pratt et al., IJRR 2001) and the sole's
-#: pitch under position control (``swing.selection``'s pitch row, (7.8)'s 0.3 -> 1: the
-#: hybrid law's S, Raibert and Craig 1981, taking pitch as a position direction, as the
-#: thesis takes y and yaw). With (7.8)'s weak pitch the sole lagged its reference parallel
-#: to the ground: down 5 deg it landed heel first, its toe slapping down at 3.4-4.4 cm/s;
-#: walking backward it pitched heel-up and swung on its trailing toe, scuffing in 18 of 20
-#: swings on every terrain. A slower deceleration (``swing.landing_time`` 0.15 s) landed
-#: softer on slopes but felled ``forward-hold`` with a 10 kg payload 20 cm aside (12.3 s),
-#: so it is not in. The README's "Landing on slopes" has the walks, the impacts and the
-#: maps.
+#: to the descent profile, virtual model control, Pratt et al., IJRR 2001), its
+#: deceleration slowed (``swing.landing_time`` 0.1 -> 0.15 s), and the sole's pitch under
+#: position control (``swing.selection``'s pitch row, (7.8)'s 0.3 -> 1: the hybrid law's
+#: S, Raibert and Craig 1981, taking pitch as a position direction, as the thesis takes y
+#: and yaw). With (7.8)'s weak pitch the sole lagged its reference parallel to the ground:
+#: down 5 deg it landed heel first, its toe slapping down at 3.4-4.4 cm/s; walking
+#: backward it pitched heel-up and swung on its trailing toe, scuffing in 18 of 20 swings
+#: on every terrain. Costs (the README's "Landing on slopes" has the walks and the maps):
+#: the forward 30 ms impulse, a few landings loading 255-378 N within 30 ms on 5 deg
+#: slopes, and ``forward-hold`` with a 10 kg payload 20 cm aside falls on ``sim`` (12.3 s;
+#: without the slower deceleration it walks, but the survival maps lose: MuJoCo forward
+#: inward single support falls from 20 to 40 N s).
 ROBUST_LANDING = {
     "swing.landing_damping": "160",
+    "swing.landing_time": "0.15",
     "swing.selection": "0.3,1,0,0.6,1,1",
 }
 #: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD`` as it
 #: was before the landing joined it, the base of the ablations measured before (tests).
 NO_LANDING = {
     "swing.landing_damping": "80",
+    "swing.landing_time": "0.1",
     "swing.selection": "0.3,1,0,0.6,0.3,1",
 }
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
