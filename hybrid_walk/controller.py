@@ -495,12 +495,9 @@ class WalkingController:
         if ground is None or ground.edges is None or ground.edges.params.reanchor <= 0.0:
             return
         law = self.swing_law
-        clock_x = (
-            float(target.position[0])
-            + law.foot_x_offset  # type: ignore[attr-defined]
-            + self.direction * law.lead  # type: ignore[attr-defined]
-            + float(adjuster.shift[0])
-        )
+        clock_x = law.clock_foot_x(  # type: ignore[attr-defined]
+            float(target.position[0]), self.direction
+        ) + float(adjuster.shift[0])
         landed = float(self.model.sole_in_world[0 if side == "r" else 1, 0])
         self._edge_pending += ground.edges.params.reanchor * (landed - clock_x)
 
@@ -537,21 +534,18 @@ class WalkingController:
         if single:
             f = normal_forces[FOOT_CORNERS[SWING_SIDE[phase]]]
             load = math.sqrt(f @ f)
-            k = 0 if STANCE_SIDE[phase] == "r" else 1
+        if single or clock.params.double_max_lead is not None:
             back, front = self._sole_span
             reach = front if self.direction > 0 else back
             x = float(at_x.position[0])
             if self.step_adjuster is not None:
                 x += float(self.step_adjuster.offset[0])
-            ahead = self.direction * (x - float(self.model.sole_in_world[k, 0])) - reach
-        elif clock.params.double_max_lead is not None:  # the leading sole's far end
-            back, front = self._sole_span
-            reach = front if self.direction > 0 else back
-            x = float(at_x.position[0])
-            if self.step_adjuster is not None:
-                x += float(self.step_adjuster.offset[0])
-            lead_x = max(self.direction * float(p[0]) for p in self.model.sole_in_world)
-            ahead = self.direction * x - lead_x - reach
+            if single:  # the stance sole's far end
+                k = 0 if STANCE_SIDE[phase] == "r" else 1
+                sole_x = self.direction * float(self.model.sole_in_world[k, 0])
+            else:  # the leading sole's far end
+                sole_x = max(self.direction * float(p[0]) for p in self.model.sole_in_world)
+            ahead = self.direction * x - sole_x - reach
         clock.decide(t, single, load, ahead, self.phase_logic.swing_start)
         return clock.combined(at_x, at_y)
 

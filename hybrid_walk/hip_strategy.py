@@ -33,8 +33,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from hybrid_walk.checks import require_nonnegative
+from hybrid_walk.recovery import signed_excess
 
 
 @dataclass(frozen=True)
@@ -67,20 +69,6 @@ class HipStrategyParams:
             raise ValueError(f"hip.return_rate must be > 0, got {self.return_rate}")
         if not math.isfinite(self.margin):
             raise ValueError(f"hip.margin must be finite, got {self.margin}")
-
-
-def lateral_excess(xi_y: float, corners_y: np.ndarray, margin: float = 0.0) -> float:
-    """Signed excess [m] of the lateral capture point beyond the box of ``corners_y``.
-
-    > 0 above the largest y plus ``margin``, < 0 below the smallest minus it, 0 between.
-    """
-    ys = np.asarray(corners_y, dtype=float).tolist()
-    high, low = max(ys) + margin, min(ys) - margin
-    if xi_y > high:
-        return xi_y - high
-    if xi_y < low:
-        return xi_y - low
-    return 0.0
 
 
 def roll_demand(excess: float, params: HipStrategyParams) -> float:
@@ -121,7 +109,7 @@ class HipStrategy:
         p = self.params
         want = 0.0
         if corners_y is not None and math.hypot(float(error[0]), float(error[1])) > p.min_error:
-            excess = lateral_excess(xi_y, corners_y, p.margin)
+            excess = signed_excess(xi_y, corners_y, p.margin)
             if excess * outward > 0.0:
                 want = roll_demand(excess, p)
         if want != 0.0 and (self.roll == 0.0 or want * self.roll > 0.0):
@@ -133,12 +121,6 @@ class HipStrategy:
         return self.roll
 
 
-def roll_matrix(roll: float) -> np.ndarray:
-    """R_x(roll), the rotation by ``roll`` [rad] about world x."""
-    c, s = math.cos(roll), math.sin(roll)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
 def rolled(
     position: np.ndarray, rotation: np.ndarray, roll: float, com: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -147,7 +129,7 @@ def rolled(
     About the trunk frame's origin if ``com`` is None; else about the point ``com`` (3,)
     of the body frame (the trunk's CoM): the origin then moves by -(R_x - I) R com.
     """
-    Rx = roll_matrix(roll)
+    Rx = pin.utils.rotate("x", roll)
     turned = Rx @ rotation
     if com is None:
         return position, turned

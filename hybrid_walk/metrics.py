@@ -349,21 +349,18 @@ def lowpass(t: np.ndarray, x: np.ndarray, cutoff: float = LOWPASS_HZ) -> np.ndar
     return sosfiltfilt(sos, x)
 
 
-def _first_contact(force: np.ndarray, t: np.ndarray | None = None) -> int | None:
+def _first_contact(force: np.ndarray, t: np.ndarray) -> int | None:
     """Index of the landing's first loaded sample, or None.
 
-    With the samples' times ``t`` [s], the first loaded sample of the last contact: after
-    the last gap of more than :data:`LANDING_GAP` between loaded samples (earlier touches
-    are scuffs); without, the first loaded sample.
+    The first loaded sample of the last contact: after the last gap of more than
+    :data:`LANDING_GAP` [s] (on the samples' times ``t``) between loaded samples (earlier
+    touches are scuffs).
     """
     loaded = np.flatnonzero(force > 0.0)
     if not len(loaded):
         return None
-    if t is not None:
-        gaps = np.flatnonzero(np.diff(t[loaded]) > LANDING_GAP)
-        if len(gaps):
-            return int(loaded[gaps[-1] + 1])
-    return int(loaded[0])
+    gaps = np.flatnonzero(np.diff(t[loaded]) > LANDING_GAP)
+    return int(loaded[gaps[-1] + 1]) if len(gaps) else int(loaded[0])
 
 
 def walk_figures(log: RunLog, direction: float = 1.0, settle: float = 1.0) -> WalkFigures:

@@ -104,18 +104,30 @@ class RecoveryParams:
                 require_nonnegative(self, "recovery", (name,))
 
 
+def signed_excess(x: float, values: np.ndarray, margin: float = 0.0) -> float:
+    """Signed excess [m] of x beyond the interval of ``values`` widened by ``margin``.
+
+    0 inside [min - margin, max + margin]; x - (max + margin) above it (> 0);
+    x - (min - margin) below it (< 0). A negative margin counts from inside the edges.
+    """
+    edges = np.asarray(values, dtype=float).tolist()
+    high, low = max(edges) + margin, min(edges) - margin
+    if x > high:
+        return x - high
+    if x < low:
+        return x - low
+    return 0.0
+
+
 def box_excess(xi: np.ndarray, corners: np.ndarray) -> tuple[float, float]:
     """Signed excess (dx, dy) [m] of the point xi (x, y) beyond the box of the corners (M, >= 2).
 
-    Per axis: 0 inside [lo, hi]; xi - hi above it (> 0); xi - lo below it (< 0).
+    Per axis (:func:`signed_excess`): 0 inside [lo, hi]; xi - hi above it; xi - lo below it.
     """
-    out = []
-    for axis in (0, 1):
-        edges = corners[:, axis].tolist()
-        low, high = min(edges), max(edges)
-        x = float(xi[axis])
-        out.append(x - high if x > high else (x - low if x < low else 0.0))
-    return out[0], out[1]
+    return (
+        signed_excess(float(xi[0]), corners[:, 0]),
+        signed_excess(float(xi[1]), corners[:, 1]),
+    )
 
 
 def lateral_stance(xi_y: float, corners: np.ndarray, margin: float) -> str | None:

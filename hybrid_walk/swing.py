@@ -310,12 +310,16 @@ class HybridSwing:
         object.__setattr__(self, "_reference_cache", (state, model, reference))
         return reference
 
+    def clock_foot_x(self, trunk_x: float, direction: float) -> float:
+        """(6.1)'s foothold x [m] before any shift: trunk x + offset + direction * lead."""
+        return trunk_x + self.foot_x_offset + direction * self.lead
+
     def _foot_reference(
         self, model: RobotModel, state: SwingState
     ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`foot_reference`, computed (on floats: the same steps as on the arrays)."""
         target = state.target
-        x = target.position.tolist()[0] + self.foot_x_offset + state.direction * self.lead
+        x = self.clock_foot_x(target.position.tolist()[0], state.direction)
         y = model.robot.hip_offset[state.side][1]
         if state.foot_shift is not None:
             shift_x, shift_y = state.foot_shift.tolist()

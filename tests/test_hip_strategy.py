@@ -20,15 +20,14 @@ from hybrid_walk.controller import ControllerParams, WalkingController
 from hybrid_walk.hip_strategy import (
     HipStrategy,
     HipStrategyParams,
-    lateral_excess,
     roll_demand,
-    roll_matrix,
     rolled,
 )
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_configuration
+from hybrid_walk.recovery import signed_excess
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
 from hybrid_walk.scenarios import HOLD, NO_LANDING, ROBUST_LATERAL, scenario, with_overrides
@@ -39,12 +38,12 @@ PUSHED = np.array([0.0, 0.06])  # a DCM error beyond min_error [m]
 
 
 def test_lateral_excess_is_the_signed_distance_beyond_the_box() -> None:
-    assert lateral_excess(0.08, LEFT_Y) == 0.0
-    assert lateral_excess(0.135, LEFT_Y) == pytest.approx(0.015)
-    assert lateral_excess(0.03, LEFT_Y) == pytest.approx(-0.014)
+    assert signed_excess(0.08, LEFT_Y) == 0.0
+    assert signed_excess(0.135, LEFT_Y) == pytest.approx(0.015)
+    assert signed_excess(0.03, LEFT_Y) == pytest.approx(-0.014)
     # margin < 0: counted from 1 cm inside the edges
-    assert lateral_excess(0.115, LEFT_Y, -0.01) == pytest.approx(0.005)
-    assert lateral_excess(0.115, LEFT_Y, 0.01) == 0.0
+    assert signed_excess(0.115, LEFT_Y, -0.01) == pytest.approx(0.005)
+    assert signed_excess(0.115, LEFT_Y, 0.01) == 0.0
 
 
 def test_roll_demand_turns_the_top_toward_the_push_and_saturates() -> None:
@@ -69,9 +68,10 @@ def test_rolled_about_the_com_keeps_the_trunk_com_where_it_was() -> None:
     np.testing.assert_allclose(R2, pin.rpy.rpyToMatrix(-0.25, 0.0, 0.0) @ R, atol=1e-14)
     np.testing.assert_allclose(R2.T @ R2, np.eye(3), atol=1e-14)
     # About the trunk frame: the origin stays, the CoM moves by (R_x - I) R c.
-    p3, _ = rolled(p, R, -0.25)
+    p3, R3 = rolled(p, R, -0.25)
     np.testing.assert_array_equal(p3, p)
-    np.testing.assert_allclose(roll_matrix(-0.25), pin.rpy.rpyToMatrix(-0.25, 0.0, 0.0))
+    Rx = pin.rpy.rpyToMatrix(-0.25, 0.0, 0.0)
+    np.testing.assert_allclose(p3 + R3 @ c - (p + R @ c), (Rx - np.eye(3)) @ R @ c, atol=1e-14)
 
 
 def test_the_roll_latches_at_its_largest_and_returns_at_its_rate() -> None:

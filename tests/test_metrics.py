@@ -27,36 +27,47 @@ def landing_log() -> RunLog:
     log = RunLog(names, meta={"outcome": "ok", "saturated_steps": {"j3": 7}, "plant_steps": 2000})
     for k in range(2001):
         t = k * DT
-        q = np.zeros(19)
-        q[2], q[6] = 0.5, 1.0
         left = np.array([0.0, 0.1, 0.0]) + V_SOLE * min(t - T_CONTACT, 0.0)
         if t < 0.1:  # still on the ground before the swing starts
             left = np.array([0.0, 0.1, 0.0]) + V_SOLE * (0.1 - T_CONTACT)
             left[2] = 0.0
-        sole = np.array([[0.1, -0.1, 0.0], left])
-        force = np.zeros((8, 3))
-        force[0:4, 2] = 200.0  # the right foot stands
-        if k >= round(T_CONTACT / DT):
-            force[4:8, 2] = F0 / 4 * min((t - T_CONTACT) / RAMP, 1.0) + 1e-9
-        phase = Phase.RIGHT if 0.1 <= t < 0.6 else Phase.DOUBLE
-        log.append(
-            t=t,
-            q=q,
-            v=np.zeros(18),
-            tau=np.zeros(12),
-            trunk_ref=q[0:3],
-            trunk_ref_vel=np.zeros(3),
-            trunk_ref_rpy=np.zeros(3),
-            corner_force=force,
-            corner_contact=force[:, 2] > 0,
-            phase=int(phase),
-            qp_status=0,
-            qp_solve_time=0.0,
-            swing_gravity=np.zeros(3),
-            sole_pos=sole,
-            saturated=np.zeros(12, dtype=int),
-        )
+        _append_swing_sample(log, k, np.array([[0.1, -0.1, 0.0], left]))
     return log
+
+
+def _append_swing_sample(
+    log: RunLog, k: int, sole: np.ndarray, touches: tuple[tuple[float, float], ...] = ()
+) -> None:
+    """Sample k of the constructed left swings: right single support in [0.1, 0.6) s, the
+    right foot standing on 200 N, the left's force rising linearly from T_CONTACT to F0 in
+    RAMP, and 100 N on a left corner over each (start, duration) [s] of ``touches``."""
+    t = k * DT
+    q = np.zeros(19)
+    q[2], q[6] = 0.5, 1.0
+    force = np.zeros((8, 3))
+    force[0:4, 2] = 200.0  # the right foot stands
+    if k >= round(T_CONTACT / DT):
+        force[4:8, 2] = F0 / 4 * min((t - T_CONTACT) / RAMP, 1.0) + 1e-9
+    for start, duration in touches:
+        if round(start / DT) <= k < round((start + duration) / DT):
+            force[4, 2] = 100.0
+    log.append(
+        t=t,
+        q=q,
+        v=np.zeros(18),
+        tau=np.zeros(12),
+        trunk_ref=q[0:3],
+        trunk_ref_vel=np.zeros(3),
+        trunk_ref_rpy=np.zeros(3),
+        corner_force=force,
+        corner_contact=force[:, 2] > 0,
+        phase=int(Phase.RIGHT if 0.1 <= t < 0.6 else Phase.DOUBLE),
+        qp_status=0,
+        qp_solve_time=0.0,
+        swing_gravity=np.zeros(3),
+        sole_pos=sole,
+        saturated=np.zeros(12, dtype=int),
+    )
 
 
 def test_impact_figures_of_a_known_landing() -> None:
@@ -133,34 +144,8 @@ def slope_log(
     log = RunLog(names, meta=meta)
     for k in range(2001):
         t = k * DT
-        q = np.zeros(19)
-        q[2], q[6] = 0.5, 1.0
         left = np.array([0.0, 0.1, 0.0]) + velocity * (max(min(t, T_CONTACT), 0.1) - T_CONTACT)
-        sole = np.array([[0.1, -0.1, math.tan(a) * 0.1], left])
-        force = np.zeros((8, 3))
-        force[0:4, 2] = 200.0
-        if k >= round(T_CONTACT / DT):
-            force[4:8, 2] = F0 / 4 * min((t - T_CONTACT) / RAMP, 1.0) + 1e-9
-        for start, duration in touches:
-            if round(start / DT) <= k < round((start + duration) / DT):
-                force[4, 2] = 100.0
-        log.append(
-            t=t,
-            q=q,
-            v=np.zeros(18),
-            tau=np.zeros(12),
-            trunk_ref=q[0:3],
-            trunk_ref_vel=np.zeros(3),
-            trunk_ref_rpy=np.zeros(3),
-            corner_force=force,
-            corner_contact=force[:, 2] > 0,
-            phase=int(Phase.RIGHT if 0.1 <= t < 0.6 else Phase.DOUBLE),
-            qp_status=0,
-            qp_solve_time=0.0,
-            swing_gravity=np.zeros(3),
-            sole_pos=sole,
-            saturated=np.zeros(12, dtype=int),
-        )
+        _append_swing_sample(log, k, np.array([[0.1, -0.1, math.tan(a) * 0.1], left]), touches)
     return log
 
 
