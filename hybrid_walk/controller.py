@@ -625,6 +625,8 @@ class WalkingController:
         if adjuster.early and self._along_call != adjuster.early_since:
             self._along_call = adjuster.early_since
             self._along = abs(float(adjuster.error[0])) > follow
+            if self.phase_logic.requested and not self.params.push_steps.along_from_double:
+                self._along = False  # a step from double support (along_from_double)
         return self._along
 
     def _weight_shift(self, target: TrunkTarget, phase: Phase) -> TrunkTarget:
@@ -726,6 +728,8 @@ class WalkingController:
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
         gate = self._descent_gate
+        if gate is not None and push.descent_along and not self._pushed_along():
+            gate = None  # only a push along the walk's swings wait (descent_along)
         if descent is not None and gate is not None and fields["t"] >= descent:
             swing_k = 1 - k  # the descent waits for the foot to near its foothold
             foothold = nominal[0:2] + shift

@@ -77,6 +77,16 @@ class PushStepParams:
     #: (narrower than the gait's, nearer the lateral capture point, which the push along
     #: the walk leaves over the stance foot); None: the placement's own.
     capture_width: float | None = None
+    #: Whether a step requested from double support (the N-step recovery) can be a push
+    #: along the walk (True: as the step timing's calls in single support); False: only
+    #: the latter. The traced cause of the narrow step and the weight shift (the CoM left
+    #: over the stance foot laterally) is a single support's; after a push in double
+    #: support the CoM is between the feet.
+    along_from_double: bool = True
+    #: Whether the descent gate (``descent_reach``) holds only the swings of a push along
+    #: the walk (needs ``follow_error``), not the pushed swings of a sideways push, whose
+    #: foot has little to travel along x (False: every pushed swing, as before).
+    descent_along: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
@@ -94,6 +104,12 @@ class PushStepParams:
             for name in ("capture_width", "weight_shift", "weight_shift_swing"):
                 if getattr(self, name) not in (None, False):
                     raise ValueError(f"push_steps.{name} needs push_steps.follow_error")
+        if self.descent_along and (self.follow_error is None or self.descent_reach is None):
+            raise ValueError(
+                "push_steps.descent_along needs push_steps.follow_error and descent_reach"
+            )
+        if not self.along_from_double and self.follow_error is None:
+            raise ValueError("push_steps.along_from_double needs push_steps.follow_error")
         if self.weight_shift_swing and self.weight_shift is None:
             raise ValueError("push_steps.weight_shift_swing needs push_steps.weight_shift")
 

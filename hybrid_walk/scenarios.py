@@ -496,6 +496,30 @@ ROBUST_RUN = {
     "controller.push_steps.weight_shift_swing": "true",
     "controller.push_steps.capture_width": "0.12",
 }
+#: Issue 12's steps of a push along the walk with the capture step's descent held for its
+#: foothold (experimental, in no preset): ``ROBUST_RUN`` plus ``push_steps.descent_reach``
+#: (the pushed swing's descent waits until the sole is within 5 cm of its foothold, for at
+#: most ``descent_wait`` 0.08 s after the step timing's call: the swing's duration bounded
+#: below by what the foot can travel, Khadiv et al., "Step timing adjustment: a step
+#: toward generating robust gaits", Humanoids 2016). Traced (``sim``, first left support):
+#: pushed backward at 22.5 N s, the capture step came down 3.2 s in, its ankle 19 cm short
+#: of its foothold (6.6 cm of travel after the call), the feet on their heel corners and
+#: the capture point 1 cm beyond the support polygon's edge between them, inside the box
+#: the N-step recovery tests, so no step followed. The QP's plan already loads only the
+#: corners in contact (planned and sensed normal forces agree within 10 %): a line
+#: contact in (4.19) (only the sensed-loaded corners) changes nothing there, and it fells
+#: the nominal walk (3.1-4.7 s at a 0.5-20 N threshold: a lifted corner is no longer
+#: pressed back down). With ``descent_wait`` 0.2 (the README's earlier measure) forward
+#: fell at 27.5 N s; at 0.08 it does not. Measured (bisection, 2.5 N s, first left
+#: support): see the README's "Beyond the thesis" section; nothing fires in the nominal
+#: walks.
+ROBUST_TOE = {
+    **ROBUST_RUN,
+    "controller.push_steps.descent_reach": "0.05",
+    "controller.push_steps.descent_wait": "0.08",
+    "controller.push_steps.descent_along": "true",
+    "controller.push_steps.along_from_double": "false",
+}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
