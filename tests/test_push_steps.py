@@ -27,7 +27,8 @@ from hybrid_walk.push_steps import (
 )
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import NO_LANDING, ROBUST_RUN, scenario, with_overrides
+from hybrid_walk.scenarios import HOLD, NO_LANDING, ROBUST_RUN, ROBUST_TOE, scenario, with_overrides
+from hybrid_walk.swing import HybridSwing
 
 ALONG = np.array([0.1, 0.01])  # a DCM error along the walk [m]
 
@@ -88,6 +89,11 @@ def test_push_step_parameters_are_checked_by_name() -> None:
         PushStepParams(weight_shift=None, weight_shift_swing=True)
     with pytest.raises(ValueError, match="weight_shift_swing needs push_steps.weight_shift"):
         PushStepParams(follow_error=0.03, weight_shift_swing=True)
+    for bad in ({"descent_reach": 0.05}, {"follow_error": 0.03}):
+        with pytest.raises(ValueError, match="descent_along needs push_steps.follow_error"):
+            PushStepParams(descent_along=True, **bad)
+    with pytest.raises(ValueError, match="along_from_double needs push_steps.follow_error"):
+        PushStepParams(along_from_double=False)
 
 
 def test_push_steps_need_the_step_adjustment_and_the_recovery() -> None:
@@ -237,3 +243,83 @@ def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
         results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
     assert not results["hold"].ok and "fell" in results["hold"].message
     assert results["run"].ok, results["run"].message
+
+
+def _pushed_swing_tau(push: PushStepParams, v_base: tuple[float, float]) -> np.ndarray:
+    """The swing leg's torques of the second tick of a left single support from 0.95 s
+    pushed at the trunk's (x, y) speed ``v_base`` [m/s], the swing called early at 0.96 s,
+    from 1 s: (7.10)'s hold still on, so only the call starts the profile's descent."""
+    model = RobotModel()
+    q = stand_configuration(model)
+    v = np.zeros(model.model.nv)
+    v[0:2] = v_base
+    params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), push_steps=push)
+    swing = HybridSwing(landing="profile", gz_clock="support_start")  # (7.10) from 0.95 s
+    controller = WalkingController(WalkReference(), swing_law=swing, params=params)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.95  # (7.10)'s hold on
+    adjuster.early, adjuster.early_since = True, 0.96
+    forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))
+    outs = [controller.compute(1.0 + 0.0005 * k, q, v, forces) for k in range(2)]
+    assert outs[-1].phase == Phase.LEFT
+    return outs[-1].tau[controller._joint["r"]]
+
+
+def test_descent_along_holds_only_the_swing_of_a_push_along_the_walk() -> None:
+    """With ``descent_along`` the gate (still waiting: 0.04 s of its 0.2 after the call, the
+    foot 0.1 m or more from its foothold) holds a swing pushed along x (|e_x| > 0.03 m)
+    as the gate alone does, and a swing pushed sideways (e_x ~ 0) descends at the call,
+    bit-identical to no gate at all; the gate changes the along swing's torques."""
+    follow = {"follow_error": 0.03}
+    gate = {"descent_reach": 0.01, "descent_wait": 0.2}
+    # The standing robot lags the reference at 1 s by 7.5 cm: 0.3 m/s along x cancels it.
+    for v_base in ((0.8, 0.0), (0.3, -0.5)):
+        taus = {
+            name: _pushed_swing_tau(PushStepParams(**follow, **extra), v_base)
+            for name, extra in (
+                ("none", {}),
+                ("gate", gate),
+                ("along", {**gate, "descent_along": True}),
+            )
+        }
+        if v_base[0] > 0.3:  # along the walk (e_x ~ 0.12 m): gated as by the gate alone
+            np.testing.assert_array_equal(taus["along"], taus["gate"])
+            assert np.abs(taus["gate"] - taus["none"]).max() > 1e-3
+        else:  # sideways: not gated
+            np.testing.assert_array_equal(taus["along"], taus["none"])
+            assert np.abs(taus["gate"] - taus["none"]).max() > 1e-3
+
+
+def _landed_behind(result, push_time: float) -> float:
+    """How far behind the left sole the right one stands at the first touchdown after the
+    push [m] (the capture step's length), from the log."""
+    t, phase, sole = result.log["t"], result.log["phase"], result.log["sole_pos"]
+    after = np.flatnonzero((t > push_time) & (phase == int(Phase.DOUBLE)))[0]
+    return float(sole[after, 1, 0] - sole[after, 0, 0])
+
+
+def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
+    """22.5 N s along -x in backward-hold's first left support: ``HOLD`` falls (its capture
+    step comes down 7 cm behind the left sole, 19 cm short of its foothold, and the feet
+    roll onto their heels), with ``ROBUST_TOE`` it walks, its capture step longer.
+
+    Measured (sim): HOLD falls at 4.36 s; ROBUST_TOE walks to 22.5 N s (falls at 25).
+    """
+    push = {
+        "push.impulse": "22.5",
+        "push.direction": "180",
+        "push.phase": "single",
+        "push.stance": "left",
+        "push.step": "1",
+        "run.duration": "5.5",
+    }
+    results, steps = {}, {}
+    for name, extra in (("hold", {}), ("toe", ROBUST_TOE)):
+        s = with_overrides(scenario("backward-hold"), {**push, **extra}).resolved()
+        controller, plant = s.build()
+        results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
+        steps[name] = _landed_behind(results[name], s.push.time)
+    assert not results["hold"].ok and "fell" in results["hold"].message
+    assert results["toe"].ok, results["toe"].message
+    assert steps["toe"] > steps["hold"] + 0.02, steps
+    assert set(HOLD).isdisjoint(set(ROBUST_TOE) - set(ROBUST_RUN))  # new keys only
