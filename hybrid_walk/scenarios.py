@@ -501,18 +501,25 @@ ROBUST_RUN = {
 #: (the pushed swing's descent waits until the sole is within 5 cm of its foothold, for at
 #: most ``descent_wait`` 0.08 s after the step timing's call: the swing's duration bounded
 #: below by what the foot can travel, Khadiv et al., "Step timing adjustment: a step
-#: toward generating robust gaits", Humanoids 2016). Traced (``sim``, first left support):
-#: pushed backward at 22.5 N s, the capture step came down 3.2 s in, its ankle 19 cm short
-#: of its foothold (6.6 cm of travel after the call), the feet on their heel corners and
-#: the capture point 1 cm beyond the support polygon's edge between them, inside the box
-#: the N-step recovery tests, so no step followed. The QP's plan already loads only the
-#: corners in contact (planned and sensed normal forces agree within 10 %): a line
-#: contact in (4.19) (only the sensed-loaded corners) changes nothing there, and it fells
-#: the nominal walk (3.1-4.7 s at a 0.5-20 N threshold: a lifted corner is no longer
-#: pressed back down). With ``descent_wait`` 0.2 (the README's earlier measure) forward
-#: fell at 27.5 N s; at 0.08 it does not. Measured (bisection, 2.5 N s, first left
-#: support): see the README's "Beyond the thesis" section; nothing fires in the nominal
-#: walks.
+#: toward generating robust gaits", Humanoids 2016), only for a push along the walk
+#: (``descent_along``), and a step requested from double support not taken for one
+#: (``along_from_double`` false). Traced (``sim``, first left support): pushed backward
+#: at 22.5 N s at 3.02 s, ``HOLD``'s capture step came down at 3.2 s, its ankle 19 cm
+#: short of its foothold (3 cm of travel after the push), the feet on their heel corners and the
+#: capture point 1 cm beyond the support polygon's edge between them (inside the box the
+#: N-step recovery tests: no step followed). The QP's plan already loads only the corners
+#: in contact there (planned and sensed normal forces within 10 % until the last 0.3 s);
+#: a line contact in (4.19) (only the sensed-loaded corners) fells the nominal walk
+#: (3.1-4.7 s at a 0.5-20 N threshold: a lifted corner is no longer pressed back down),
+#: and testing the recovery against the corners' convex hull changed no cell. Measured
+#: (bisection, 2.5 N s, first left support, ``HOLD`` -> this): forward +x single 30 ->
+#: 37.5 (``sim``), 30 -> 40 (MuJoCo); backward -x single 20 -> 22.5 on both; no loss at
+#: forward single 270 (45 / 47.5), forward double 0 (40), backward single 0 (50),
+#: backward double 180 (32.5) on either plant. Without those two switches (``sim``)
+#: forward single 270 falls at 45 and forward double 0 at 40 (the gate alone fells both,
+#: ``ROBUST_RUN`` alone the latter; ``ROBUST_RUN`` alone still falls backward at 22.5);
+#: with ``descent_wait`` 0.2 forward single falls at 27.5 and 32.5. The nominal walks are
+#: bit-identical (nothing fires).
 ROBUST_TOE = {
     **ROBUST_RUN,
     "controller.push_steps.descent_reach": "0.05",
