@@ -111,8 +111,10 @@ class ControllerParams:
     #: call, and, for such a step, ``capture_width`` (its foothold that far beside the
     #: stance foot), ``weight_shift`` (the trunk reference's y onto the landed foot in the
     #: double support after it), ``weight_shift_swing`` (and onto the foothold during the
-    #: swing), ``follow_steps`` (the other foot steps at once, needs ``recovery``); all off
-    #: by default.
+    #: swing), ``follow_steps`` (the other foot steps at once, needs ``recovery``),
+    #: ``descent_along`` (the descent gate for a push along the walk only) and
+    #: ``along_from_double`` (False: a step requested from double support is not one);
+    #: all off by default.
     push_steps: PushStepParams = field(default_factory=PushStepParams)
 
     def __post_init__(self) -> None:
