@@ -18,6 +18,16 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceleration_bounds
+from hybrid_walk.cross_step import (
+    CrossStep,
+    CrossStepParams,
+    clear_waypoint,
+    cross_call,
+    crossed_foothold,
+    landing_clear,
+    predicted_capture,
+    uncrossed_y,
+)
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
@@ -114,8 +124,16 @@ class ControllerParams:
     #: swing), ``follow_steps`` (the other foot steps at once, needs ``recovery``); all off
     #: by default.
     push_steps: PushStepParams = field(default_factory=PushStepParams)
+    #: Change (issue 12): crossed capture steps, the swing foot placed across beyond the
+    #: stance foot on a path clear of it, the next step uncrossing
+    #: (:mod:`hybrid_walk.cross_step`); off by default; needs ``recovery``.
+    cross: CrossStepParams = field(default_factory=CrossStepParams)
 
     def __post_init__(self) -> None:
+        if self.cross.enabled and not self.step_adjustment.enabled:
+            raise ValueError("controller.cross needs controller.step_adjustment.enabled")
+        if self.cross.enabled and not self.recovery.enabled:  # (its requested steps)
+            raise ValueError("controller.cross needs controller.recovery.enabled")
         if self.recovery.enabled and not self.step_adjustment.enabled:
             raise ValueError("controller.recovery needs controller.step_adjustment.enabled")
         if self.hip.enabled and not self.step_adjustment.enabled:
@@ -254,6 +272,8 @@ class WalkingController:
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
         #: The hip strategy in roll (``params.hip``), None when off.
         self.hip = HipStrategy(self.params.hip) if self.params.hip.enabled else None
+        #: Crossed capture steps (``params.cross``), None when off.
+        self.cross = CrossStep(self.params.cross) if self.params.cross.enabled else None
         #: The last swing's nominal foothold (x, y) with the reference's offset [m].
         self._nominal_foothold: np.ndarray | None = None
         #: The share of edge steps' excess not yet in the reference's offset [m].
@@ -336,6 +356,8 @@ class WalkingController:
             target, early = self._adjust_step(t, target, R, v)
             if self.params.recovery.enabled and logic.phase == Phase.DOUBLE:
                 request = self._recovery_request(t)
+        if logic.keep == Phase.DOUBLE and self._cross_settled(t):
+            logic.keep = None  # the double support after a crossed step ends: uncrossing
         touchdowns = len(logic.touchdowns)
         phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early, request)
         if request is not None and phase == request:  # a requested step: a pushed swing
@@ -359,10 +381,22 @@ class WalkingController:
             moved = self._swing_memory.pop(f"edge_moved_{side}", None)  # this swing's own
             if moved is not None and moved == logic.swing_start:
                 self._reanchor_to_edge_step(target, side)
+            cross = self.cross
+            if cross is not None and side == cross.uncrossing:  # the gait's x stays
+                adjuster.shift = np.array([0.0, float(adjuster.shift[1])])
             adjuster.touchdown(t, side)
+            if self.cross is not None:
+                crossed = self.cross.crossing == side
+                if self.cross.uncrossing == side and self.params.cross.recentre:
+                    # the sway's centre (y = 0 with the offset) on the feet's midpoint
+                    adjuster.offset[1] = float(m.sole_in_world[0:2, 1].mean())
+                self.cross.touchdown(side)
+                logic.keep = Phase.DOUBLE if crossed else None  # the crossed foot loaded
             self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
+        if self.cross is not None and self.cross.uncrossing is not None and self.params.cross.onto:
+            target = self._onto_crossed(target)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
             self.ground.update(t, support, m.corner_in_world, normal_forces, target.position)
@@ -571,6 +605,8 @@ class WalkingController:
             return target, False
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         xi, stance = adjuster.xi, m.corner_in_world[4 * k : 4 * k + 4]
+        if self.cross is not None:  # (also over the step timing's early swing)
+            self._cross_call(t, phase, xi, stance)
         recovery = self.params.recovery
         if recovery.enabled and recovery.outward_margin is not None and not adjuster.early:
             out = outward_excess(float(xi[1]), stance, SWING_SIDE[phase])
@@ -579,6 +615,12 @@ class WalkingController:
             ):  # pushed outward: no step of the swing foot reaches xi; it comes down
                 adjuster.early, adjuster.early_since = True, t
         early = adjuster.wants_early_touchdown(t, self.phase_logic.swing_start, xi, stance)
+        if self.cross is not None and SWING_SIDE[phase] in (
+            self.cross.crossing,
+            self.cross.uncrossing,
+        ):  # held to its touchdown, which counts only on a free path after its least time
+            self.phase_logic.keep = phase
+            early = early and self.cross.lands(t - adjuster.early_since)
         return target, early
 
     def _reach_target(
@@ -688,6 +730,14 @@ class WalkingController:
             if swing is not None:
                 self._landed_pushed = False
                 self._follow_chain += 1
+        cross = self.cross
+        if swing is None and cross is not None:
+            if cross.uncrossing is not None:  # the step after a crossed one, requested
+                swing = cross.uncrossing
+            elif self.params.cross.double:
+                swing = self._cross_call_double(t)
+            if swing is not None:  # its stance may be the support that just ended early
+                logic.allow(Phase.RIGHT if swing == "l" else Phase.LEFT)
         if swing is None:
             swing = recovery_swing(
                 adjuster.xi,
@@ -725,12 +775,176 @@ class WalkingController:
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
+        cross, xy_gain = self.cross, None
+        if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
+            params = self.params.cross
+            xy_gain = params.swing_gain if cross.crossing else params.uncross_gain
+            shift = self._cross_shift(nominal[0:2], shift, phase, fields["side"])
+            if adjuster.early:  # (the uncrossing's call comes on its swing's second tick)
+                params = self.params.cross
+                lift = params.travel_time if cross.crossing else params.uncross_time
+                descent = adjuster.early_since + lift
         gate = self._descent_gate
         if descent is not None and gate is not None and fields["t"] >= descent:
             swing_k = 1 - k  # the descent waits for the foot to near its foothold
             foothold = nominal[0:2] + shift
             descent = gate.descent(descent, fields["t"], m.sole_in_world[swing_k, 0:2], foothold)
-        return SwingState(**fields, foot_shift=lateral + shift, descent_start=descent)
+        return SwingState(
+            **fields, foot_shift=lateral + shift, descent_start=descent, xy_gain=xy_gain
+        )
+
+    def _cross_foothold(
+        self, stance_side: str, swing: str, outward: float, nominal_x: float | None = None
+    ) -> np.ndarray | None:
+        """:func:`~hybrid_walk.cross_step.crossed_foothold` for this tick's state, or None."""
+        m, adjuster = self.model, self.step_adjuster
+        assert adjuster is not None
+        k = 0 if stance_side == "r" else 1
+        sole = m.sole_in_world[k]
+        robot = m.robot
+        R = m.data.oMi[1].rotation
+        hip = m.q[0:3] + R @ np.asarray(robot.hip_offset[swing])
+        return crossed_foothold(
+            float(adjuster.xi[1]),
+            adjuster.omega,
+            sole[0:2],
+            m.corner_in_world[4 * k : 4 * k + 4, 1],
+            outward,
+            self.direction,
+            float(sole[0]) if nominal_x is None else nominal_x,
+            hip[0:2],
+            float(hip[2] - sole[2]),
+            robot.limits.upper[2],
+            self.params.cross,
+        )
+
+    def _onto_crossed(self, target: TrunkTarget) -> TrunkTarget:
+        """The trunk reference's y on the crossed foot until the uncrossing lands (``cross.onto``).
+
+        The sway of the thesis's reference swings the trunk toward each stance foot's own
+        side; a crossed foot stands on the other, so the reference's y is the crossed
+        sole's, at rest (the DCM reference on the planned foothold, Englsberger et al.,
+        IEEE T-RO 2015).
+        """
+        assert self.cross is not None and self.cross.uncrossing is not None
+        k = 1 if self.cross.uncrossing == "r" else 0  # the crossed foot
+        position, velocity = target.position.copy(), target.velocity.copy()
+        acceleration = target.acceleration.copy()
+        position[1] = float(self.model.sole_in_world[k, 1])
+        velocity[1] = acceleration[1] = 0.0
+        return dataclasses.replace(
+            target, position=position, velocity=velocity, acceleration=acceleration
+        )
+
+    def _cross_settled(self, t: float) -> bool:
+        """Whether the double support after a crossed step may end (``cross.settle*``).
+
+        After ``settle``, once the capture point lies within ``settle_margin`` of the
+        crossed foot's box (the other foot then lifts with the CoM over the crossed one),
+        or after ``settle_max``.
+        """
+        params, adjuster = self.params.cross, self.step_adjuster
+        assert self.cross is not None and adjuster is not None
+        elapsed = t - self.phase_logic.last_touchdown
+        if elapsed < params.settle:
+            return False
+        if elapsed >= params.settle_max or self.cross.uncrossing is None:
+            return True
+        k = 1 if self.cross.uncrossing == "r" else 0  # the crossed foot
+        corners = self.model.corner_in_world[4 * k : 4 * k + 4, 0:2]
+        lo, hi = (
+            corners.min(axis=0) - params.settle_margin,
+            corners.max(axis=0) + params.settle_margin,
+        )
+        xi = adjuster.xi
+        return bool(np.all(xi >= lo) and np.all(xi <= hi))
+
+    def _cross_call(self, t: float, phase: Phase, xi: np.ndarray, stance: np.ndarray) -> None:
+        """In single support: a crossed step called (the step timing's early swing), or none."""
+        cross, adjuster, m = self.cross, self.step_adjuster, self.model
+        assert cross is not None and adjuster is not None
+        swing, stance_side = SWING_SIDE[phase], STANCE_SIDE[phase]
+        if cross.uncrossing == swing:  # the uncrossing step: a pushed swing
+            if not adjuster.early:
+                adjuster.early, adjuster.early_since = True, t
+            return
+        if cross.crossing is not None:
+            return
+        k = 0 if stance_side == "r" else 1
+        outward = 1.0 if m.sole_in_world[k, 1] > m.sole_in_world[1 - k, 1] else -1.0
+        if not cross_call(float(xi[1]), stance[:, 1], outward, adjuster.error, cross.params):
+            return
+        if self._cross_foothold(stance_side, swing, outward) is None:
+            return
+        cross.start(t, swing, outward, self.direction)
+        adjuster.early, adjuster.early_since = True, t
+
+    def _cross_call_double(self, t: float) -> str | None:
+        """In double support: the inner foot's crossed step ('r', 'l') if one is called, or None."""
+        cross, adjuster, m = self.cross, self.step_adjuster, self.model
+        assert cross is not None and adjuster is not None
+        if cross.crossing is not None or cross.uncrossing is not None:
+            return None
+        xi_y = float(adjuster.xi[1])
+        right, left = float(m.sole_in_world[0, 1]), float(m.sole_in_world[1, 1])
+        corners = m.corner_in_world[:, 1]
+        if xi_y > max(corners.tolist()):
+            outward = 1.0
+        elif xi_y < min(corners.tolist()):
+            outward = -1.0
+        else:
+            return None
+        outer = "l" if (left > right) == (outward > 0.0) else "r"
+        inner = "r" if outer == "l" else "l"
+        k = 0 if outer == "r" else 1
+        if not cross_call(xi_y, corners[4 * k : 4 * k + 4], outward, adjuster.error, cross.params):
+            return None
+        if self._cross_foothold(outer, inner, outward) is None:
+            return None
+        cross.start(t, inner, outward, self.direction)
+        return inner
+
+    def _cross_shift(
+        self, nominal: np.ndarray, shift: np.ndarray, phase: Phase, swing: str
+    ) -> np.ndarray:
+        """The swing's shift toward this tick's waypoint of a crossing or uncrossing step.
+
+        The adjuster's shift (the re-anchoring's) is set to the final foothold's.
+        """
+        cross, adjuster, m = self.cross, self.step_adjuster, self.model
+        assert cross is not None and adjuster is not None
+        stance_side = STANCE_SIDE[phase]
+        k = 0 if stance_side == "r" else 1
+        stance = m.sole_in_world[k, 0:2]
+        sole = m.sole_in_world[1 - k, 0:2]
+        target = np.asarray(nominal, dtype=float) + shift
+        if cross.crossing == swing:
+            foothold = self._cross_foothold(stance_side, swing, cross.outward, float(target[0]))
+            if foothold is None:
+                foothold = cross.foothold if cross.foothold is not None else target
+            cross.foothold = foothold
+        else:  # uncrossing: on its own side of the crossed (stance) foot
+            if cross.swing_start != self.phase_logic.swing_start:  # passing on its side
+                cross.swing_start = self.phase_logic.swing_start
+                dx = float(sole[0] - stance[0])
+                cross.passing = math.copysign(1.0, dx) if dx != 0.0 else self.direction
+            side = 1.0 if swing == "l" else -1.0
+            params = cross.params
+            x = float(stance[0]) + cross.passing * params.gap_x  # a step across, no corner
+            ys = m.corner_in_world[4 * k : 4 * k + 4, 1].tolist()
+            edge = max(ys) if side > 0.0 else min(ys)  # the crossed foot's edge toward it
+            duration = max(adjuster.early_since + params.travel_time - self._last_t, 0.0)
+            predicted = predicted_capture(float(adjuster.xi[1]), edge, adjuster.omega, duration)
+            hip = m.q[0:3] + m.data.oMi[1].rotation @ np.asarray(m.robot.hip_offset[swing])
+            lateral = math.sqrt(max(params.reach**2 - (x - float(hip[0])) ** 2, 0.0))
+            y = uncrossed_y(
+                float(target[1]), float(stance[1]), side, params, predicted, float(hip[1]), lateral
+            )
+            foothold = np.array([x, y])
+        waypoint = clear_waypoint(sole, foothold, stance, cross.passing, cross.params)
+        cross.clear = landing_clear(sole, foothold, stance, cross.params)
+        adjuster.shift = foothold - nominal
+        return waypoint - nominal
 
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
         """Column scales alpha of K' during a load transfer (``load_transfer_time``), or None.

@@ -76,6 +76,14 @@ class PhaseLogic:
         #: True while the current single support was requested (``update``'s ``request``,
         #: :mod:`hybrid_walk.recovery`): its touchdown then counts only after a liftoff.
         self.requested = False
+        #: A single support held until its touchdown whatever the trunk's y and the feet's
+        #: order in y (a crossed step, :mod:`hybrid_walk.cross_step`); None: Appendix B's.
+        self.keep: Phase | None = None
+
+    def allow(self, phase: Phase) -> None:
+        """Let ``phase``, ended early before, be entered again now (a requested crossed step)."""
+        if self._ended_early == phase:
+            self._ended_early = None
 
     @property
     def swing_start(self) -> float:
@@ -128,6 +136,10 @@ class PhaseLogic:
             in_left = False
             if trunk_y < left_edge:
                 self._ended_early = None
+        keeping = self.keep is not None and self.phase == self.keep
+        if keeping:  # a crossing swing: its touchdown counts only as accept_touchdown's
+            in_right, in_left = self.keep == Phase.RIGHT, self.keep == Phase.LEFT
+            request = None
         if self.phase == Phase.DOUBLE and request in (Phase.RIGHT, Phase.LEFT):
             in_right, in_left = request == Phase.RIGHT, request == Phase.LEFT
             self._enter(request, t)
@@ -135,9 +147,11 @@ class PhaseLogic:
         if not in_right and not in_left:
             self._enter(Phase.DOUBLE, t)
         elif in_right:
-            self._single(t, Phase.RIGHT, trunk_y > right_edge, left_load, accept_touchdown)
+            back = trunk_y > right_edge and not keeping
+            self._single(t, Phase.RIGHT, back, left_load, accept_touchdown)
         else:
-            self._single(t, Phase.LEFT, trunk_y < left_edge, right_load, accept_touchdown)
+            back = trunk_y < left_edge and not keeping
+            self._single(t, Phase.LEFT, back, right_load, accept_touchdown)
         return self.phase
 
     def _single(

@@ -595,6 +595,18 @@ STAIRS_CLIMB = {
 #: clock's reference ran past the stance heel on the flat floor before the first edge
 #: (5.7-6.1 s). A crossing of an edge already felt still waits for the rise.
 STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
+#: Issue 12's crossed capture steps (:mod:`hybrid_walk.cross_step`), on top of ``HOLD``:
+#: a capture point beyond the stance foot's outer edge in single support (or beyond the
+#: outer foot's edge toward the push in double support) with |e| > 4 cm sends the swing
+#: (or the inner) foot across, in front of the stance foot along the walk, to land 0.26 m
+#: past it and up to 12 cm beyond it toward the push, within the hip's reach and roll
+#: limit; the step after it uncrosses (Pratt et al. 2006; Maki and McIlroy 1997;
+#: Zaytsev et al. 2015). Not in ``HOLD`` (the lead's call).
+ROBUST_CROSS = {
+    "controller.cross.enabled": "true",
+    "controller.cross.double": "true",
+    "controller.cross.uncross_gain": "8",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

@@ -64,6 +64,11 @@ class SwingState:
     #: Step timing (:mod:`hybrid_walk.capture`): the landing's descent starts at this time
     #: [s] if earlier than (7.10)'s hold; None: the hold's end.
     descent_start: float | None = None
+    #: Crossed steps (:mod:`hybrid_walk.cross_step`): the x and y rows of (6.9)'s S e
+    #: under position control at this many times the law's stiffness (S's x, y set to
+    #: this; the damping rows to its square root, the damping ratio kept), the PD in task
+    #: space (``task_space``: z force-free, a stiff x, y then lifts no foot); None: S.
+    xy_gain: float | None = None
 
     def gz_time(self, clock: str) -> float:
         """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
@@ -436,7 +441,12 @@ class HybridSwing:
         else:
             error_rate = np.concatenate((p_ref_dot, _ZERO3)) - twist  # the reference is level
         S = self._arrays["selection"]
-        return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
+        if state.xy_gain is None:
+            return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
+        S_rate = S.copy()
+        S, S_rate[0:2] = S.copy(), math.sqrt(state.xy_gain)
+        S[0:2] = state.xy_gain
+        return S * error, S_rate * error_rate, J[:, model.leg_v_indices(state.side)]
 
     def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """(e_theta, e_theta_dot) of (6.8): the selected foot errors through K_fc^-T."""
@@ -624,7 +634,7 @@ class HybridSwing:
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """tau_swing = Kp e_theta + Kd e_theta_dot + b-hat_3(g_z) (6.9)-(6.11)."""
         g = self.gravity(model, state)
-        if self.task_space:
+        if self.task_space or state.xy_gain is not None:  # (a crossed step's: in task space)
             e_S, e_S_dot, J_leg = self.foot_errors(model, state)
             tau = J_leg.T @ (self._arrays["Kx"] * e_S + self._arrays["Dx"] * e_S_dot)
         else:
