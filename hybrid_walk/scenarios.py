@@ -604,7 +604,6 @@ STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
 #: Zaytsev et al. 2015). Not in ``HOLD`` (the lead's call).
 ROBUST_CROSS = {
     "controller.cross.enabled": "true",
-    "controller.cross.double": "true",
     "controller.cross.uncross_gain": "8",
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
