@@ -247,6 +247,6 @@ def test_parameters_are_checked() -> None:
 
 def test_robust_cross_sits_on_hold() -> None:
     s = with_overrides(scenario("forward-hold"), ROBUST_CROSS)
-    assert s.controller.cross.enabled and s.controller.cross.double
+    assert s.controller.cross.enabled and not s.controller.cross.double  # (measured: it loses)
     assert not scenario("forward-hold").controller.cross.enabled  # HOLD as it was
     assert not any(k.startswith("controller.cross") for k in HOLD)
