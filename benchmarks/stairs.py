@@ -13,7 +13,8 @@ Variants: ``clock`` is ``STAIRS_CLOCK``; ``riser`` adds ``STAIRS_RISER`` (and wa
 backward ``STAIRS_BACKWARD``, as every variant named ``riser*``); ``riser-feel`` /
 ``riser-lead`` take one of ``STAIRS_RISER``'s two changes alone; ``riser-anchor`` adds
 the re-anchoring (``edges.reanchor = 1``), ``riser-climb`` ``STAIRS_CLIMB``, ``riser-lift``
-the two-sided clearance spring (``ground.clearance_lift``).
+the two-sided clearance spring (``ground.clearance_lift``), ``riser-passed``
+``STAIRS_CROSS`` (a crossing that has passed the edge stays passed).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1]
@@ -34,6 +35,7 @@ from hybrid_walk.scenarios import (
     STAIRS_BACKWARD,
     STAIRS_CLIMB,
     STAIRS_CLOCK,
+    STAIRS_CROSS,
     STAIRS_EDGES,
     STAIRS_RISER,
     scenario,
@@ -67,6 +69,7 @@ VARIANTS = {
     "riser-anchor": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.edges.reanchor": "1"},
     "riser-climb": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CLIMB},
     "riser-lift": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.clearance_lift": "true"},
+    "riser-passed": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS},
 }
 
 

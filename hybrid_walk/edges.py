@@ -70,6 +70,19 @@ class EdgeParams:
     #: The re-anchoring's rate limit [m/s]: the offset moves toward its share at most
     #: this fast (the trunk walks at 6 cm/s).
     reanchor_rate: float = 0.1
+    #: A crossing swing whose sole has passed the edge (heel to toe ``margin`` / 2 beyond
+    #: it: its descent onto the tread has begun, :meth:`~hybrid_walk.swing.HybridSwing`'s
+    #: ``_over_edge``) stays a passed one for the rest of the swing. False (default): the
+    #: swing target goes back short of the edge whenever the sole is below 0.8 of the
+    #: clearance and not passed, so a foot drifting back 2 cm in its descent (5 x 5 cm
+    #: stairs up: heel 0.5 cm inside the half margin, 5.6 cm above the lower tread) was
+    #: pulled back to the lower tread and landed beside the stance foot (forward up on
+    #: sim fell at 14.5 s). The passed state is a latched phase of the step, as the
+    #: swing-phase state machines of stair-climbing controllers keep (their "over the
+    #: step" phase is not left until touchdown: e.g. Kajita et al., "Biped walking
+    #: pattern generation by using preview control of zero-moment point", ICRA 2003,
+    #: whose stair footholds are fixed once planned).
+    keep_passed: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(

@@ -595,6 +595,13 @@ STAIRS_CLIMB = {
 #: clock's reference ran past the stance heel on the flat floor before the first edge
 #: (5.7-6.1 s). A crossing of an edge already felt still waits for the rise.
 STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
+#: Stairs up, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
+#: variant ``riser-passed``): a crossing swing whose sole has passed the edge stays passed
+#: (``edges.keep_passed``): before, a foot drifting 2 cm back in its descent onto the
+#: tread was sent back short of the edge and landed on the lower tread beside the stance
+#: foot (forward up on sim fell at 14.5 s with the current ``HOLD``; 18.1 s with it,
+#: the crossing foot on the tread).
+STAIRS_CROSS = {"controller.ground.edges.keep_passed": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

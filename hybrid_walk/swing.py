@@ -374,7 +374,9 @@ class HybridSwing:
             sole = model.sole_in_world[k]
             base = state.ground.support_height(sole[0], sole[1])
             low = base is not None and sole[2] - base < 0.8 * state.ground.params.step_clearance
-            if low and not edges.passed(float(sole[0]), back, front):
+            plan = state.memory[f"edge_{state.side}"]
+            over = edges.params.keep_passed and len(plan) > 2 and plan[2] != math.inf
+            if low and not over and not edges.passed(float(sole[0]), back, front):
                 x, x_dot = edges.short_of(back, front), 0.0
         return x, x_dot
 

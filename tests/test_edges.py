@@ -375,3 +375,37 @@ def test_reanchoring_needs_a_rate_and_the_step_adjustment() -> None:
     edges = GroundParams(enabled=True, edges=EdgeParams(enabled=True, reanchor=1.0))
     with pytest.raises(ValueError, match="edges.reanchor > 0 needs controller.step_adjustment"):
         ControllerParams(ground=edges)
+
+
+@pytest.mark.parametrize("keep", [False, True])
+def test_a_crossing_that_passed_the_edge_stays_passed(robot, keep) -> None:
+    """A crossing swing already descending over the tread (its descent's start known)
+    with its heel drifted back to 1 cm beyond the edge, inside the half margin, low over
+    the support: without ``keep_passed`` the target goes back short of the edge (toe
+    ``margin`` / 2 before it, :meth:`EdgeMemory.short_of`); with it, it stays the
+    foothold beyond the edge (:meth:`EdgeMemory.foothold`)."""
+    q = stand_configuration(robot)
+    robot.update(q, np.zeros(robot.model.nv))
+    law = HybridSwing()
+    target = WalkReference()(2.0)
+    x_sole = float(robot.sole_in_world[1, 0])
+    edge = x_sole - BACK - 0.01  # the heel 1 cm beyond it: not passed by margin / 2 = 2 cm
+    params = GroundParams(
+        enabled=True,
+        step_clearance=0.07,
+        edges=EdgeParams(enabled=True, keep_passed=keep),
+    )
+    ground = GroundEstimate(params)
+    _stand(ground, float(robot.sole_in_world[1, 2]), 0.0)  # the sole at the support's height
+    memory = ground.edges
+    memory.edge, memory.side, memory.top, memory.swing = edge, 1.0, 0.05, "an earlier swing"
+    assert not memory.passed(x_sole, BACK, FRONT)
+    lift_x = edge - FRONT - 0.05  # lifted with its toe 5 cm before the edge: a crossing
+    state_memory = {"clearance_l": [2.0, lift_x, 1.0], "edge_l": [2.0, True, 2.4]}
+    state = SwingState("l", 2.5, 2.0, True, target, 1.0, 0.0, 5e-4, state_memory, ground=ground)
+    x = law.foot_reference(robot, state)[0][0]
+    nominal = law.clock_foot_x(float(target.position[0]), 1.0)
+    beyond, crossing = memory.foothold(nominal, lift_x, 2.0, 1.0, BACK, FRONT)
+    assert crossing and beyond - BACK >= edge + memory.params.margin - 1e-12
+    expected = beyond if keep else edge - FRONT - 0.5 * memory.params.margin
+    assert x == pytest.approx(expected, abs=1e-12)
