@@ -14,7 +14,9 @@ backward ``STAIRS_BACKWARD``, as every variant named ``riser*``); ``riser-feel``
 ``riser-lead`` take one of ``STAIRS_RISER``'s two changes alone; ``riser-anchor`` adds
 the re-anchoring (``edges.reanchor = 1``), ``riser-climb`` ``STAIRS_CLIMB``, ``riser-lift``
 the two-sided clearance spring (``ground.clearance_lift``), ``riser-passed``
-``STAIRS_CROSS`` (a crossing that has passed the edge stays passed).
+``STAIRS_CROSS`` (a crossing that has passed the edge stays passed), ``riser-down``
+``STAIRS_CROSS`` and ``STAIRS_DOWN`` (no wait for the rise from a foot across an edge
+with the lower tread ahead).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1]
@@ -36,6 +38,7 @@ from hybrid_walk.scenarios import (
     STAIRS_CLIMB,
     STAIRS_CLOCK,
     STAIRS_CROSS,
+    STAIRS_DOWN,
     STAIRS_EDGES,
     STAIRS_RISER,
     scenario,
@@ -70,6 +73,7 @@ VARIANTS = {
     "riser-climb": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CLIMB},
     "riser-lift": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.clearance_lift": "true"},
     "riser-passed": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS},
+    "riser-down": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN},
 }
 
 

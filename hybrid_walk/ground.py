@@ -95,6 +95,17 @@ class GroundParams:
     #: as in Focchi et al. 2020 above; which foot is our choice, measured in
     #: benchmarks/stairs.py.)
     trunk_ground: str = "mean"
+    #: With ``clearance_share`` and ``max_slope``: a swing whose stance foot stands across
+    #: an edge with the lower level ahead (its fitted ramp falling in the walking
+    #: direction, :meth:`GroundEstimate.falls_ahead`) takes (6.1)'s step at once: the
+    #: ground falls away in front, there is no riser for the toes to clear. False
+    #: (default): every step waits for the rise, so walking down from a foot straddling
+    #: the first edge the swing (lifting 2-3 cm from it) made steps of 4-5 cm and the
+    #: robot fell forward over both straddling feet (forward down on sim, 19.6 s). The
+    #: swing height needed is the obstacle's ahead, not a fixed one (the terrain-relative
+    #: swing heights of Focchi et al. 2020, above: the swing's apex above the ground to
+    #: be crossed).
+    share_down: bool = False
 
     def __post_init__(self) -> None:
         if self.trunk_ground not in ("mean", "lowest"):
@@ -145,6 +156,10 @@ class GroundEstimate:
         self.rate = 0.0  # dg_f/dt [m/s]
         self.origin = 0.0  # g_0 [m]
         self.loaded = np.zeros(8, dtype=bool)  # corners loaded at the last update
+        #: Per foot: the fitted dz/dx of its last plane if that was an edge plane (the
+        #: sole across an edge, ``max_slope``), else 0.0.
+        self.straddle: dict[str, float] = {"r": 0.0, "l": 0.0}
+        self._fitted_edge = 0.0  # _fit's: the fitted dz/dx of an edge plane, or 0.0
         self._last_t: float | None = None
         self._support: tuple[str, ...] = ("r", "l")
         self._swing_start = 0.0  # [s] entry into the current single support
@@ -175,6 +190,8 @@ class GroundEstimate:
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
                 self.planes[side], self._coefficients[side] = self._fit(corners[rows])
+                if self._max_gradient is not None:
+                    self.straddle[side], self._fitted_edge = self._fitted_edge, 0.0
         if support != self._support and len(support) == 1:
             self._swing_start = t
         self._support = support
@@ -233,6 +250,7 @@ class GroundEstimate:
             saz, sbz = float(a.dot(z)), float(b.dot(z))
             sx, sy = (sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det
         if self._max_gradient is not None and math.hypot(sx, sy) > self._max_gradient:
+            self._fitted_edge = sx
             centre, z_edge, gradient = plane = self.edge_plane(points)
             return plane, (*centre.tolist(), z_edge, *gradient.tolist())
         return (np.array([cx, cy]), cz, np.array([sx, sy])), (cx, cy, cz, sx, sy)
@@ -249,6 +267,14 @@ class GroundEstimate:
         """
         centre = points.mean(axis=0)
         return centre[0:2].copy(), float(points[:, 2].max()), np.zeros(2)
+
+    def falls_ahead(self, side: str, direction: float) -> bool:
+        """True if foot ``side`` stands across an edge with the lower level ahead.
+
+        Its last plane was an edge plane (:meth:`edge_plane`) whose fitted ramp falls
+        along ``direction`` (+1: +x): the sole's far corners on the lower tread.
+        """
+        return self.straddle[side] * direction < 0.0
 
     def foot_height(self, side: str, x: float, y: float) -> float | None:
         """The plane of foot ``side`` at (x, y) [m], or None before it first stood."""

@@ -602,6 +602,13 @@ STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
 #: foot (forward up on sim fell at 14.5 s with the current ``HOLD``; 18.1 s with it,
 #: the crossing foot on the tread).
 STAIRS_CROSS = {"controller.ground.edges.keep_passed": "true"}
+#: Stairs down, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
+#: variant ``riser-down``, with ``STAIRS_CROSS``): a swing whose stance foot stands across
+#: an edge with the lower tread ahead (its fitted ramp falling along the walk) takes its
+#: step at once, not as it rises (``ground.share_down``): before, the swings from the foot
+#: straddling the first edge lifted 2-3 cm and stepped 4-5 cm, and forward down fell at
+#: 19.6 s on sim with the current ``HOLD``.
+STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

@@ -418,6 +418,10 @@ class HybridSwing:
         if memory is None or memory[0] != state.swing_start:  # [swing start, x at lift, share]
             memory = state.memory[key] = [state.swing_start, float(sole[0]), 0.0]
         rise = (sole[2] - ground.height(sole[0], sole[1])) / ground.params.step_clearance
+        if ground.params.share_down and ground.falls_ahead(
+            "l" if state.side == "r" else "r", state.direction
+        ):
+            rise = 1.0  # the stance foot across an edge, the ground falling away ahead
         memory[2] = max(memory[2], min(max(rise, 0.0), 1.0))
         return memory[2]
 

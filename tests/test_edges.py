@@ -26,7 +26,11 @@ from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
     ROBUST_SLOPE,
     SCENARIOS,
+    STAIRS_CLOCK,
+    STAIRS_CROSS,
+    STAIRS_DOWN,
     STAIRS_EDGES,
+    STAIRS_RISER,
     scenario,
     with_overrides,
 )
@@ -409,3 +413,93 @@ def test_a_crossing_that_passed_the_edge_stays_passed(robot, keep) -> None:
     assert crossing and beyond - BACK >= edge + memory.params.margin - 1e-12
     expected = beyond if keep else edge - FRONT - 0.5 * memory.params.margin
     assert x == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("heel", "toe", "forward", "backward"),
+    [
+        (0.0, -0.05, True, False),  # toe on the lower tread: the ground falls away at +x
+        (-0.05, 0.0, False, True),  # heel on the lower tread: it falls away at -x
+        (0.0, -0.01, False, False),  # a 2.9 deg slope, below max_slope: no edge
+    ],
+)
+def test_a_sole_across_an_edge_tells_where_the_ground_falls(heel, toe, forward, backward):
+    """A loaded sole with its heel and toe corners on two levels 5 cm apart fits a ramp of
+    atan(0.05 / 0.2) = 14 deg > max_slope: an edge, whose lower level lies on the side of
+    the lower corners; a real slope of 1 cm over the sole is none."""
+    ground = GroundEstimate(GroundParams(enabled=True, max_slope=10.0))
+    right = _sole(0.0, -0.085, heel, toe)
+    ground.update(
+        0.0,
+        ("r",),
+        np.vstack((right, _sole(0.3, 0.085, 1.0, 1.0))),
+        np.r_[np.full(4, 50.0), np.zeros(4)],
+        np.zeros(2),
+    )
+    assert ground.falls_ahead("r", 1.0) is forward
+    assert ground.falls_ahead("r", -1.0) is backward
+    assert not ground.falls_ahead("l", 1.0) and not ground.falls_ahead("l", -1.0)
+
+
+@pytest.mark.parametrize("share_down", [False, True])
+def test_no_wait_for_the_rise_from_a_foot_across_a_step_down(robot, share_down) -> None:
+    """The stance (right) foot across an edge, its toe 5 cm lower (a step down ahead),
+    the left sole resting on the edge plane (its rise 0): without ``share_down`` (6.1)'s
+    target x stays at the lift-off x; with it, it is (6.1)'s own, x_ref + offset + d."""
+    q = stand_configuration(robot)
+    robot.update(q, np.zeros(robot.model.nv))
+    law = HybridSwing()
+    target = WalkReference()(2.0)
+    lift_x = float(robot.sole_in_world[1, 0])
+    nominal = float(target.position[0]) + law.foot_x_offset + law.lead
+    assert abs(nominal - lift_x) > 0.05
+    params = GroundParams(enabled=True, step_clearance=0.07, max_slope=10.0, share_down=share_down)
+    ground = GroundEstimate(params)
+    z = float(robot.sole_in_world[1, 2])  # the edge plane: level at the highest corner
+    right = _sole(0.0, -0.085, z, z - 0.05)
+    ground.update(
+        0.0,
+        ("r",),
+        np.vstack((right, _sole(0.3, 0.085, 1.0, 1.0))),
+        np.r_[np.full(4, 50.0), np.zeros(4)],
+        np.zeros(2),
+    )
+    assert ground.height(lift_x, 0.085) == pytest.approx(z, abs=1e-12)
+    state = SwingState("l", 2.0, 2.0, True, target, 1.0, 0.0, 5e-4, {}, ground=ground)
+    x = law.foot_reference(robot, state)[0][0]
+    assert x == pytest.approx(nominal if share_down else lift_x, abs=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("share_down", [False, True])
+def test_forward_down_the_first_edge_steps_onto_the_lower_tread(share_down) -> None:
+    """16 s forward-hold down 5 x 5 cm stairs (first edge x = 0.5 m) with the STAIRS_*
+    fixes: the left foot stands across the first edge (its toe lower) by 14.3 s; the
+    right foot's next step, from the upper tread, with ``STAIRS_DOWN`` lands with its
+    heel beyond the edge (the sole wholly on the lower tread, 5 cm down); without it,
+    it stops with its heel on the upper tread, short of the edge (measured: 0.417 m)."""
+    overrides = {
+        "terrain.kind": "stairs",
+        "terrain.height": "-0.05",
+        "terrain.edge": "0.5",
+        "terrain.tread": "0.3",
+        "terrain.count": "5",
+        "run.min_trunk_height": "0.05",
+        "run.duration": "16",
+        **STAIRS_EDGES,
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **(STAIRS_DOWN if share_down else {}),
+    }
+    result = with_overrides(scenario("forward-hold"), overrides).execute()
+    assert result.ok
+    log = result.log
+    t, sole = log["t"], log["sole_pos"]
+    straddle = sole[np.searchsorted(t, 14.3), 1, 0]  # the left foot across the edge
+    assert straddle - BACK < 0.5 < straddle + FRONT
+    heel = float(sole[-1, 0, 0]) - BACK  # the right heel at the end
+    if share_down:
+        assert heel > 0.5
+    else:
+        assert heel < 0.5
