@@ -16,7 +16,8 @@ the re-anchoring (``edges.reanchor = 1``), ``riser-climb`` ``STAIRS_CLIMB``, ``r
 the two-sided clearance spring (``ground.clearance_lift``), ``riser-passed``
 ``STAIRS_CROSS`` (a crossing that has passed the edge stays passed), ``riser-down``
 ``STAIRS_CROSS`` and ``STAIRS_DOWN`` (no wait for the rise from a foot across an edge
-with the lower tread ahead).
+with the lower tread ahead), ``riser-over`` those and ``STAIRS_OVER`` (a riser felt is
+stepped over in the same swing).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1]
@@ -40,6 +41,7 @@ from hybrid_walk.scenarios import (
     STAIRS_CROSS,
     STAIRS_DOWN,
     STAIRS_EDGES,
+    STAIRS_OVER,
     STAIRS_RISER,
     scenario,
     with_overrides,
@@ -74,6 +76,7 @@ VARIANTS = {
     "riser-lift": {**STAIRS_CLOCK, **STAIRS_RISER, "controller.ground.clearance_lift": "true"},
     "riser-passed": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS},
     "riser-down": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN},
+    "riser-over": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN, **STAIRS_OVER},
 }
 
 

@@ -83,6 +83,16 @@ class EdgeParams:
     #: pattern generation by using preview control of zero-moment point", ICRA 2003,
     #: whose stair footholds are fixed once planned).
     keep_passed: bool = False
+    #: A swing that feels an edge crosses it in that same swing, as a swing across an
+    #: edge known before (its sole held short of the edge until it is 0.8 of the
+    #: clearance up, then over it, its descent once passed), instead of ending short of
+    #: the riser. It is the step reflex as Barasuol et al. (ICRA 2013, above) make it:
+    #: on a swing foot's collision the foot is lifted and the step goes on over the
+    #: obstacle. False (default): the swing ends short of the edge, so a toe that met the
+    #: riser at its top (5.1 cm above a 5 cm riser's foot) came down on the lip and the
+    #: stance foot stood across the edge, from which the trailing leg could not lift
+    #: (forward up, both plants).
+    step_over: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -187,6 +197,8 @@ class EdgeMemory:
         if edge is None or side != direction:
             return x, False
         if self.swing == swing:
+            if self.params.step_over:  # over the riser felt, in this same swing
+                return clear_of_edge(x, edge, back, front, margin, direction), True
             return self.short_of(back, front), False
         x = clear_of_edge(x, edge, back, front, margin, direction)
         lift_end = lift_x + (front if side > 0 else -back)  # the lifted sole's far end

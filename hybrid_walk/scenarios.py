@@ -609,6 +609,13 @@ STAIRS_CROSS = {"controller.ground.edges.keep_passed": "true"}
 #: straddling the first edge lifted 2-3 cm and stepped 4-5 cm, and forward down fell at
 #: 19.6 s on sim with the current ``HOLD``.
 STAIRS_DOWN = {"controller.ground.share_down": "true"}
+#: Stairs, on top of ``STAIRS_RISER``, ``STAIRS_CROSS`` and ``STAIRS_DOWN`` (experimental, in
+#: no preset; benchmarks/stairs.py, variant ``riser-over``): a swing that feels a riser
+#: steps over it in that same swing (``edges.step_over``, the step reflex) instead of
+#: ending short of it: before, the toe that met the first riser at its top came down on
+#: the lip, and the trailing foot across the edge could not lift (forward up on sim fell
+#: at 18.1 s; 23.1 s with it, the second riser felt).
+STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

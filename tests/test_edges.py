@@ -503,3 +503,27 @@ def test_forward_down_the_first_edge_steps_onto_the_lower_tread(share_down) -> N
         assert heel > 0.5
     else:
         assert heel < 0.5
+
+
+@pytest.mark.parametrize("step_over", [False, True])
+def test_a_riser_felt_in_the_swing_is_stepped_over(step_over) -> None:
+    """A level sole 3 cm up whose toe corners meet a riser at x = 0.5 m (loaded 20 N)
+    marks the edge there; the same swing's target, (6.1)'s 0.45 m (its sole across the
+    edge): without ``step_over`` the toe margin / 2 short of the edge, 0.5 - 0.1503 -
+    0.02 m, no crossing; with it the heel margin beyond it, 0.5 + 0.04 + 0.0503 m, a
+    crossing (its descent then waits until the sole has passed)."""
+    memory = EdgeMemory(EdgeParams(enabled=True, step_over=step_over))
+    centre = 0.5 - FRONT  # the toe corners at the riser
+    forces = np.array([0.0, 20.0, 0.0, 20.0])  # (heel, toe, heel, toe)
+    assert memory.observe(9.3, "swing", _sole(centre, 0.085, 0.03, 0.03), forces, np.zeros(4))
+    assert memory.edge == pytest.approx(0.5) and memory.rise == pytest.approx(0.03)
+    x, crossing = memory.foothold(0.45, 0.2, "swing", 1.0, BACK, FRONT)
+    if step_over:
+        assert crossing and x == pytest.approx(0.5 + 0.04 + BACK)
+    else:
+        assert not crossing and x == pytest.approx(0.5 - FRONT - 0.02)
+    # Another swing, the edge known: a crossing either way (lifted before the edge).
+    assert memory.foothold(0.45, 0.2, "next", 1.0, BACK, FRONT) == (
+        pytest.approx(0.5 + 0.04 + BACK),
+        True,
+    )
