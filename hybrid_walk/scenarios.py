@@ -614,7 +614,9 @@ STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: steps over it in that same swing (``edges.step_over``, the step reflex) instead of
 #: ending short of it: before, the toe that met the first riser at its top came down on
 #: the lip, and the trailing foot across the edge could not lift (forward up on sim fell
-#: at 18.1 s; 23.1 s with it, the second riser felt).
+#: at 18.1 s; 23.1 s with it, one step up and the second riser felt). Backward up: 13.8
+#: -> 26.2 s (sim) and 31.3 s (MuJoCo), one step up. It costs forward up on MuJoCo: 16.0
+#: -> 13.6 s (not traced). Forward down and backward down unchanged.
 STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
