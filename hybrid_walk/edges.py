@@ -70,6 +70,29 @@ class EdgeParams:
     #: The re-anchoring's rate limit [m/s]: the offset moves toward its share at most
     #: this fast (the trunk walks at 6 cm/s).
     reanchor_rate: float = 0.1
+    #: A crossing swing whose sole has passed the edge (heel to toe ``margin`` / 2 beyond
+    #: it: its descent onto the tread has begun, :meth:`~hybrid_walk.swing.HybridSwing`'s
+    #: ``_over_edge``) stays a passed one for the rest of the swing. False (default): the
+    #: swing target goes back short of the edge whenever the sole is below 0.8 of the
+    #: clearance and not passed, so a foot drifting back 2 cm in its descent (5 x 5 cm
+    #: stairs up: heel 0.5 cm inside the half margin, 5.6 cm above the lower tread) was
+    #: pulled back to the lower tread and landed beside the stance foot (forward up on
+    #: sim fell at 14.5 s). The passed state is a latched phase of the step, as the
+    #: swing-phase state machines of stair-climbing controllers keep (their "over the
+    #: step" phase is not left until touchdown: e.g. Kajita et al., "Biped walking
+    #: pattern generation by using preview control of zero-moment point", ICRA 2003,
+    #: whose stair footholds are fixed once planned).
+    keep_passed: bool = False
+    #: A swing that feels an edge crosses it in that same swing, as a swing across an
+    #: edge known before (its sole held short of the edge until it is 0.8 of the
+    #: clearance up, then over it, its descent once passed), instead of ending short of
+    #: the riser. It is the step reflex as Barasuol et al. (ICRA 2013, above) make it:
+    #: on a swing foot's collision the foot is lifted and the step goes on over the
+    #: obstacle. False (default): the swing ends short of the edge, so a toe that met the
+    #: riser at its top (5.1 cm above a 5 cm riser's foot) came down on the lip and the
+    #: stance foot stood across the edge, from which the trailing leg could not lift
+    #: (forward up, both plants).
+    step_over: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -174,6 +197,8 @@ class EdgeMemory:
         if edge is None or side != direction:
             return x, False
         if self.swing == swing:
+            if self.params.step_over:  # over the riser felt, in this same swing
+                return clear_of_edge(x, edge, back, front, margin, direction), True
             return self.short_of(back, front), False
         x = clear_of_edge(x, edge, back, front, margin, direction)
         lift_end = lift_x + (front if side > 0 else -back)  # the lifted sole's far end

@@ -637,6 +637,29 @@ ROBUST_CROSS = {
     "controller.cross.enabled": "true",
     "controller.cross.uncross_gain": "8",
 }
+#: Stairs up, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
+#: variant ``riser-passed``): a crossing swing whose sole has passed the edge stays passed
+#: (``edges.keep_passed``): before, a foot drifting 2 cm back in its descent onto the
+#: tread was sent back short of the edge and landed on the lower tread beside the stance
+#: foot (forward up on sim fell at 14.5 s with the current ``HOLD``; 18.1 s with it,
+#: the crossing foot on the tread).
+STAIRS_CROSS = {"controller.ground.edges.keep_passed": "true"}
+#: Stairs down, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
+#: variant ``riser-down``, with ``STAIRS_CROSS``): a swing whose stance foot stands across
+#: an edge with the lower tread ahead (its fitted ramp falling along the walk) takes its
+#: step at once, not as it rises (``ground.share_down``): before, the swings from the foot
+#: straddling the first edge lifted 2-3 cm and stepped 4-5 cm, and forward down fell at
+#: 19.6 s on sim with the current ``HOLD``.
+STAIRS_DOWN = {"controller.ground.share_down": "true"}
+#: Stairs, on top of ``STAIRS_RISER``, ``STAIRS_CROSS`` and ``STAIRS_DOWN`` (experimental, in
+#: no preset; benchmarks/stairs.py, variant ``riser-over``): a swing that feels a riser
+#: steps over it in that same swing (``edges.step_over``, the step reflex) instead of
+#: ending short of it: before, the toe that met the first riser at its top came down on
+#: the lip, and the trailing foot across the edge could not lift (forward up on sim fell
+#: at 18.1 s; 23.1 s with it, one step up and the second riser felt). Backward up: 13.8
+#: -> 26.2 s (sim) and 31.3 s (MuJoCo), one step up. It costs forward up on MuJoCo: 16.0
+#: -> 13.6 s (not traced). Forward down and backward down unchanged.
+STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

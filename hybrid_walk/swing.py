@@ -379,7 +379,9 @@ class HybridSwing:
             sole = model.sole_in_world[k]
             base = state.ground.support_height(sole[0], sole[1])
             low = base is not None and sole[2] - base < 0.8 * state.ground.params.step_clearance
-            if low and not edges.passed(float(sole[0]), back, front):
+            plan = state.memory[f"edge_{state.side}"]
+            over = edges.params.keep_passed and len(plan) > 2 and plan[2] != math.inf
+            if low and not over and not edges.passed(float(sole[0]), back, front):
                 x, x_dot = edges.short_of(back, front), 0.0
         return x, x_dot
 
@@ -421,6 +423,10 @@ class HybridSwing:
         if memory is None or memory[0] != state.swing_start:  # [swing start, x at lift, share]
             memory = state.memory[key] = [state.swing_start, float(sole[0]), 0.0]
         rise = (sole[2] - ground.height(sole[0], sole[1])) / ground.params.step_clearance
+        if ground.params.share_down and ground.falls_ahead(
+            "l" if state.side == "r" else "r", state.direction
+        ):
+            rise = 1.0  # the stance foot across an edge, the ground falling away ahead
         memory[2] = max(memory[2], min(max(rise, 0.0), 1.0))
         return memory[2]
 
