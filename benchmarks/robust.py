@@ -34,7 +34,13 @@ import numpy as np
 from rows import walk_row
 
 from hybrid_walk.metrics import walk_figures
-from hybrid_walk.scenarios import ROBUST_CONTROLLER, ROBUST_SWING, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    ROBUST_CONTROLLER,
+    ROBUST_PAYLOAD,
+    ROBUST_SWING,
+    scenario,
+    with_overrides,
+)
 
 LOAD_TRANSFER = {"controller.load_transfer_time": "0.1"}
 
@@ -66,6 +72,7 @@ MODEL_VARIANTS = [
     ("robust", "-robust", {}),
     ("push", "-push", {}),
     ("hold", "-hold", {}),
+    ("hold+late", "-hold", ROBUST_PAYLOAD),
 ]
 
 

@@ -106,6 +106,20 @@ class StepAdjustmentParams:
     #: along which the capture point has left the stance foot's extent (along the others
     #: its CoP holds it: 0-step capturable there, Koolen et al. 2012).
     capture_axes: str = "all"
+    #: A step timing's call that comes while the swing foot is already landing: its
+    #: lowest corner, having risen above this height [m] in the swing, back below it
+    #: (above the ground estimate, or z = 0). Such a call still ends the single support
+    #: at the touchdown and lands by ``swing.push_landing_*``, but its foothold keeps the
+    #: current error's shift, without the ``capture_duration`` prediction: that
+    #: prediction (e exp(omega 0.3), 2.4-3.8 e) places the foot where the capture point
+    #: will be 0.3 s on, while a foot this low lands within 0.1 s; the jump of the
+    #: target (9 cm sideways, 1.5 cm above the ground, with a 10 kg payload 20 cm aside)
+    #: drags the foot along the ground, and (6.8)'s joint-space PD turns the lateral
+    #: error into a push down (9-16 cm/s landings). Khadiv et al. 2016 keep an adapted
+    #: step within what the swing foot can reach in the time left. 2.2 cm is where the
+    #: nominal landing profile decelerates, (v_max - v_td) tau with tau = 0.15 s.
+    #: None: every call predicts.
+    late_call_height: float | None = None
     #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
     #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
     #: (:func:`lipm_acceleration_bounds`): a push then leaves a position error for the
@@ -180,7 +194,7 @@ class StepAdjustmentParams:
                 f"step_adjustment.capture_axes must be one of {CAPTURE_AXES}, "
                 f"got {self.capture_axes!r}"
             )
-        for name in ("early_margin", "early_error"):
+        for name in ("early_margin", "early_error", "late_call_height"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"step_adjustment.{name} must be finite and >= 0, got {value}")
@@ -403,15 +417,16 @@ class StepAdjuster:
         return self.error
 
     def swing_shift(
-        self, nominal: np.ndarray, stance: np.ndarray, side: float, t: float
+        self, nominal: np.ndarray, stance: np.ndarray, side: float, t: float, predict: bool = True
     ) -> np.ndarray:
         """Shift (x, y) [m] of the swing target from its nominal: :func:`foot_placement`.
 
-        While the swing ends early with ``capture_duration`` > 0, the placement takes
-        :meth:`predicted_error` at the controller's time t [s] in place of the current error.
+        While the swing ends early with ``capture_duration`` > 0 (and ``predict``), the
+        placement takes :meth:`predicted_error` at the controller's time t [s] in place of
+        the current error.
         """
         error = self.error
-        if self.early and self.params.capture_duration > 0.0:
+        if predict and self.early and self.params.capture_duration > 0.0:
             error = self.predicted_error(t)
         target = foot_placement(nominal, error, stance, side, self.params)
         self.shift = target - np.asarray(nominal, dtype=float)[0:2]

@@ -86,6 +86,12 @@ class ControllerParams:
     #: new contacts alike (Koolen et al., "Design of a momentum-based control framework
     #: and application to the humanoid robot Atlas", IJHR 13(1), 2016).
     load_transfer_time: float = 0.0
+    #: Change (issue 12): the load-transfer ramp only after a nominal touchdown: not after
+    #: a swing the step adjustment moved (a foothold shift), the step timing ended early
+    #: or the recovery started (``StepAdjuster.early``). A capture step must take the
+    #: weight at once, the capture point beyond the old support (Koolen et al. 2012);
+    #: the ramp's delay cost pushes on every survival map. False: every touchdown's.
+    load_transfer_nominal_only: bool = False
     #: Change (issue 12): the actuation latency the controller assumes, compensated by
     #: predicting the state over it (:mod:`hybrid_walk.latency`); 0 s (default): none.
     latency: LatencyParams = field(default_factory=LatencyParams)
@@ -270,6 +276,13 @@ class WalkingController:
         #: to, and the decision: |e_x| > ``push_steps.follow_error`` at that call.
         self._along_call: float | None = None
         self._along = False
+        #: The swing foot's highest lowest corner in this swing, keyed on its start
+        #: ([swing start, height] [s, m]), and the step timing's call (``early_since``)
+        #: found late, within ``step_adjustment.late_call_height`` of landing.
+        self._swing_peak = [-math.inf, 0.0]
+        self._late_call: float | None = None
+        #: Whether the last touchdown ended a swing the step adjustment changed.
+        self._adjusted_touchdown = False
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -334,6 +347,8 @@ class WalkingController:
                 stance = (last != Phase.LEFT, last != Phase.RIGHT)
                 adjuster.follow_slip(m.sole_in_world, normal_forces, stance)
             target, early = self._adjust_step(t, target, R, v)
+            if adjuster.params.late_call_height is not None and logic.phase != Phase.DOUBLE:
+                self._watch_late_call(t, logic.phase)
             if self.params.recovery.enabled and logic.phase == Phase.DOUBLE:
                 request = self._recovery_request(t)
         touchdowns = len(logic.touchdowns)
@@ -344,6 +359,8 @@ class WalkingController:
             self._pushed_along()  # decided once, at the step timing's call
         if adjuster is not None and len(logic.touchdowns) > touchdowns:
             side = logic.touchdowns[-1][1]
+            # This touchdown ends an adjusted swing (its foothold moved, or ended early).
+            self._adjusted_touchdown = adjuster.early or any(adjuster.shift.tolist())
             push = self.params.push_steps
             if push.follows:
                 self._landed_pushed = adjuster.early
@@ -581,6 +598,27 @@ class WalkingController:
         early = adjuster.wants_early_touchdown(t, self.phase_logic.swing_start, xi, stance)
         return target, early
 
+    def _watch_late_call(self, t: float, phase: Phase) -> None:
+        """Note a step timing's call made while the swing foot lands (``late_call_height``).
+
+        Tracks the swing foot's lowest corner above the ground estimate (or z = 0) over
+        the swing; a call (``adjuster.early_since`` = t) with the foot, once above the
+        height, back below it is late: :meth:`_adjusted_swing` then lands it nominally.
+        """
+        adjuster = self.step_adjuster
+        assert adjuster is not None
+        k = 1 if SWING_SIDE[phase] == "l" else 0
+        corners = self.model.corner_in_world[4 * k : 4 * k + 4].tolist()
+        ground = self.ground
+        height = min(z - (0.0 if ground is None else ground.height(x, y)) for x, y, z in corners)
+        peak, start = self._swing_peak, self.phase_logic.swing_start
+        if peak[0] != start:
+            peak[0], peak[1] = start, height
+        peak[1] = max(peak[1], height)
+        limit = adjuster.params.late_call_height
+        if adjuster.early and adjuster.early_since == t:
+            self._late_call = t if peak[1] > limit > height else None
+
     def _reach_target(
         self, target: TrunkTarget, phase: Phase, q: np.ndarray, R: np.ndarray
     ) -> TrunkTarget:
@@ -716,7 +754,11 @@ class WalkingController:
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
         self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
-        shift = adjuster.swing_shift(nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"])
+        # A call made as the foot lands (late_call_height): no prediction of its foothold.
+        late = adjuster.early and self._late_call == adjuster.early_since
+        shift = adjuster.swing_shift(
+            nominal[0:2], m.sole_in_world[k, 0:2], side, fields["t"], predict=not late
+        )
         push = self.params.push_steps
         if push.capture_width is not None and adjuster.early and self._pushed_along():
             y = float(m.sole_in_world[k, 1]) + side * push.capture_width  # a push along
@@ -735,7 +777,8 @@ class WalkingController:
     def _load_scale(self, t: float, phase: Phase) -> np.ndarray | None:
         """Column scales alpha of K' during a load transfer (``load_transfer_time``), or None.
 
-        In double support within the transfer time T of the last touchdown, the landed
+        In double support within the transfer time T of the last touchdown (with
+        ``load_transfer_nominal_only``, of a swing the step adjustment left as it was), the landed
         foot's 12 force columns get alpha = sqrt(eps / rho), rho = eps + (1 - s) / s,
         s = elapsed / T; the other foot's stay 1. (4.15)-(4.17) are homogeneous, so
         f = alpha f' keeps the pyramid, and (4.19)'s regularization of the landed foot
@@ -746,6 +789,8 @@ class WalkingController:
         logic = self.phase_logic
         if duration <= 0.0 or phase != Phase.DOUBLE or not logic.touchdowns:
             return None
+        if self.params.load_transfer_nominal_only and self._adjusted_touchdown:
+            return None  # a capture step's foot takes its load at once
         landed_at, side = logic.touchdowns[-1]
         s = (t - landed_at) / duration
         if s >= 1.0:

@@ -536,6 +536,16 @@ ROBUST_LANDING = {
     "swing.landing_time": "0.15",
     "swing.selection": "0.3,1,0,0.6,1,1",
 }
+#: Issue 12's late step-timing call (``step_adjustment.late_call_height``), on top of
+#: ``HOLD`` (a candidate for it): a call made while the swing foot is within 2.2 cm of
+#: landing, where the nominal profile decelerates ((v_max - v_td) tau, tau 0.15 s), keeps
+#: the foothold on the current DCM error instead of the error predicted 0.3 s on (Khadiv
+#: et al. 2016: the step within what the time left allows). With a 10 kg payload 20 cm
+#: aside the lateral DCM error of ``forward-hold`` reaches the call's 4 cm as the foot
+#: lands: the predicted foothold jumped 9 cm sideways 1.5 cm above the ground, (6.8)'s
+#: joint-space PD drove the foot down at 9-16 cm/s, and the walk fell (12.3 s on sim,
+#: 8.4 s on MuJoCo). The README's model-error section has the walks and the push cells.
+ROBUST_PAYLOAD = {"controller.step_adjustment.late_call_height": "0.022"}
 #: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD`` as it
 #: was before the landing joined it, the base of the ablations measured before (tests).
 NO_LANDING = {

@@ -1,0 +1,148 @@
+"""Issue 12's late step-timing call (``step_adjustment.late_call_height``, ``ROBUST_PAYLOAD``)
+and the load-transfer ramp for nominal touchdowns only (``load_transfer_nominal_only``).
+
+A call made as the swing foot lands keeps its foothold on the current DCM error: the
+closed form of the placement with and without the prediction, the controller's detection
+on a constructed state (the feet lifted by a known height), and the walk with a 10 kg
+payload 20 cm aside, whose landings the late calls' predicted footholds ruin without it.
+The ramp's skip after an adjusted touchdown, on the controller's weights.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, foot_placement
+from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.metrics import walk_figures
+from hybrid_walk.phase import Phase
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import WalkReference
+from hybrid_walk.scenarios import HOLD, ROBUST_PAYLOAD, SCENARIOS, scenario, with_overrides
+
+G = 9.80621
+PAYLOAD = {"mismatch.payload_mass": "10", "mismatch.payload_offset": "0,0.2,0"}
+
+
+def test_a_late_call_places_the_foot_on_the_current_error() -> None:
+    """predict=False: (6.1)'s target moved by k dead_zone(e); predict=True: by e exp(omega T).
+
+    The lateral error of the payload walk at its late calls, 4 cm: the prediction over
+    the 0.3 s capture duration grows it 3.8-fold (omega = 4.43 rad/s), a 12 cm shift
+    beyond the dead band (clipped at 15 cm), against 1 cm on the current error.
+    """
+    params = StepAdjustmentParams(enabled=True, early_error=0.04, capture_duration=0.3)
+    adjuster = StepAdjuster(params, G)
+    adjuster.omega = w = math.sqrt(G / 0.5)
+    adjuster.error = np.array([0.0, -0.04])
+    adjuster.early, adjuster.early_since = True, 1.0
+    nominal, stance = np.array([0.2, -0.085]), np.array([0.1, 0.085])
+    predicted = adjuster.swing_shift(nominal, stance, -1.0, 1.0)
+    current = adjuster.swing_shift(nominal, stance, -1.0, 1.0, predict=False)
+    band = params.dead_band
+    assert predicted[1] == pytest.approx(-(0.04 * math.exp(0.3 * w) - band))
+    assert current[1] == pytest.approx(-(0.04 - band))
+    expected = foot_placement(nominal, adjuster.error, stance, -1.0, params) - nominal
+    np.testing.assert_allclose(current, expected, atol=1e-15)
+    with pytest.raises(ValueError, match="late_call_height"):
+        StepAdjustmentParams(late_call_height=-0.01)
+
+
+def _lift(controller: WalkingController, q0: np.ndarray, height: float) -> float:
+    """The model at q0 with the base raised so the right sole's lowest corner is at ``height``."""
+    controller.model.update(q0, np.zeros(18))
+    q = q0.copy()
+    q[2] += height - float(controller.model.corner_in_world[0:4, 2].min())
+    controller.model.update(q, np.zeros(18))
+    return float(controller.model.corner_in_world[0:4, 2].min())
+
+
+def test_the_call_is_late_once_the_foot_has_risen_and_come_back_below_the_height() -> None:
+    """The swing foot's lowest corner (z, no ground estimate) against late_call_height.
+
+    The same call at 1.5 cm is late after a rise to 5 cm in this swing, not while the
+    foot is still lifting (no rise above 2.2 cm yet), nor at 3 cm; a new swing starts
+    its own peak.
+    """
+    sa = StepAdjustmentParams(enabled=True, early_error=0.04, late_call_height=0.022)
+    controller = WalkingController(
+        WalkReference(speed=0.06), params=ControllerParams(step_adjustment=sa)
+    )
+    q0 = stand_configuration(controller.model)
+    adjuster = controller.step_adjuster
+    logic = controller.phase_logic
+    logic.ls_time = 1.0  # left support since 1 s: the right foot swings
+
+    def call(t: float, height: float) -> None:
+        assert _lift(controller, q0, height) == pytest.approx(height, abs=1e-12)
+        adjuster.early, adjuster.early_since = True, t
+        controller._watch_late_call(t, Phase.LEFT)
+        adjuster.early = False
+
+    call(1.1, 0.015)  # lifting, not yet above the height
+    assert controller._late_call is None
+    _lift(controller, q0, 0.05)
+    controller._watch_late_call(1.3, Phase.LEFT)  # no call: the peak only
+    call(1.5, 0.03)
+    assert controller._late_call is None  # above the height
+    call(1.6, 0.015)
+    assert controller._late_call == 1.6  # risen to 5 cm, back at 1.5 cm: late
+    logic.ls_time = 3.0  # the next swing: its own peak
+    call(3.1, 0.015)
+    assert controller._late_call is None
+
+
+def _payload_walk(late: bool):
+    s = with_overrides(scenario("forward-hold"), {**PAYLOAD, "run.duration": "6"})
+    if late:
+        s = with_overrides(s, ROBUST_PAYLOAD)
+    result = s.execute()
+    assert result.ok
+    f = walk_figures(result.log, s.direction)
+    return [st for st in f.steps if st.contact is not None]
+
+
+def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None:
+    """``forward-hold`` with 10 kg 20 cm aside (``sim``, 6 s, three landings).
+
+    Without ``ROBUST_PAYLOAD`` the right foot's late call (its DCM error reaching the
+    step timing's 4 cm 1.5 cm above the ground) sends it to the foothold predicted 0.3 s
+    on, 9 cm outward: it lands askew and the next, left, landing comes down at 11.9 cm/s
+    and loads 1077 N (the walk falls at 12.3 s). With it that left landing is a nominal
+    soft one, under 2 cm/s and 50 N (measured 1.4 cm/s, 19 N; the walk holds 40 s).
+    """
+    before = _payload_walk(late=False)
+    after = _payload_walk(late=True)
+    left_before = [st for st in before if st.side == "l"][1]
+    left_after = [st for st in after if st.side == "l"][1]
+    assert left_before.landing_speed > 0.05 and left_before.peak_force > 500.0
+    assert left_after.landing_speed < 0.02 and left_after.peak_force < 50.0
+
+
+def test_late_call_is_in_no_preset() -> None:
+    """``ROBUST_PAYLOAD`` is not in ``HOLD``; every preset keeps every call's prediction."""
+    assert not ROBUST_PAYLOAD.keys() & HOLD.keys()
+    for s in SCENARIOS.values():
+        assert s.controller.step_adjustment.late_call_height is None
+        assert not s.controller.load_transfer_nominal_only
+
+
+def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:
+    """``load_transfer_nominal_only``: alpha as before after a nominal touchdown, none after
+    an adjusted one; without it, alpha after either."""
+    for only in (False, True):
+        params = ControllerParams(load_transfer_time=0.1, load_transfer_nominal_only=only)
+        controller = WalkingController(WalkReference(speed=0.06), params=params)
+        controller.phase_logic.touchdowns.append((2.0, "l"))
+        eps = params.qp.regularization
+        for adjusted in (False, True):
+            controller._adjusted_touchdown = adjusted
+            scale = controller._load_scale(2.03, Phase.DOUBLE)
+            if only and adjusted:
+                assert scale is None
+            else:
+                np.testing.assert_allclose(scale[12:], math.sqrt(eps / (eps + 0.7 / 0.3)))
+                np.testing.assert_array_equal(scale[0:12], 1.0)
