@@ -546,6 +546,19 @@ ROBUST_LANDING = {
 #: joint-space PD drove the foot down at 9-16 cm/s, and the walk fell (12.3 s on sim,
 #: 8.4 s on MuJoCo). The README's model-error section has the walks and the push cells.
 ROBUST_PAYLOAD = {"controller.step_adjustment.late_call_height": "0.022"}
+#: Issue 12's load-transfer ramp for nominal touchdowns (``controller.load_transfer_time``
+#: 0.1 s with ``load_transfer_nominal_only``), on top of ``HOLD`` (a candidate for it):
+#: the landed foot takes its share of (4.19) over 0.1 s (Koolen et al. 2016), except after
+#: a swing the step adjustment moved or ended early, whose capture step takes the weight
+#: at once. It removes the 5 deg slopes' load spikes as the ramp at every touchdown does
+#: (forward up 5 deg, 30 ms impulse max 6.81 -> 0.24 N s on sim, 3.36 -> 0.39 on MuJoCo;
+#: backward down 5 deg on MuJoCo 7.84 -> 0.69) without its loss of the inward capture
+#: step (forward single 270 deg 45 N s walks on both plants; with the ramp at every
+#: touchdown it falls). The README's landing section has the cells.
+ROBUST_RAMP = {
+    "controller.load_transfer_time": "0.1",
+    "controller.load_transfer_nominal_only": "true",
+}
 #: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD`` as it
 #: was before the landing joined it, the base of the ablations measured before (tests).
 NO_LANDING = {

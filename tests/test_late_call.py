@@ -21,7 +21,14 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import HOLD, ROBUST_PAYLOAD, SCENARIOS, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    ROBUST_PAYLOAD,
+    ROBUST_RAMP,
+    SCENARIOS,
+    scenario,
+    with_overrides,
+)
 
 G = 9.80621
 PAYLOAD = {"mismatch.payload_mass": "10", "mismatch.payload_offset": "0,0.2,0"}
@@ -123,8 +130,8 @@ def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None
 
 
 def test_late_call_is_in_no_preset() -> None:
-    """``ROBUST_PAYLOAD`` is not in ``HOLD``; every preset keeps every call's prediction."""
-    assert not ROBUST_PAYLOAD.keys() & HOLD.keys()
+    """``ROBUST_PAYLOAD``, ``ROBUST_RAMP`` are not in ``HOLD``; no preset sets them."""
+    assert not (ROBUST_PAYLOAD.keys() | ROBUST_RAMP.keys()) & HOLD.keys()
     for s in SCENARIOS.values():
         assert s.controller.step_adjustment.late_call_height is None
         assert not s.controller.load_transfer_nominal_only
@@ -146,3 +153,22 @@ def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:
             else:
                 np.testing.assert_allclose(scale[12:], math.sqrt(eps / (eps + 0.7 / 0.3)))
                 np.testing.assert_array_equal(scale[0:12], 1.0)
+
+
+def _inward_push(ramp: dict) -> bool:
+    """``forward-hold`` pushed 45 N s inward (270 deg) in its first left single support."""
+    push = {"push.impulse": "45", "push.direction": "270", "push.phase": "single"}
+    s = with_overrides(scenario("forward-hold"), {**push, "push.stance": "left", **ramp})
+    s = s.resolved()
+    s = with_overrides(s, {"run.duration": str(s.push.time + 4.0)})
+    return s.execute().ok
+
+
+def test_the_ramp_for_nominal_touchdowns_keeps_the_inward_capture_step() -> None:
+    """A 45 N s inward push in single support (``sim``, 4 s after it): with the ramp at
+    every touchdown (0.1 s) the capture step's foot takes its load too slowly and the walk
+    falls (4.05 s); with the ramp for nominal touchdowns only it walks, as ``HOLD`` does."""
+    assert ROBUST_RAMP["controller.load_transfer_nominal_only"] == "true"
+    ramp = {"controller.load_transfer_time": ROBUST_RAMP["controller.load_transfer_time"]}
+    assert not _inward_push(ramp)
+    assert _inward_push(ROBUST_RAMP)
