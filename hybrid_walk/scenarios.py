@@ -683,13 +683,22 @@ STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: -> 26.2 s (sim) and 31.3 s (MuJoCo), one step up. It costs forward up on MuJoCo: 16.0
 #: -> 13.6 s (not traced). Forward down and backward down unchanged.
 STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
+#: Issue 12's controller rate for the walks that hold: the controller every other plant
+#: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
+#: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at
+#: 2 kHz: about 1.65 on a quiet machine, benchmarks/walk.py). Measured on the hold presets
+#: before it joined them: the survival maps of ``forward-hold`` and ``backward-hold`` on
+#: ``sim`` are the same cell for cell at 1 and 2 kHz (16 cells each), and the 40 s walk's
+#: figures the same to a digit. Part of ``HOLD``.
+ROBUST_RATE = {"run.control_every": "2"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
-#: strategy in roll and the landing on slopes. ``ROBUST_RUN`` is not in them (it gains on
-#: ``sim`` only; the README has its ablation). ``ROBUST_LATENCY`` is not either: it is
-#: for a plant whose torques arrive late, with its delay; nor ``STAIRS_*`` (experimental;
-#: the README has their measures).
+#: strategy in roll, the landing on slopes, the late step-timing calls, the load-transfer
+#: ramp for nominal touchdowns, the steps of a push along the walk with their descent
+#: (``ROBUST_TOE``, which holds ``ROBUST_RUN``) and the controller at 1 kHz.
+#: ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late, with its
+#: delay; nor ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the README has their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -701,6 +710,10 @@ HOLD = {
     **ROBUST_NSTEP,
     **ROBUST_LATERAL,
     **ROBUST_LANDING,
+    **ROBUST_PAYLOAD,
+    **ROBUST_RAMP,
+    **ROBUST_TOE,
+    **ROBUST_RATE,
 }
 
 
