@@ -20,7 +20,10 @@ with the lower tread ahead), ``riser-over`` those and ``STAIRS_OVER`` (a riser f
 stepped over in the same swing).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
-        [--variants base,clock] [--duration 40] [--workers 1]
+        [--variants base,clock] [--duration 40] [--workers 1] [--set KEY=VALUE ...]
+
+``--set`` overrides, on top of every variant's, a scenario parameter (as ``hybrid-walk run
+--set``), e.g. ``--set controller.load_transfer_time=0`` for the walks without the ramp.
 """
 
 from __future__ import annotations
@@ -80,12 +83,15 @@ VARIANTS = {
 }
 
 
-def measure(case: str, variant: str, plant: str, duration: float) -> dict:
-    """Run one case and variant; the figures of the module docstring."""
+def measure(
+    case: str, variant: str, plant: str, duration: float, extra: dict[str, str] | None = None
+) -> dict:
+    """Run one case and variant (with the overrides ``extra``); the module docstring's figures."""
     walk, terrain, sign = CASES[case]
     overrides = {**STAIRS, **terrain, **STAIRS_EDGES, **VARIANTS[variant]}
     if "riser" in variant and scenario(walk).direction < 0:
         overrides.update(STAIRS_BACKWARD)
+    overrides.update(extra or {})
     s = with_overrides(scenario(walk), {**overrides, "run.duration": str(duration)})
     s = dataclasses.replace(s, plant=plant)
     log = s.execute().log
@@ -132,7 +138,12 @@ def main() -> None:
     parser.add_argument("--plant", default="sim", choices=("sim", "mujoco"))
     parser.add_argument("--duration", type=float, default=40.0)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
+    bad = [item for item in args.set if "=" not in item]
+    if bad:
+        parser.error(f"--set takes KEY=VALUE, got {', '.join(bad)}")
+    extra = dict(item.split("=", 1) for item in args.set)
     jobs = [(c, v) for c in args.cases.split(",") for v in args.variants.split(",")]
     unknown = sorted({c for c, _ in jobs} - set(CASES)) + sorted(
         {v for _, v in jobs} - set(VARIANTS)
@@ -147,7 +158,8 @@ def main() -> None:
     )
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [
-            (f"{c} {v}", pool.submit(measure, c, v, args.plant, args.duration)) for c, v in jobs
+            (f"{c} {v}", pool.submit(measure, c, v, args.plant, args.duration, extra))
+            for c, v in jobs
         ]
         for label, future in futures:
             try:  # one failed walk does not lose the others' rows
