@@ -88,16 +88,20 @@ class ForceSolution:
 
 
 def weighted_rows(
-    K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray, weights: np.ndarray
+    K_base: np.ndarray,
+    wrench: np.ndarray,
+    lever: np.ndarray,
+    weights: np.ndarray,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(4.19)'s rows taken about the point ``lever`` and weighted: T K', T w.
 
     T = W X*, X* the dual action of the frame at r = ``lever`` (from the base origin,
     base-frame axes [m]) on wrenches, n_r = n_o - r x F; W = diag(``weights``) (6,).
     Minimizing |T (K' f - w)|^2 then trades the force rows against the moment rows about
-    r, instead of about the base origin.
+    r, instead of about the base origin. ``out``: see :func:`row_transform`.
     """
-    T = row_transform(lever, weights)
+    T = row_transform(lever, weights, out=out)
     return T @ K_base, T @ wrench
 
 
@@ -333,8 +337,7 @@ class ForceDistributor:
                 raise ValueError("qp.moment_point 'com' needs the CoM's offset (lever) [m]")
         else:
             lever = np.zeros(3)
-        T = row_transform(lever, self._weights, out=self._T)  # weighted_rows, T kept
-        return T @ K_base, T @ wrench
+        return weighted_rows(K_base, wrench, lever, self._weights, out=self._T)
 
     def solve(
         self, K_base: np.ndarray, wrench: np.ndarray, lever: np.ndarray | None = None

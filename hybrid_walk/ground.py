@@ -141,12 +141,7 @@ class GroundEstimate:
 
     def __init__(self, params: GroundParams | None = None) -> None:
         self.params = GroundParams() if params is None else params
-        #: Per foot: (centre (x, y), height z_c [m], gradient s = (dz/dx, dz/dy)), or None.
-        self.planes: dict[str, tuple[np.ndarray, float, np.ndarray] | None] = {
-            "r": None,
-            "l": None,
-        }
-        #: The same planes as floats (x_c, y_c, z_c, s_x, s_y), for heights at Python cost.
+        #: Per foot with a plane: (x_c, y_c, z_c, s_x, s_y) as floats (:attr:`planes`).
         self._coefficients: dict[str, tuple[float, ...]] = {}
         #: The support's planes' coefficients (those with a plane), set by update.
         self._support_planes: list[tuple[float, ...]] = []
@@ -189,7 +184,7 @@ class GroundEstimate:
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
-                self.planes[side], self._coefficients[side] = self._fit(corners[rows])
+                self._coefficients[side] = self._fit(corners[rows])
                 if self._max_gradient is not None:
                     self.straddle[side], self._fitted_edge = self._fitted_edge, 0.0
         if support != self._support and len(support) == 1:
@@ -224,10 +219,16 @@ class GroundEstimate:
             1.0 - math.exp(-dt / self.params.time_constant)
         )
 
-    def _fit(
-        self, points: np.ndarray
-    ) -> tuple[tuple[np.ndarray, float, np.ndarray], tuple[float, ...]]:
-        """The plane of a foot's loaded corners, and its coefficients (x_c, y_c, z_c, s_x, s_y)."""
+    @property
+    def planes(self) -> dict[str, tuple[np.ndarray, float, np.ndarray] | None]:
+        """Per foot: (centre (x, y), height z_c [m], gradient s = (dz/dx, dz/dy)), or None."""
+        planes: dict[str, tuple[np.ndarray, float, np.ndarray] | None] = {"r": None, "l": None}
+        for side, (x_c, y_c, z_c, s_x, s_y) in self._coefficients.items():
+            planes[side] = (np.array([x_c, y_c]), z_c, np.array([s_x, s_y]))
+        return planes
+
+    def _fit(self, points: np.ndarray) -> tuple[float, ...]:
+        """The plane of a foot's loaded corners: its coefficients (x_c, y_c, z_c, s_x, s_y)."""
         # The centre: numpy's mean (the corners summed in order, then divided) on floats.
         rows = points.tolist()
         cx, cy, cz = rows[0]
@@ -236,7 +237,7 @@ class GroundEstimate:
         n = len(rows)
         cx, cy, cz = cx / n, cy / n, cz / n
         if not self.params.slope:
-            return (np.array([cx, cy]), cz, np.zeros(2)), (cx, cy, cz, 0.0, 0.0)
+            return cx, cy, cz, 0.0, 0.0
         d = points - np.array([cx, cy, cz])
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
@@ -251,9 +252,9 @@ class GroundEstimate:
             sx, sy = (sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det
         if self._max_gradient is not None and math.hypot(sx, sy) > self._max_gradient:
             self._fitted_edge = sx
-            centre, z_edge, gradient = plane = self.edge_plane(points)
-            return plane, (*centre.tolist(), z_edge, *gradient.tolist())
-        return (np.array([cx, cy]), cz, np.array([sx, sy])), (cx, cy, cz, sx, sy)
+            centre, z_edge, gradient = self.edge_plane(points)
+            return (*centre.tolist(), z_edge, *gradient.tolist())
+        return cx, cy, cz, sx, sy
 
     @staticmethod
     def edge_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
@@ -322,7 +323,8 @@ class GroundEstimate:
 
     def gradient(self) -> np.ndarray:
         """The support's plane gradient (dz/dx, dz/dy), mean over its feet."""
-        grads = [p[2] for side in self._support if (p := self.planes[side]) is not None]
+        coefficients = self._coefficients
+        grads = [np.array(c[3:5]) for side in self._support if (c := coefficients.get(side))]
         if not grads:
             return np.zeros(2)
         return grads[0] if len(grads) == 1 else 0.5 * (grads[0] + grads[1])

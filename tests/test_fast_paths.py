@@ -290,10 +290,6 @@ def test_ground_support_planes_are_the_feet_planes() -> None:
             forces = np.where(rng.random(8) < 0.8, 50.0, 0.0)
             support = (("r", "l"), ("r",), ("l",))[int(rng.integers(3))]
             ground.update(0.0, support, corners, forces, np.zeros(3))
-            for side in ("r", "l"):
-                if ground.planes[side] is not None:
-                    centre, z, slope = ground.planes[side]
-                    assert ground._coefficients[side] == (*centre.tolist(), z, *slope.tolist())
             for x, y in rng.normal(scale=0.3, size=(3, 2)).tolist():
                 assert ground.support_height(x, y) == _support_height_form(ground, x, y)
             np.testing.assert_array_equal(ground.rotation(), ground._plane_rotation())
