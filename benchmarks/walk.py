@@ -7,9 +7,9 @@ every plant step (2 kHz) and every other one (1 kHz, ``--every``), and prints:
 the per-tick cost of the model terms, the QP build, the QP solve, the swing law, the rest
 of the controller, and the plant step (medians over chunks of ticks), and the real-time
 factor (simulated seconds per wall second). ``--json PATH`` writes the figures.
-``--scenarios A,B,...`` instead runs those walks side by side with Clarabel, every step
-(``NAME@2``: every other step, 1 kHz): the controller's cost of each preset against the
-others' (issue 12's tick budget).
+``--scenarios A,B,...`` instead runs those walks side by side with Clarabel, each at its
+preset's rate (``NAME@1``: every plant step, 2 kHz; ``NAME@2``: every other step, 1 kHz):
+the controller's cost of each preset against the others' (issue 12's tick budget).
 
     python benchmarks/walk.py [--duration 40] [--json walk.json] [--scenarios forward,...]
 """
@@ -35,10 +35,14 @@ CANDIDATES = ("daqp", "quadprog", "proxqp", "piqp", "osqp", "highs", "cvxopt", "
 class TimedWalk:
     """A walk with one QP solver, advanced chunk by chunk, its costs recorded."""
 
-    def __init__(self, solver: str, every: int = 1, name: str = "forward") -> None:
-        self.solver, self.every, self.name = solver, every, name
-        overrides = {"controller.qp.solver": solver, "run.control_every": str(every)}
+    def __init__(self, solver: str, every: int | None = 1, name: str = "forward") -> None:
+        """``every``: the controller every so many plant steps; None: the preset's own."""
+        self.solver, self.name = solver, name
+        overrides = {"controller.qp.solver": solver}
+        if every is not None:
+            overrides["run.control_every"] = str(every)
         self.scenario = with_overrides(scenario(name), overrides)
+        self.every = self.scenario.run.control_every
         self.controller, self.plant = self.scenario.build()
         self.samples: dict[str, list[float]] = {p: [] for p in PARTS}
         self.wall, self.k, self.outcome = 0.0, 0, "ok"
@@ -205,7 +209,9 @@ def _print_costs(results: list[dict], width: int) -> None:
 
 def compare(names: list[str], duration: float, path: Path | None) -> None:
     """The walks ``names`` side by side, Clarabel, controller every step: cost per part."""
-    every = [int(n.partition("@")[2] or 1) for n in names]  # NAME@2: the controller at 1 kHz
+    # NAME@2: the controller every other plant step (1 kHz), NAME@1 every step (2 kHz);
+    # NAME alone: at the preset's own rate (the hold presets': 1 kHz).
+    every = [int(n.partition("@")[2]) if "@" in n else None for n in names]
     bare = [n.partition("@")[0] for n in names]
     results = timed_walks([("clarabel", e) for e in every], duration, names=bare)
     print(f"{duration:g} s walks at h = 0.5 ms, Clarabel; costs per plant step [us]")
