@@ -475,21 +475,22 @@ ROBUST_NSTEP = {
 #: moment rows of (4.19) make the ground push the CoM back (Pratt et al. 2006's flywheel;
 #: Stephens 2007). The README's lateral section has its ablation.
 ROBUST_LATERAL = {"controller.hip.enabled": "true"}
-#: Issue 12's steps of a push along the walk (:mod:`hybrid_walk.push_steps`), on top of
-#: ``HOLD``: a pushed swing (the step timing's, or a recovery step) whose DCM error along x
-#: exceeds 3 cm lands 12 cm beside the stance foot's centre (narrower than the gait's 16 cm,
-#: nearer the lateral capture point, which a push along the walk leaves over the stance
-#: foot), and the trunk reference's y moves half-way onto that foothold from the call, and
-#: onto the landed foot in the double support after it, so the weight reaches the next
-#: support (a DCM reference from the planned footholds, Englsberger et al. 2015, rather than
-#: the sway's clock). Without it, the capture step lands with the CoM beyond the diagonal
-#: between the two feet's toe corners and the walk falls sideways. Measured (bisection,
-#: first left support): ``sim`` forward +x single 25 -> 32.5 N s, the other three cells
-#: along the walk unchanged (backward -x single 17.5, double 35 / 32.5), no loss in the
-#: 12 other cells at their survived impulse; MuJoCo forward +x single 25, unchanged, and
-#: two losses of one bisection step (forward double 0 deg 37.5 -> 35, single 180 deg
-#: 47.5 -> 45). Each of its three parts alone fails at 30 N s. The nominal walks are
-#: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call).
+#: Issue 12's steps of a push along the walk (:mod:`hybrid_walk.push_steps`), part of
+#: ``HOLD`` through ``ROBUST_TOE``: a pushed swing (the step timing's, or a recovery step)
+#: whose DCM error along x exceeds 3 cm lands 12 cm beside the stance foot's centre
+#: (narrower than the gait's 16 cm, nearer the lateral capture point, which a push along
+#: the walk leaves over the stance foot), and the trunk reference's y moves half-way onto
+#: that foothold from the call, and onto the landed foot in the double support after it, so
+#: the weight reaches the next support (a DCM reference from the planned footholds,
+#: Englsberger et al. 2015, rather than the sway's clock). Without it, the capture step
+#: lands with the CoM beyond the diagonal between the two feet's toe corners and the walk
+#: falls sideways. Measured (bisection, first left support, on ``HOLD`` before
+#: ``ROBUST_TOE`` and this joined it): ``sim`` forward +x single 25 -> 32.5 N s, the other
+#: three cells along the walk unchanged (backward -x single 17.5, double 35 / 32.5), no
+#: loss in the 12 other cells at their survived impulse; MuJoCo forward +x single 25,
+#: unchanged, and two losses of one bisection step (forward double 0 deg 37.5 -> 35, single
+#: 180 deg 47.5 -> 45). Each of its three parts alone fails at 30 N s. The nominal walks
+#: are bit-identical (nothing fires).
 ROBUST_RUN = {
     "controller.push_steps.follow_error": "0.03",
     "controller.push_steps.weight_shift": "0.5",
@@ -497,29 +498,29 @@ ROBUST_RUN = {
     "controller.push_steps.capture_width": "0.12",
 }
 #: Issue 12's steps of a push along the walk with the capture step's descent held for its
-#: foothold (experimental, in no preset): ``ROBUST_RUN`` plus ``push_steps.descent_reach``
-#: (the pushed swing's descent waits until the sole is within 5 cm of its foothold, for at
-#: most ``descent_wait`` 0.08 s after the step timing's call: the swing's duration bounded
-#: below by what the foot can travel, Khadiv et al., "Step timing adjustment: a step
-#: toward generating robust gaits", Humanoids 2016), only for a push along the walk
+#: foothold, part of ``HOLD``: ``ROBUST_RUN`` plus ``push_steps.descent_reach`` (the pushed
+#: swing's descent waits until the sole is within 5 cm of its foothold, for at most
+#: ``descent_wait`` 0.08 s after the step timing's call: the swing's duration bounded below
+#: by what the foot can travel, Khadiv et al., "Step timing adjustment: a step toward
+#: generating robust gaits", Humanoids 2016), only for a push along the walk
 #: (``descent_along``), and a step requested from double support not taken for one
-#: (``along_from_double`` false). Traced (``sim``, first left support): pushed backward
-#: at 22.5 N s at 3.02 s, ``HOLD``'s capture step came down at 3.2 s, its ankle 19 cm
-#: short of its foothold (3 cm of travel after the push), the feet on their heel corners and the
+#: (``along_from_double`` false). Traced (``sim``, first left support): pushed backward at
+#: 22.5 N s at 3.02 s, ``HOLD``'s capture step came down at 3.2 s, its ankle 19 cm short of
+#: its foothold (3 cm of travel after the push), the feet on their heel corners and the
 #: capture point 1 cm beyond the support polygon's edge between them (inside the box the
 #: N-step recovery tests: no step followed). The QP's plan already loads only the corners
-#: in contact there (planned and sensed normal forces within 10 % until the last 0.3 s);
-#: a line contact in (4.19) (only the sensed-loaded corners) fells the nominal walk
-#: (3.1-4.7 s at a 0.5-20 N threshold: a lifted corner is no longer pressed back down),
-#: and testing the recovery against the corners' convex hull changed no cell. Measured
-#: (bisection, 2.5 N s, first left support, ``HOLD`` -> this): forward +x single 30 ->
-#: 37.5 (``sim``), 30 -> 40 (MuJoCo); backward -x single 20 -> 22.5 on both; no loss at
-#: forward single 270 (45 / 47.5), forward double 0 (40), backward single 0 (50),
-#: backward double 180 (32.5) on either plant. Without those two switches (``sim``)
-#: forward single 270 falls at 45 and forward double 0 at 40 (the gate alone fells both,
-#: ``ROBUST_RUN`` alone the latter; ``ROBUST_RUN`` alone still falls backward at 22.5);
-#: with ``descent_wait`` 0.2 forward single falls at 27.5 and 32.5. The nominal walks are
-#: bit-identical (nothing fires).
+#: in contact there (planned and sensed normal forces within 10 % until the last 0.3 s); a
+#: line contact in (4.19) (only the sensed-loaded corners) fells the nominal walk (3.1-4.7
+#: s at a 0.5-20 N threshold: a lifted corner is no longer pressed back down), and testing
+#: the recovery against the corners' convex hull changed no cell. Measured (bisection, 2.5
+#: N s, first left support, ``HOLD`` before this, ``ROBUST_PAYLOAD``, ``ROBUST_RAMP`` and
+#: ``ROBUST_RATE`` joined it -> with this): forward +x single 30 -> 37.5 (``sim``), 30 ->
+#: 40 (MuJoCo); backward -x single 20 -> 22.5 on both; no loss at forward single 270 (45 /
+#: 47.5), forward double 0 (40), backward single 0 (50), backward double 180 (32.5) on
+#: either plant. Without those two switches (``sim``) forward single 270 falls at 45 and
+#: forward double 0 at 40 (the gate alone fells both, ``ROBUST_RUN`` alone the latter;
+#: ``ROBUST_RUN`` alone still falls backward at 22.5); with ``descent_wait`` 0.2 forward
+#: single falls at 27.5 and 32.5. The nominal walks are bit-identical (nothing fires).
 ROBUST_TOE = {
     **ROBUST_RUN,
     "controller.push_steps.descent_reach": "0.05",
@@ -567,25 +568,26 @@ ROBUST_LANDING = {
     "swing.landing_time": "0.15",
     "swing.selection": "0.3,1,0,0.6,1,1",
 }
-#: Issue 12's late step-timing call (``step_adjustment.late_call_height``), on top of
-#: ``HOLD`` (a candidate for it): a call made while the swing foot is within 2.2 cm of
-#: landing, where the nominal profile decelerates ((v_max - v_td) tau, tau 0.15 s), keeps
-#: the foothold on the current DCM error instead of the error predicted 0.3 s on (Khadiv
-#: et al. 2016: the step within what the time left allows). With a 10 kg payload 20 cm
-#: aside the lateral DCM error of ``forward-hold`` reaches the call's 4 cm as the foot
-#: lands: the predicted foothold jumped 9 cm sideways 1.5 cm above the ground, (6.8)'s
-#: joint-space PD drove the foot down at 9-16 cm/s, and the walk fell (12.3 s on sim,
-#: 8.4 s on MuJoCo). The README's model-error section has the walks and the push cells.
+#: Issue 12's late step-timing call (``step_adjustment.late_call_height``), part of
+#: ``HOLD`` (measured on ``HOLD`` before it joined it): a call made while the swing foot is
+#: within 2.2 cm of landing, where the nominal profile decelerates ((v_max - v_td) tau, tau
+#: 0.15 s), keeps the foothold on the current DCM error instead of the error predicted 0.3
+#: s on (Khadiv et al. 2016: the step within what the time left allows). With a 10 kg
+#: payload 20 cm aside the lateral DCM error of ``forward-hold`` reaches the call's 4 cm as
+#: the foot lands: the predicted foothold jumped 9 cm sideways 1.5 cm above the ground,
+#: (6.8)'s joint-space PD drove the foot down at 9-16 cm/s, and the walk fell (12.3 s on
+#: sim, 8.4 s on MuJoCo). The README's model-error section has the walks and the push
+#: cells.
 ROBUST_PAYLOAD = {"controller.step_adjustment.late_call_height": "0.022"}
 #: Issue 12's load-transfer ramp for nominal touchdowns (``controller.load_transfer_time``
-#: 0.1 s with ``load_transfer_nominal_only``), on top of ``HOLD`` (a candidate for it):
-#: the landed foot takes its share of (4.19) over 0.1 s (Koolen et al. 2016), except after
-#: a swing the step adjustment moved or ended early, whose capture step takes the weight
-#: at once. It removes the 5 deg slopes' load spikes as the ramp at every touchdown does
-#: (forward up 5 deg, 30 ms impulse max 6.81 -> 0.24 N s on sim, 3.36 -> 0.39 on MuJoCo;
-#: backward down 5 deg on MuJoCo 7.84 -> 0.69) without its loss of the inward capture
-#: step (forward single 270 deg 45 N s walks on both plants; with the ramp at every
-#: touchdown it falls). The README's landing section has the cells.
+#: 0.1 s with ``load_transfer_nominal_only``), part of ``HOLD`` (measured on ``HOLD``
+#: before it joined it): the landed foot takes its share of (4.19) over 0.1 s (Koolen et
+#: al. 2016), except after a swing the step adjustment moved or ended early, whose capture
+#: step takes the weight at once. It removes the 5 deg slopes' load spikes as the ramp at
+#: every touchdown does (forward up 5 deg, 30 ms impulse max 6.81 -> 0.24 N s on sim, 3.36
+#: -> 0.39 on MuJoCo; backward down 5 deg on MuJoCo 7.84 -> 0.69) without its loss of the
+#: inward capture step (forward single 270 deg 45 N s walks on both plants; with the ramp
+#: at every touchdown it falls). The README's landing section has the cells.
 ROBUST_RAMP = {
     "controller.load_transfer_time": "0.1",
     "controller.load_transfer_nominal_only": "true",
@@ -649,12 +651,13 @@ STAIRS_CLIMB = {
 #: clock's reference ran past the stance heel on the flat floor before the first edge
 #: (5.7-6.1 s). A crossing of an edge already felt still waits for the rise.
 STAIRS_BACKWARD = {"controller.ground.clearance_share": "false"}
-#: Issue 12's crossed capture steps (:mod:`hybrid_walk.cross_step`), on top of ``HOLD``:
-#: a capture point beyond the stance foot's outer edge in single support (or beyond the
-#: outer foot's edge toward the push in double support) with |e| > 4 cm sends the swing
-#: (or the inner) foot across, in front of the stance foot along the walk, to land 0.26 m
-#: past it and up to 12 cm beyond it toward the push, within the hip's reach and roll
-#: limit; the step after it uncrosses (Pratt et al. 2006; Maki and McIlroy 1997;
+#: Issue 12's crossed capture steps (:mod:`hybrid_walk.cross_step`), on top of ``HOLD``: a
+#: capture point beyond the stance foot's outer edge in single support (or beyond the outer
+#: foot's edge toward the push in double support) with |e| > 4 cm sends the swing (or the
+#: inner) foot across, in front of the stance foot along the walk, to land ``gap_x`` 0.22 m
+#: past it, at the lateral capture point predicted at touchdown kept 4-20 cm
+#: (``min_cross``..``max_cross``) beyond its centre toward the push, within the hip's reach
+#: and roll limit; the step after it uncrosses (Pratt et al. 2006; Maki and McIlroy 1997;
 #: Zaytsev et al. 2015). Not in ``HOLD`` (the lead's call).
 ROBUST_CROSS = {
     "controller.cross.enabled": "true",
@@ -662,17 +665,19 @@ ROBUST_CROSS = {
 }
 #: Stairs up, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
 #: variant ``riser-passed``): a crossing swing whose sole has passed the edge stays passed
-#: (``edges.keep_passed``): before, a foot drifting 2 cm back in its descent onto the
-#: tread was sent back short of the edge and landed on the lower tread beside the stance
-#: foot (forward up on sim fell at 14.5 s with the current ``HOLD``; 18.1 s with it,
-#: the crossing foot on the tread).
+#: (``edges.keep_passed``): before, a foot drifting 2 cm back in its descent onto the tread
+#: was sent back short of the edge and landed on the lower tread beside the stance foot
+#: (forward up on sim fell at 14.5 s with ``HOLD`` before ``ROBUST_PAYLOAD``,
+#: ``ROBUST_RAMP``, ``ROBUST_TOE`` and ``ROBUST_RATE`` joined it; 18.1 s with it, the
+#: crossing foot on the tread).
 STAIRS_CROSS = {"controller.ground.edges.keep_passed": "true"}
-#: Stairs down, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
-#: variant ``riser-down``, with ``STAIRS_CROSS``): a swing whose stance foot stands across
-#: an edge with the lower tread ahead (its fitted ramp falling along the walk) takes its
-#: step at once, not as it rises (``ground.share_down``): before, the swings from the foot
-#: straddling the first edge lifted 2-3 cm and stepped 4-5 cm, and forward down fell at
-#: 19.6 s on sim with the current ``HOLD``.
+#: Stairs down, on top of ``STAIRS_RISER`` (experimental, in no preset;
+#: benchmarks/stairs.py, variant ``riser-down``, with ``STAIRS_CROSS``): a swing whose
+#: stance foot stands across an edge with the lower tread ahead (its fitted ramp falling
+#: along the walk) takes its step at once, not as it rises (``ground.share_down``): before,
+#: the swings from the foot straddling the first edge lifted 2-3 cm and stepped 4-5 cm, and
+#: forward down fell at 19.6 s on sim with ``HOLD`` before ``ROBUST_PAYLOAD``,
+#: ``ROBUST_RAMP``, ``ROBUST_TOE`` and ``ROBUST_RATE`` joined it.
 STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: Stairs, on top of ``STAIRS_RISER``, ``STAIRS_CROSS`` and ``STAIRS_DOWN`` (experimental, in
 #: no preset; benchmarks/stairs.py, variant ``riser-over``): a swing that feels a riser
