@@ -25,6 +25,7 @@ from hybrid_walk.cross_step import (
     cross_call,
     crossed_foothold,
     landing_clear,
+    outer_edge,
     predicted_capture,
     uncrossed_y,
 )
@@ -647,7 +648,9 @@ class WalkingController:
 
         Tracks the swing foot's lowest corner above the ground estimate (or z = 0) over
         the swing; a call (``adjuster.early_since`` = t) with the foot, once above the
-        height, back below it is late: :meth:`_adjusted_swing` then lands it nominally.
+        height, back below it is late: :meth:`_adjusted_swing` then places its foothold on
+        the current DCM error, without ``capture_duration``'s prediction (it still ends
+        early and lands by ``swing.push_landing_*``).
         """
         adjuster = self.step_adjuster
         assert adjuster is not None
@@ -827,7 +830,6 @@ class WalkingController:
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain
             shift = self._cross_shift(nominal[0:2], shift, phase, fields["side"])
             if adjuster.early:  # (the uncrossing's call comes on its swing's second tick)
-                params = self.params.cross
                 lift = params.travel_time if cross.crossing else params.uncross_time
                 descent = adjuster.early_since + lift
         gate = self._descent_gate
@@ -849,9 +851,7 @@ class WalkingController:
         assert adjuster is not None
         k = 0 if stance_side == "r" else 1
         sole = m.sole_in_world[k]
-        robot = m.robot
-        R = m.data.oMi[1].rotation
-        hip = m.q[0:3] + R @ np.asarray(robot.hip_offset[swing])
+        hip = self._hip(swing)
         return crossed_foothold(
             float(adjuster.xi[1]),
             adjuster.omega,
@@ -862,9 +862,19 @@ class WalkingController:
             float(sole[0]) if nominal_x is None else nominal_x,
             hip[0:2],
             float(hip[2] - sole[2]),
-            robot.limits.upper[2],
+            m.robot.limits.upper[2],
             self.params.cross,
         )
+
+    def _hip(self, side: str) -> np.ndarray:
+        """The hip (D-H frame 0) of leg ``side`` at this tick's state, world [m]."""
+        m = self.model
+        return m.q[0:3] + m.data.oMi[1].rotation @ np.asarray(m.robot.hip_offset[side])
+
+    def _crossed_index(self) -> int:
+        """The crossed foot's index (0: right, 1: left) until the uncrossing lands."""
+        assert self.cross is not None and self.cross.uncrossing is not None
+        return 1 if self.cross.uncrossing == "r" else 0
 
     def _onto_crossed(self, target: TrunkTarget) -> TrunkTarget:
         """The trunk reference's y on the crossed foot until the uncrossing lands (``cross.onto``).
@@ -874,8 +884,7 @@ class WalkingController:
         sole's, at rest (the DCM reference on the planned foothold, Englsberger et al.,
         IEEE T-RO 2015).
         """
-        assert self.cross is not None and self.cross.uncrossing is not None
-        k = 1 if self.cross.uncrossing == "r" else 0  # the crossed foot
+        k = self._crossed_index()
         position, velocity = target.position.copy(), target.velocity.copy()
         acceleration = target.acceleration.copy()
         position[1] = float(self.model.sole_in_world[k, 1])
@@ -898,7 +907,7 @@ class WalkingController:
             return False
         if elapsed >= params.settle_max or self.cross.uncrossing is None:
             return True
-        k = 1 if self.cross.uncrossing == "r" else 0  # the crossed foot
+        k = self._crossed_index()
         corners = self.model.corner_in_world[4 * k : 4 * k + 4, 0:2]
         lo, hi = (
             corners.min(axis=0) - params.settle_margin,
@@ -979,11 +988,11 @@ class WalkingController:
             side = 1.0 if swing == "l" else -1.0
             params = cross.params
             x = float(stance[0]) + cross.passing * params.gap_x  # a step across, no corner
-            ys = m.corner_in_world[4 * k : 4 * k + 4, 1].tolist()
-            edge = max(ys) if side > 0.0 else min(ys)  # the crossed foot's edge toward it
+            # the crossed foot's edge toward it
+            edge = outer_edge(m.corner_in_world[4 * k : 4 * k + 4, 1], side)
             duration = max(adjuster.early_since + params.travel_time - self._last_t, 0.0)
             predicted = predicted_capture(float(adjuster.xi[1]), edge, adjuster.omega, duration)
-            hip = m.q[0:3] + m.data.oMi[1].rotation @ np.asarray(m.robot.hip_offset[swing])
+            hip = self._hip(swing)
             lateral = math.sqrt(max(params.reach**2 - (x - float(hip[0])) ** 2, 0.0))
             y = uncrossed_y(
                 float(target[1]), float(stance[1]), side, params, predicted, float(hip[1]), lateral

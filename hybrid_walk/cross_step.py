@@ -166,11 +166,16 @@ def cross_call(
     ``stance_corners_y``: the stance foot's corners' y [m]; ``outward``: +1 if the push side
     (away from the swing foot) is +y, -1 if -y; ``error``: the DCM error (x, y) [m].
     """
-    edges = np.asarray(stance_corners_y, dtype=float).tolist()
-    edge = max(edges) if outward > 0.0 else min(edges)
+    edge = outer_edge(stance_corners_y, outward)
     excess = outward * (xi_y - edge)
     pushed = math.hypot(float(error[0]), float(error[1])) > params.min_error
     return excess > params.margin and pushed
+
+
+def outer_edge(corners_y: np.ndarray, outward: float) -> float:
+    """A foot's edge toward ``outward`` (+1: its corners' largest y, -1: their least) [m]."""
+    ys = np.asarray(corners_y, dtype=float).tolist()
+    return max(ys) if outward > 0.0 else min(ys)
 
 
 def crossed_foothold(
@@ -204,13 +209,13 @@ def crossed_foothold(
 
     y: the capture point predicted at touchdown, p + (xi_y - p) e^(omega travel_time), p
     the stance foot's outer edge (the CoP held there), kept ``min_cross``..``max_cross``
-    beyond the stance centre; x: at least ``gap_x`` past the stance centre along the walk.
+    beyond the stance centre; x: the nominal's, kept ``gap_x``..``gap_x`` + ``extra_x`` past
+    the stance centre along the walk.
     The foothold is then kept within ``reach`` of the hip horizontally and within the hip
     roll's adduction, |y - y_hip| <= h tan(roll_limit - roll_margin), shortening the
     cross first; None if even ``min_cross`` at ``gap_x`` is out of reach.
     """
-    edges = np.asarray(stance_corners_y, dtype=float).tolist()
-    edge = max(edges) if outward > 0.0 else min(edges)
+    edge = outer_edge(stance_corners_y, outward)
     predicted = predicted_capture(xi_y, edge, omega, params.travel_time)
     sx, sy = float(stance[0]), float(stance[1])
     cross = min(params.max_cross, max(params.min_cross, outward * (predicted - sy)))

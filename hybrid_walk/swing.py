@@ -449,9 +449,8 @@ class HybridSwing:
         S = self._arrays["selection"]
         if state.xy_gain is None:
             return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
-        S_rate = S.copy()
-        S, S_rate[0:2] = S.copy(), math.sqrt(state.xy_gain)
-        S[0:2] = state.xy_gain
+        S, S_rate = S.copy(), S.copy()  # S's x, y rows at the gain, their rates at its root
+        S[0:2], S_rate[0:2] = state.xy_gain, math.sqrt(state.xy_gain)
         return S * error, S_rate * error_rate, J[:, model.leg_v_indices(state.side)]
 
     def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
