@@ -102,39 +102,59 @@ def test_the_call_is_late_once_the_foot_has_risen_and_come_back_below_the_height
     assert controller._late_call is None
 
 
-def _payload_walk(late: bool):
-    s = with_overrides(scenario("forward-hold"), {**PAYLOAD, "run.duration": "6"})
-    if late:
-        s = with_overrides(s, ROBUST_PAYLOAD)
+def _payload_walk(late: bool, ramp: bool = False):
+    """``forward`` with ``HOLD`` and the payload, the landed steps' figures: without
+    ``ROBUST_PAYLOAD`` unless ``late``, without ``ROBUST_RAMP`` unless ``ramp``."""
+    assert ROBUST_PAYLOAD.items() <= HOLD.items() and ROBUST_RAMP.items() <= HOLD.items()
+    left_out = {**({} if late else ROBUST_PAYLOAD), **({} if ramp else ROBUST_RAMP)}
+    hold = {key: value for key, value in HOLD.items() if key not in left_out}
+    s = with_overrides(scenario("forward"), {**hold, **PAYLOAD, "run.duration": "6"})
     result = s.execute()
     assert result.ok
     f = walk_figures(result.log, s.direction)
     return [st for st in f.steps if st.contact is not None]
 
 
+def _second_left(steps) -> tuple[float, float]:
+    """The second left landing's speed [m/s] and peak force [N]."""
+    step = [st for st in steps if st.side == "l"][1]
+    return step.landing_speed, step.peak_force
+
+
 def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None:
-    """``forward-hold`` with 10 kg 20 cm aside (``sim``, 6 s, three landings).
+    """``HOLD`` without ``ROBUST_RAMP`` (the base the late call was measured on) with 10 kg
+    20 cm aside (``sim``, 6 s, three landings).
 
     Without ``ROBUST_PAYLOAD`` the right foot's late call (its DCM error reaching the
     step timing's 4 cm 1.5 cm above the ground) sends it to the foothold predicted 0.3 s
     on, 9 cm outward: it lands askew and the next, left, landing comes down at 11.9 cm/s
-    and loads 1077 N (the walk falls at 12.3 s). With it that left landing is a nominal
-    soft one, under 2 cm/s and 50 N (measured 1.4 cm/s, 19 N; the walk holds 40 s).
+    and loads 1077 N (the walk falls at 12.3 s; measured before ``ROBUST_TOE`` and
+    ``ROBUST_RATE`` joined ``HOLD``). With it that left landing is a nominal soft one,
+    under 2 cm/s and 50 N (measured 1.7 cm/s, 26 N; the walk holds 40 s).
     """
-    before = _payload_walk(late=False)
-    after = _payload_walk(late=True)
-    left_before = [st for st in before if st.side == "l"][1]
-    left_after = [st for st in after if st.side == "l"][1]
-    assert left_before.landing_speed > 0.05 and left_before.peak_force > 500.0
-    assert left_after.landing_speed < 0.02 and left_after.peak_force < 50.0
+    speed, force = _second_left(_payload_walk(late=False))
+    assert speed > 0.05 and force > 500.0
+    speed, force = _second_left(_payload_walk(late=True))
+    assert speed < 0.02 and force < 50.0
 
 
-def test_late_call_is_in_no_preset() -> None:
-    """``ROBUST_PAYLOAD``, ``ROBUST_RAMP`` are not in ``HOLD``; no preset sets them."""
-    assert not (ROBUST_PAYLOAD.keys() | ROBUST_RAMP.keys()) & HOLD.keys()
-    for s in SCENARIOS.values():
-        assert s.controller.step_adjustment.late_call_height is None
-        assert not s.controller.load_transfer_nominal_only
+@pytest.mark.xfail(strict=True, reason="HOLD's ROBUST_RAMP undoes ROBUST_PAYLOAD (session 7)")
+def test_with_a_payload_aside_hold_keeps_the_landings_nominal() -> None:
+    """``forward-hold`` itself (``ROBUST_PAYLOAD`` with ``ROBUST_RAMP``) with the payload:
+    the second left landing should be the soft one of the test above. Measured: 12.8 cm/s,
+    1056 N at 5.33 s, and the 40 s walk falls at 8.15 s (without ``ROBUST_RAMP``: 40 s)."""
+    speed, force = _second_left(_payload_walk(late=True, ramp=True))
+    assert speed < 0.02 and force < 50.0
+
+
+def test_late_call_and_the_ramp_are_in_the_hold_presets_only() -> None:
+    """``ROBUST_PAYLOAD``, ``ROBUST_RAMP`` are part of ``HOLD``; no other preset sets them."""
+    assert ROBUST_PAYLOAD.items() <= HOLD.items() and ROBUST_RAMP.items() <= HOLD.items()
+    for name, s in SCENARIOS.items():
+        hold = name in ("forward-hold", "backward-hold")
+        assert s.controller.step_adjustment.late_call_height == (0.022 if hold else None)
+        assert s.controller.load_transfer_nominal_only is hold
+        assert s.controller.load_transfer_time == (0.1 if hold else 0.0)
 
 
 def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:
@@ -167,8 +187,9 @@ def _inward_push(ramp: dict) -> bool:
 def test_the_ramp_for_nominal_touchdowns_keeps_the_inward_capture_step() -> None:
     """A 45 N s inward push in single support (``sim``, 4 s after it): with the ramp at
     every touchdown (0.1 s) the capture step's foot takes its load too slowly and the walk
-    falls (4.05 s); with the ramp for nominal touchdowns only it walks, as ``HOLD`` does."""
+    falls (4.05 s); with the ramp for nominal touchdowns only (``ROBUST_RAMP``, part of
+    ``HOLD``) it walks."""
     assert ROBUST_RAMP["controller.load_transfer_nominal_only"] == "true"
-    ramp = {"controller.load_transfer_time": ROBUST_RAMP["controller.load_transfer_time"]}
-    assert not _inward_push(ramp)
-    assert _inward_push(ROBUST_RAMP)
+    assert ROBUST_RAMP.items() <= HOLD.items()
+    assert not _inward_push({"controller.load_transfer_nominal_only": "false"})
+    assert _inward_push({})

@@ -4,7 +4,7 @@ The descent gate against its distance and wait; the follow-up step's choice; the
 reference's weight shift and the narrow capture step in a controller tick, against the
 soles' positions by Pinocchio's own forward kinematics; the parameters' checks; the
 controller bit-identical with them off in a pushed single support; and the measured push
-along the walk that ``ROBUST_RUN`` catches and ``HOLD`` does not.
+along the walk that ``ROBUST_RUN`` catches and ``HOLD`` without it does not.
 """
 
 from __future__ import annotations
@@ -221,12 +221,21 @@ def test_controller_is_bit_identical_with_push_steps_off() -> None:
     assert not np.array_equal(off[-1].tau, reached[-1].tau)
 
 
+def _hold_without(*parts: dict[str, str]) -> dict[str, str]:
+    """``HOLD`` but the keys of ``parts`` (left at the base walk's own, the defaults)."""
+    keys = set().union(*(part.keys() for part in parts))
+    assert all(part.items() <= HOLD.items() for part in parts)
+    return {key: value for key, value in HOLD.items() if key not in keys}
+
+
 def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
     """30 N s forward in the first left support, ``HOLD`` before the landing joined it
-    (``NO_LANDING``): forward-hold falls, with ROBUST_RUN walks.
+    (``NO_LANDING``) and without ``ROBUST_TOE`` (which holds ``ROBUST_RUN``): forward
+    falls, with ROBUST_RUN walks.
 
-    Measured (sim): forward-hold falls at 4.27 s, sideways, both feet on one toe corner
-    each; with ROBUST_RUN it walks (to 32.5 N s).
+    Measured (sim, ``HOLD`` before ``ROBUST_TOE``, ``ROBUST_PAYLOAD``, ``ROBUST_RAMP`` and
+    ``ROBUST_RATE`` joined it): forward-hold fell at 4.27 s, sideways, both feet on one
+    toe corner each; with ROBUST_RUN it walked (to 32.5 N s).
     """
     push = {
         "push.impulse": "30",
@@ -237,8 +246,10 @@ def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
         "run.duration": "5.5",
     }
     results = {}
+    hold = _hold_without(ROBUST_TOE)
     for name, extra in (("hold", {}), ("run", ROBUST_RUN)):
-        s = with_overrides(scenario("forward-hold"), {**push, **NO_LANDING, **extra}).resolved()
+        s = with_overrides(scenario("forward"), {**hold, **push, **NO_LANDING, **extra})
+        s = s.resolved()
         controller, plant = s.build()
         results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
     assert not results["hold"].ok and "fell" in results["hold"].message
@@ -299,11 +310,14 @@ def _landed_behind(result, push_time: float) -> float:
 
 
 def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
-    """22.5 N s along -x in backward-hold's first left support: ``HOLD`` falls (its capture
-    step comes down 7 cm behind the left sole, 19 cm short of its foothold, and the feet
-    roll onto their heels), with ``ROBUST_TOE`` it walks, its capture step longer.
+    """22.5 N s along -x in backward-hold's first left support: ``HOLD`` without
+    ``ROBUST_TOE`` falls (its capture step comes down 7 cm behind the left sole, 19 cm
+    short of its foothold, and the feet roll onto their heels), with it (``HOLD``) it
+    walks, its capture step longer.
 
-    Measured (sim): HOLD falls at 4.36 s; ROBUST_TOE walks to 22.5 N s (falls at 25).
+    Measured (sim, on ``HOLD`` before ``ROBUST_TOE``, ``ROBUST_PAYLOAD``, ``ROBUST_RAMP``
+    and ``ROBUST_RATE`` joined it): it fell at 4.36 s; ROBUST_TOE walked to 22.5 N s
+    (fell at 25).
     """
     push = {
         "push.impulse": "22.5",
@@ -314,12 +328,13 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
         "run.duration": "5.5",
     }
     results, steps = {}, {}
+    hold = _hold_without(ROBUST_TOE)
     for name, extra in (("hold", {}), ("toe", ROBUST_TOE)):
-        s = with_overrides(scenario("backward-hold"), {**push, **extra}).resolved()
+        s = with_overrides(scenario("backward"), {**hold, **push, **extra}).resolved()
         controller, plant = s.build()
         results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
         steps[name] = _landed_behind(results[name], s.push.time)
     assert not results["hold"].ok and "fell" in results["hold"].message
     assert results["toe"].ok, results["toe"].message
     assert steps["toe"] > steps["hold"] + 0.02, steps
-    assert set(HOLD).isdisjoint(set(ROBUST_TOE) - set(ROBUST_RUN))  # new keys only
+    assert s.controller == scenario("backward-hold").controller  # "toe": HOLD's own
