@@ -38,6 +38,7 @@ from hybrid_walk.scenarios import (
     NO_LANDING,
     ROBUST_NSTEP,
     ROBUST_TIMING,
+    ROBUST_TOE,
     scenario,
     with_overrides,
 )
@@ -230,7 +231,9 @@ def robot() -> RobotModel:
 
 def test_a_forward_push_in_single_support_is_caught_with_the_pushed_landing() -> None:
     """25 N s forward in the first left support, ``HOLD`` before the landing joined it
-    (``NO_LANDING``): without ROBUST_NSTEP it falls, with it walks.
+    (``NO_LANDING``) and without ``ROBUST_TOE`` (whose steps of a push along the walk
+    catch this push without the N-step recovery): without ROBUST_NSTEP it falls, with
+    it walks.
 
     The capture step lands 0.24 s after the push (0.5 s with the soft landing), and the
     walk goes on (measured: the same push at 30 N s still fells it).
@@ -244,10 +247,12 @@ def test_a_forward_push_in_single_support_is_caught_with_the_pushed_landing() ->
         "run.duration": "5.5",
     }
     outcomes = {}
-    without = {k: v for k, v in HOLD.items() if k not in ROBUST_NSTEP}
+    assert ROBUST_TOE.items() <= HOLD.items()
+    hold = {k: v for k, v in HOLD.items() if k not in ROBUST_TOE}
+    without = {k: v for k, v in hold.items() if k not in ROBUST_NSTEP}
     assert ROBUST_TIMING.items() <= without.items()
-    for name, base, extra in (("timing", "forward", without), ("nstep", "forward-hold", {})):
-        s = with_overrides(scenario(base), {**push, **extra, **NO_LANDING}).resolved()
+    for name, extra in (("timing", without), ("nstep", hold)):
+        s = with_overrides(scenario("forward"), {**push, **extra, **NO_LANDING}).resolved()
         controller, plant = s.build()
         result = run(controller, plant, s.run, sensor=s.contact_sensor())
         outcomes[name] = (result, controller.phase_logic.touchdowns)
