@@ -174,6 +174,13 @@ class ControllerParams:
             raise ValueError(
                 f"load_transfer_time must be finite and >= 0, got {self.load_transfer_time}"
             )
+        if self.load_transfer_nominal_only and not (
+            self.load_transfer_time > 0.0 and self.step_adjustment.enabled
+        ):  # (without either, the flag would change nothing)
+            raise ValueError(
+                "load_transfer_nominal_only needs load_transfer_time > 0 and "
+                "controller.step_adjustment.enabled"
+            )
 
 
 @dataclass

@@ -128,6 +128,8 @@ class GroundParams:
         )
         if self.time_constant == 0.0:
             raise ValueError("ground.time_constant must be > 0 s")
+        if self.share_down and self.max_slope is None:  # (no edge planes: it would do nothing)
+            raise ValueError("ground.share_down needs ground.max_slope (the edge planes)")
 
 
 class GroundEstimate:

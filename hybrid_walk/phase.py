@@ -76,8 +76,10 @@ class PhaseLogic:
         #: True while the current single support was requested (``update``'s ``request``,
         #: :mod:`hybrid_walk.recovery`): its touchdown then counts only after a liftoff.
         self.requested = False
-        #: A single support held until its touchdown whatever the trunk's y and the feet's
-        #: order in y (a crossed step, :mod:`hybrid_walk.cross_step`); None: Appendix B's.
+        #: A phase held whatever the trunk's y and the feet's order in y (a crossed step,
+        #: :mod:`hybrid_walk.cross_step`): a single support until its touchdown, or the
+        #: double support after the crossed step's until the controller clears it; None:
+        #: Appendix B's.
         self.keep: Phase | None = None
 
     def allow(self, phase: Phase) -> None:

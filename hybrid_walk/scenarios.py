@@ -592,8 +592,10 @@ ROBUST_RAMP = {
     "controller.load_transfer_time": "0.1",
     "controller.load_transfer_nominal_only": "true",
 }
-#: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD`` as it
-#: was before the landing joined it, the base of the ablations measured before (tests).
+#: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD``'s landing
+#: as it was before ``ROBUST_LANDING`` joined it (the parts that joined later stay:
+#: ``ROBUST_PAYLOAD``, ``ROBUST_RAMP``, ``ROBUST_TOE``, ``ROBUST_RATE``), the base of the
+#: ablations measured before (tests).
 NO_LANDING = {
     "swing.landing_damping": "80",
     "swing.landing_time": "0.1",

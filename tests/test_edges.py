@@ -468,6 +468,9 @@ def test_no_wait_for_the_rise_from_a_foot_across_a_step_down(robot, share_down) 
     state = SwingState("l", 2.0, 2.0, True, target, 1.0, 0.0, 5e-4, {}, ground=ground)
     x = law.foot_reference(robot, state)[0][0]
     assert x == pytest.approx(nominal if share_down else lift_x, abs=1e-12)
+    if share_down:
+        with pytest.raises(ValueError, match="share_down needs ground.max_slope"):
+            dataclasses.replace(params, max_slope=None)
 
 
 @pytest.mark.slow

@@ -10,6 +10,7 @@ The ramp's skip after an adjusted touchdown, on the controller's weights.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -161,7 +162,11 @@ def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:
     """``load_transfer_nominal_only``: alpha as before after a nominal touchdown, none after
     an adjusted one; without it, alpha after either."""
     for only in (False, True):
-        params = ControllerParams(load_transfer_time=0.1, load_transfer_nominal_only=only)
+        params = ControllerParams(
+            load_transfer_time=0.1,
+            load_transfer_nominal_only=only,
+            step_adjustment=StepAdjustmentParams(enabled=True),
+        )
         controller = WalkingController(WalkReference(speed=0.06), params=params)
         controller.phase_logic.touchdowns.append((2.0, "l"))
         eps = params.qp.regularization
@@ -173,6 +178,9 @@ def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:
             else:
                 np.testing.assert_allclose(scale[12:], math.sqrt(eps / (eps + 0.7 / 0.3)))
                 np.testing.assert_array_equal(scale[0:12], 1.0)
+    for bad in ({"load_transfer_time": 0.0}, {"step_adjustment": StepAdjustmentParams()}):
+        with pytest.raises(ValueError, match="load_transfer_nominal_only needs"):
+            dataclasses.replace(params, **bad)
 
 
 def _inward_push(ramp: dict) -> bool:
