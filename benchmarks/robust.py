@@ -43,6 +43,7 @@ from hybrid_walk.scenarios import (
 )
 
 LOAD_TRANSFER = {"controller.load_transfer_time": "0.1"}
+NO_RAMP = {"controller.load_transfer_time": "0", "controller.load_transfer_nominal_only": "false"}
 
 #: (label, scenario, overrides): each change alone on the baseline, then both.
 WALKS = [
@@ -72,7 +73,10 @@ MODEL_VARIANTS = [
     ("robust", "-robust", {}),
     ("push", "-push", {}),
     ("hold", "-hold", {}),
-    ("hold+late", "-hold", ROBUST_PAYLOAD),
+    # HOLD holds ROBUST_PAYLOAD and ROBUST_RAMP: each left out (the ramp undoes the late
+    # call's landings with the payload aside, tests/test_late_call.py).
+    ("hold-late", "-hold", {key: "none" for key in ROBUST_PAYLOAD}),
+    ("hold-ramp", "-hold", NO_RAMP),
 ]
 
 
