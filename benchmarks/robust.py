@@ -37,13 +37,13 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.scenarios import (
     ROBUST_CONTROLLER,
     ROBUST_PAYLOAD,
+    ROBUST_RAMP,
     ROBUST_SWING,
     scenario,
     with_overrides,
 )
 
 LOAD_TRANSFER = {"controller.load_transfer_time": "0.1"}
-NO_RAMP = {"controller.load_transfer_time": "0", "controller.load_transfer_nominal_only": "false"}
 
 #: (label, scenario, overrides): each change alone on the baseline, then both.
 WALKS = [
@@ -73,10 +73,10 @@ MODEL_VARIANTS = [
     ("robust", "-robust", {}),
     ("push", "-push", {}),
     ("hold", "-hold", {}),
-    # HOLD holds ROBUST_PAYLOAD and ROBUST_RAMP: each left out (the ramp undoes the late
-    # call's landings with the payload aside, tests/test_late_call.py).
+    # HOLD without ROBUST_PAYLOAD's late call, and with ROBUST_RAMP (not in HOLD: the ramp
+    # undoes the late call's landings with the payload aside, tests/test_late_call.py).
     ("hold-late", "-hold", {key: "none" for key in ROBUST_PAYLOAD}),
-    ("hold-ramp", "-hold", NO_RAMP),
+    ("hold+ramp", "-hold", ROBUST_RAMP),
 ]
 
 

@@ -580,21 +580,24 @@ ROBUST_LANDING = {
 #: cells.
 ROBUST_PAYLOAD = {"controller.step_adjustment.late_call_height": "0.022"}
 #: Issue 12's load-transfer ramp for nominal touchdowns (``controller.load_transfer_time``
-#: 0.1 s with ``load_transfer_nominal_only``), part of ``HOLD`` (measured on ``HOLD``
-#: before it joined it): the landed foot takes its share of (4.19) over 0.1 s (Koolen et
-#: al. 2016), except after a swing the step adjustment moved or ended early, whose capture
-#: step takes the weight at once. It removes the 5 deg slopes' load spikes as the ramp at
-#: every touchdown does (forward up 5 deg, 30 ms impulse max 6.81 -> 0.24 N s on sim, 3.36
-#: -> 0.39 on MuJoCo; backward down 5 deg on MuJoCo 7.84 -> 0.69) without its loss of the
-#: inward capture step (forward single 270 deg 45 N s walks on both plants; with the ramp
-#: at every touchdown it falls). The README's landing section has the cells.
+#: 0.1 s with ``load_transfer_nominal_only``), experimental, not in ``HOLD``: the landed
+#: foot takes its share of (4.19) over 0.1 s (Koolen et al. 2016), except after a swing the
+#: step adjustment moved or ended early, whose capture step takes the weight at once. It
+#: removes the 5 deg slopes' load spikes as the ramp at every touchdown does (forward up 5
+#: deg, 30 ms impulse max 6.81 -> 0.24 N s on sim, 3.36 -> 0.39 on MuJoCo; backward down 5
+#: deg on MuJoCo 7.84 -> 0.69) without its loss of the inward capture step (forward single
+#: 270 deg 45 N s walks on both plants; with the ramp at every touchdown it falls). On top
+#: of ``HOLD`` it undoes ``ROBUST_PAYLOAD`` (10 kg 20 cm aside: ``forward-hold`` falls at
+#: 8.2 / 8.3 s on sim / MuJoCo, its second left landing at 12.8 cm/s and 1056 N; not
+#: traced), and it costs the stairs (forward up with ``STAIRS_OVER`` on sim 23.1 -> 11.2
+#: s). The README's landing section has the cells.
 ROBUST_RAMP = {
     "controller.load_transfer_time": "0.1",
     "controller.load_transfer_nominal_only": "true",
 }
 #: ``ROBUST_LANDING``'s parameters at the swing law's defaults ((7.8)'s S): ``HOLD``'s landing
 #: as it was before ``ROBUST_LANDING`` joined it (the parts that joined later stay:
-#: ``ROBUST_PAYLOAD``, ``ROBUST_RAMP``, ``ROBUST_TOE``, ``ROBUST_RATE``), the base of the
+#: ``ROBUST_PAYLOAD``, ``ROBUST_TOE``, ``ROBUST_RATE``), the base of the
 #: ablations measured before (tests).
 NO_LANDING = {
     "swing.landing_damping": "80",
@@ -701,11 +704,11 @@ ROBUST_RATE = {"run.control_every": "2"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
-#: strategy in roll, the landing on slopes, the late step-timing calls, the load-transfer
-#: ramp for nominal touchdowns, the steps of a push along the walk with their descent
-#: (``ROBUST_TOE``, which holds ``ROBUST_RUN``) and the controller at 1 kHz.
-#: ``ROBUST_LATENCY`` is not in them: it is for a plant whose torques arrive late, with its
-#: delay; nor ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the README has their measures).
+#: strategy in roll, the landing on slopes, the late step-timing calls, the steps of a
+#: push along the walk with their descent (``ROBUST_TOE``, which holds ``ROBUST_RUN``) and
+#: the controller at 1 kHz. ``ROBUST_LATENCY`` is not in them: it is for a plant whose
+#: torques arrive late, with its delay; nor ``ROBUST_RAMP`` (it undoes ``ROBUST_PAYLOAD``),
+#: ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the README has their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -718,7 +721,6 @@ HOLD = {
     **ROBUST_LATERAL,
     **ROBUST_LANDING,
     **ROBUST_PAYLOAD,
-    **ROBUST_RAMP,
     **ROBUST_TOE,
     **ROBUST_RATE,
 }

@@ -105,10 +105,10 @@ def test_the_call_is_late_once_the_foot_has_risen_and_come_back_below_the_height
 
 def _payload_walk(late: bool, ramp: bool = False):
     """``forward`` with ``HOLD`` and the payload, the landed steps' figures: without
-    ``ROBUST_PAYLOAD`` unless ``late``, without ``ROBUST_RAMP`` unless ``ramp``."""
-    assert ROBUST_PAYLOAD.items() <= HOLD.items() and ROBUST_RAMP.items() <= HOLD.items()
-    left_out = {**({} if late else ROBUST_PAYLOAD), **({} if ramp else ROBUST_RAMP)}
-    hold = {key: value for key, value in HOLD.items() if key not in left_out}
+    ``ROBUST_PAYLOAD`` unless ``late``, with ``ROBUST_RAMP`` if ``ramp``."""
+    assert ROBUST_PAYLOAD.items() <= HOLD.items() and not ROBUST_RAMP.keys() & HOLD.keys()
+    hold = {key: value for key, value in HOLD.items() if late or key not in ROBUST_PAYLOAD}
+    hold.update(ROBUST_RAMP if ramp else {})
     s = with_overrides(scenario("forward"), {**hold, **PAYLOAD, "run.duration": "6"})
     result = s.execute()
     assert result.ok
@@ -123,7 +123,7 @@ def _second_left(steps) -> tuple[float, float]:
 
 
 def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None:
-    """``HOLD`` without ``ROBUST_RAMP`` (the base the late call was measured on) with 10 kg
+    """``HOLD`` (without ``ROBUST_RAMP``, the base the late call was measured on) with 10 kg
     20 cm aside (``sim``, 6 s, three landings).
 
     Without ``ROBUST_PAYLOAD`` the right foot's late call (its DCM error reaching the
@@ -139,23 +139,24 @@ def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None
     assert speed < 0.02 and force < 50.0
 
 
-@pytest.mark.xfail(strict=True, reason="HOLD's ROBUST_RAMP undoes ROBUST_PAYLOAD (session 7)")
-def test_with_a_payload_aside_hold_keeps_the_landings_nominal() -> None:
-    """``forward-hold`` itself (``ROBUST_PAYLOAD`` with ``ROBUST_RAMP``) with the payload:
-    the second left landing should be the soft one of the test above. Measured: 12.8 cm/s,
-    1056 N at 5.33 s, and the 40 s walk falls at 8.15 s (without ``ROBUST_RAMP``: 40 s)."""
+def test_with_a_payload_aside_the_ramp_undoes_the_late_calls() -> None:
+    """Why ``ROBUST_RAMP`` is not in ``HOLD``: with it (and ``ROBUST_PAYLOAD``) the payload
+    walk's second left landing is a hard one again (measured 12.8 cm/s, 1056 N at 5.33 s;
+    the 40 s walk falls at 8.2 s on sim, 8.3 s on MuJoCo; without the ramp it holds 40 s).
+    If this starts failing, the ramp may rejoin ``HOLD`` (re-measure the maps)."""
     speed, force = _second_left(_payload_walk(late=True, ramp=True))
-    assert speed < 0.02 and force < 50.0
+    assert speed > 0.05 and force > 500.0
 
 
-def test_late_call_and_the_ramp_are_in_the_hold_presets_only() -> None:
-    """``ROBUST_PAYLOAD``, ``ROBUST_RAMP`` are part of ``HOLD``; no other preset sets them."""
-    assert ROBUST_PAYLOAD.items() <= HOLD.items() and ROBUST_RAMP.items() <= HOLD.items()
+def test_late_call_is_in_the_hold_presets_only_and_the_ramp_in_none() -> None:
+    """``ROBUST_PAYLOAD`` is part of ``HOLD``, no other preset sets it; ``ROBUST_RAMP`` is
+    in no preset."""
+    assert ROBUST_PAYLOAD.items() <= HOLD.items()
     for name, s in SCENARIOS.items():
         hold = name in ("forward-hold", "backward-hold")
         assert s.controller.step_adjustment.late_call_height == (0.022 if hold else None)
-        assert s.controller.load_transfer_nominal_only is hold
-        assert s.controller.load_transfer_time == (0.1 if hold else 0.0)
+        assert s.controller.load_transfer_nominal_only is False
+        assert s.controller.load_transfer_time == 0.0
 
 
 def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:
@@ -195,9 +196,8 @@ def _inward_push(ramp: dict) -> bool:
 def test_the_ramp_for_nominal_touchdowns_keeps_the_inward_capture_step() -> None:
     """A 45 N s inward push in single support (``sim``, 4 s after it): with the ramp at
     every touchdown (0.1 s) the capture step's foot takes its load too slowly and the walk
-    falls (4.05 s); with the ramp for nominal touchdowns only (``ROBUST_RAMP``, part of
+    falls (4.05 s); with the ramp for nominal touchdowns only (``ROBUST_RAMP``, on top of
     ``HOLD``) it walks."""
     assert ROBUST_RAMP["controller.load_transfer_nominal_only"] == "true"
-    assert ROBUST_RAMP.items() <= HOLD.items()
-    assert not _inward_push({"controller.load_transfer_nominal_only": "false"})
-    assert _inward_push({})
+    assert not _inward_push({**ROBUST_RAMP, "controller.load_transfer_nominal_only": "false"})
+    assert _inward_push(ROBUST_RAMP)
