@@ -46,6 +46,7 @@ from hybrid_walk.scenarios import (
     STAIRS_EDGES,
     STAIRS_OVER,
     STAIRS_RISER,
+    STAIRS_WAIT,
     scenario,
     with_overrides,
 )
@@ -80,6 +81,14 @@ VARIANTS = {
     "riser-passed": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS},
     "riser-down": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN},
     "riser-over": {**STAIRS_CLOCK, **STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN, **STAIRS_OVER},
+    "riser-wait": {
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **STAIRS_DOWN,
+        **STAIRS_OVER,
+        **STAIRS_WAIT,
+    },
 }
 
 

@@ -376,7 +376,11 @@ class WalkingController:
         if logic.keep == Phase.DOUBLE and self._cross_settled(t):
             logic.keep = None  # the double support after a crossed step ends: uncrossing
         touchdowns = len(logic.touchdowns)
-        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early, request)
+        along = None
+        if logic.params.support_x_margin is not None:  # the CoM over the new stance foot
+            xi_x = float(adjuster.xi[0]) if adjuster is not None else float(m.com[0])
+            along = (xi_x, m.corner_in_world[:, 0], self.direction)
+        phase = logic.update(t, q[1], m.corner_in_world[:, 1], normal_forces, early, request, along)
         if request is not None and phase == request:  # a requested step: a pushed swing
             adjuster.early, adjuster.early_since = True, t
         if adjuster is not None and adjuster.early and self.params.push_steps.follows:

@@ -38,8 +38,22 @@ class PhaseParams:
     #: default, our reading); "hold" computes no new torque and holds the last one, as
     #: the listing does (its branch calls no control routine).
     after_crossing: str = "control"
+    #: Change (issue 12, stairs): a single support starts only once the capture point
+    #: xi_x = c_x + c_x-dot / omega lies at least this far [m] beyond the new stance
+    #: foot's rear edge along the walk (its heel corners walking forward, its toe ones
+    #: backward): the trailing leg does not lift while the CoM is still behind the foot
+    #: it would stand on (5 x 5 cm stairs up: the foot landed on the second tread 7 cm
+    #: ahead of the trunk, the trailing leg lifted with the capture point 0.4 cm behind
+    #: the new heel and the trunk fell backward). The capture point must lie within the
+    #: support for a single support to be balanced without a step (Pratt et al.,
+    #: "Capture point: a step toward humanoid push recovery", Humanoids 2006), as the
+    #: phase machines of stair-climbing walkers wait for the weight over the upper foot
+    #: before lifting the lower one. None (default): Appendix B's y condition alone.
+    support_x_margin: float | None = None
 
     def __post_init__(self) -> None:
+        if self.support_x_margin is not None and not math.isfinite(self.support_x_margin):
+            raise ValueError(f"support_x_margin must be finite, got {self.support_x_margin}")
         if self.after_crossing not in AFTER_CROSSING:
             raise ValueError(
                 f"after_crossing must be one of {AFTER_CROSSING}, got {self.after_crossing!r}"
@@ -108,6 +122,7 @@ class PhaseLogic:
         normal_forces: np.ndarray,
         accept_touchdown: bool = False,
         request: Phase | None = None,
+        along: tuple[float, np.ndarray, float] | None = None,
     ) -> Phase:
         """Phase at t from the trunk's y, the corners' y (8, right then left) [m] and forces [N].
 
@@ -118,6 +133,10 @@ class PhaseLogic:
         support, that single support starts now, latched, whatever the trunk's y (before
         the sway's: a capture point beyond the feet sideways needs the foot on its side to
         step); its touchdown counts once the swing foot has lifted. None: the thesis's.
+        ``along`` (with ``support_x_margin``): the capture point's x [m], the 8 corners'
+        x [m] and the walking direction (+1 / -1); a single support not yet latched
+        starts only with the capture point ``support_x_margin`` beyond the stance foot's
+        rear edge. None: no x condition.
         """
         p = self.params
         right_edge = max(corner_y[0:4].tolist())  # (lists: half the cost of ndarray.max here)
@@ -136,6 +155,12 @@ class PhaseLogic:
             in_left = False
             if trunk_y < left_edge:
                 self._ended_early = None
+        if along is not None and p.support_x_margin is not None:
+            xi_x, corner_x, direction = along
+            if not self.trigger_1 and not self._ahead_of(xi_x, corner_x[0:4], direction):
+                in_right = False  # the CoM still behind the right foot: no lift of the left
+            if not self.trigger_2 and not self._ahead_of(xi_x, corner_x[4:8], direction):
+                in_left = False
         keeping = self.keep is not None and self.phase == self.keep
         if keeping:  # a crossing swing: its touchdown counts only as accept_touchdown's
             in_right, in_left = self.keep == Phase.RIGHT, self.keep == Phase.LEFT
@@ -153,6 +178,12 @@ class PhaseLogic:
             back = trunk_y < left_edge and not keeping
             self._single(t, Phase.LEFT, back, right_load, accept_touchdown)
         return self.phase
+
+    def _ahead_of(self, xi_x: float, corner_x: np.ndarray, direction: float) -> bool:
+        """True if xi_x lies ``support_x_margin`` beyond the foot's rear edge along the walk."""
+        rear = min(corner_x.tolist()) if direction >= 0.0 else max(corner_x.tolist())
+        assert self.params.support_x_margin is not None
+        return direction * (xi_x - rear) >= self.params.support_x_margin
 
     def _single(
         self, t: float, phase: Phase, trunk_back: bool, swing_load: float, early: bool = False

@@ -683,6 +683,12 @@ STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: -> 26.2 s (sim) and 31.3 s (MuJoCo), one step up. It costs forward up on MuJoCo: 16.0
 #: -> 13.6 s (not traced). Forward down and backward down unchanged.
 STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
+#: Stairs, on top of ``STAIRS_RISER``, ``STAIRS_CROSS``, ``STAIRS_DOWN`` and ``STAIRS_OVER``
+#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-wait``): a single
+#: support starts only once the capture point is 2 cm beyond the new stance foot's rear
+#: edge along the walk (``phase.support_x_margin``): the trailing leg waits for the CoM
+#: over the foot it will stand on.
+STAIRS_WAIT = {"controller.phase.support_x_margin": "0.02"}
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
 #: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at

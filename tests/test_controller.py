@@ -214,3 +214,40 @@ def test_swing_reaction_is_the_base_wrench_of_the_leg_motion(robot) -> None:
     rnea = pin.rnea(m.model, data, q, v, a)
     np.testing.assert_allclose(rnea[legs], tau, atol=1e-9)
     np.testing.assert_allclose(reaction, (rnea - rnea0)[0:6], atol=1e-9)
+
+
+def test_phase_logic_waits_for_the_capture_point_over_the_new_stance_foot() -> None:
+    """``support_x_margin``: no lift of the trailing leg with the CoM behind its new foot.
+
+    The left foot stands ahead, its corners at x = 0.83..1.03 m (heel at 0.83); the
+    trunk sways over it (Appendix B's y condition met). Walking forward, left support
+    starts only once the capture point is 2 cm past that heel; walking backward the rear
+    edge is the toe (1.03 m), so the same capture points are judged from there.
+    """
+    corner_y = np.array([-0.047, -0.047, -0.123, -0.123, 0.123, 0.123, 0.047, 0.047])
+    corner_x = np.array([0.58, 0.78, 0.58, 0.78, 0.83, 1.03, 0.83, 1.03])
+    loaded = np.full(8, 100.0)
+    margin = 0.02
+    cases = [  # (capture point x [m], walking direction, left support expected)
+        (0.82, 1.0, False),  # behind the heel: the trunk would fall back
+        (0.83 + margin - 1e-4, 1.0, False),
+        (0.83 + margin + 1e-4, 1.0, True),
+        (1.03 - margin + 1e-4, -1.0, False),  # walking backward: the toe is the rear edge
+        (1.03 - margin - 1e-4, -1.0, True),
+    ]
+    for xi_x, direction, expected in cases:
+        logic = PhaseLogic(PhaseParams(support_x_margin=margin))
+        phase = logic.update(0.5, 0.058, corner_y, loaded, along=(xi_x, corner_x, direction))
+        assert (phase == Phase.LEFT) == expected, (xi_x, direction)
+        thesis = PhaseLogic(PhaseParams())  # Appendix B's: the y condition alone
+        thesis_phase = thesis.update(
+            0.5, 0.058, corner_y, loaded, along=(xi_x, corner_x, direction)
+        )
+        assert thesis_phase == Phase.LEFT
+    # Once latched the x condition no longer ends the single support.
+    logic = PhaseLogic(PhaseParams(support_x_margin=margin))
+    logic.update(0.5, 0.058, corner_y, loaded, along=(0.9, corner_x, 1.0))
+    left_only = np.r_[np.zeros(4), np.full(4, 200.0)]
+    assert logic.update(0.6, 0.058, corner_y, left_only, along=(0.7, corner_x, 1.0)) == Phase.LEFT
+    with pytest.raises(ValueError, match="support_x_margin"):
+        PhaseParams(support_x_margin=float("nan"))
