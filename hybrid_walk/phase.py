@@ -50,10 +50,27 @@ class PhaseParams:
     #: phase machines of stair-climbing walkers wait for the weight over the upper foot
     #: before lifting the lower one. None (default): Appendix B's y condition alone.
     support_x_margin: float | None = None
+    #: With ``support_x_margin``: a single support requested from double support
+    #: (``update``'s ``request``, :mod:`hybrid_walk.recovery`) also waits for it (the
+    #: request is dropped while the capture point is behind the requested stance foot:
+    #: on stairs up a recovery step lifted the trailing foot with the capture point 2.7 cm
+    #: behind the upper foot's heel, and the trunk fell backward). False (default): a
+    #: request starts its single support at once.
+    support_x_requests: bool = False
+    #: With ``support_x_margin``: nor while the capture point lies more than this [m]
+    #: beyond the stance foot's front edge along the walk (its toe corners walking
+    #: forward): the trailing foot is not taken as the stance foot once the CoM has gone
+    #: on past it (stairs up: after a double support that let the CoM onto the upper
+    #: foot, the sway toward the lower one started its support with the capture point
+    #: 12.7 cm past its toe, and the trunk fell forward). The flat walks start a single
+    #: support with the CoM at the stance toe. None (default): no front bound.
+    support_x_reach: float | None = None
 
     def __post_init__(self) -> None:
-        if self.support_x_margin is not None and not math.isfinite(self.support_x_margin):
-            raise ValueError(f"support_x_margin must be finite, got {self.support_x_margin}")
+        for name in ("support_x_margin", "support_x_reach"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value}")
         if self.after_crossing not in AFTER_CROSSING:
             raise ValueError(
                 f"after_crossing must be one of {AFTER_CROSSING}, got {self.after_crossing!r}"
@@ -161,6 +178,10 @@ class PhaseLogic:
                 in_right = False  # the CoM still behind the right foot: no lift of the left
             if not self.trigger_2 and not self._ahead_of(xi_x, corner_x[4:8], direction):
                 in_left = False
+            if p.support_x_requests and request in (Phase.RIGHT, Phase.LEFT):
+                foot = corner_x[0:4] if request == Phase.RIGHT else corner_x[4:8]
+                if not self._ahead_of(xi_x, foot, direction):
+                    request = None  # the capture point is not over the requested stance foot
         keeping = self.keep is not None and self.phase == self.keep
         if keeping:  # a crossing swing: its touchdown counts only as accept_touchdown's
             in_right, in_left = self.keep == Phase.RIGHT, self.keep == Phase.LEFT
@@ -180,10 +201,18 @@ class PhaseLogic:
         return self.phase
 
     def _ahead_of(self, xi_x: float, corner_x: np.ndarray, direction: float) -> bool:
-        """True if xi_x lies ``support_x_margin`` beyond the foot's rear edge along the walk."""
-        rear = min(corner_x.tolist()) if direction >= 0.0 else max(corner_x.tolist())
-        assert self.params.support_x_margin is not None
-        return direction * (xi_x - rear) >= self.params.support_x_margin
+        """True if xi_x lies over the foot along the walk (``support_x_margin``, ``_reach``).
+
+        At least ``support_x_margin`` past its rear edge and, with ``support_x_reach``,
+        at most that far past its front edge.
+        """
+        p = self.params
+        lo, hi = min(corner_x.tolist()), max(corner_x.tolist())
+        rear, front = (lo, hi) if direction >= 0.0 else (hi, lo)
+        assert p.support_x_margin is not None
+        if direction * (xi_x - rear) < p.support_x_margin:
+            return False
+        return p.support_x_reach is None or direction * (xi_x - front) <= p.support_x_reach
 
     def _single(
         self, t: float, phase: Phase, trunk_back: bool, swing_load: float, early: bool = False

@@ -684,11 +684,21 @@ STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: -> 13.6 s (not traced). Forward down and backward down unchanged.
 STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
 #: Stairs, on top of ``STAIRS_RISER``, ``STAIRS_CROSS``, ``STAIRS_DOWN`` and ``STAIRS_OVER``
-#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-wait``): a single
-#: support starts only once the capture point is 2 cm beyond the new stance foot's rear
-#: edge along the walk (``phase.support_x_margin``): the trailing leg waits for the CoM
-#: over the foot it will stand on.
-STAIRS_WAIT = {"controller.phase.support_x_margin": "0.02"}
+#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-wait``): the legs
+#: wait for the CoM. A single support starts only with the capture point 2 cm past the
+#: new stance foot's rear edge along the walk and at most 5 cm past its front edge, a
+#: recovery's requested one too (``phase.support_x_margin``, ``support_x_reach``,
+#: ``support_x_requests``; Pratt et al. 2006: the capture point within the support);
+#: and in single support the ramp's clock holds the reference 1 cm inside the stance
+#: toe, not 1 cm beyond it (``gait_clock.max_lead``). Forward up on sim (with ``HOLD``'s
+#: ramp): 11.2 -> 16.7 s (the x condition alone: 11.2 s; without the ramp 23.1 ->
+#: 30.8 s); the README's terrain section has the table.
+STAIRS_WAIT = {
+    "controller.phase.support_x_margin": "0.02",
+    "controller.phase.support_x_reach": "0.05",
+    "controller.phase.support_x_requests": "true",
+    "controller.gait_clock.max_lead": "-0.01",
+}
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
 #: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -251,3 +253,32 @@ def test_phase_logic_waits_for_the_capture_point_over_the_new_stance_foot() -> N
     assert logic.update(0.6, 0.058, corner_y, left_only, along=(0.7, corner_x, 1.0)) == Phase.LEFT
     with pytest.raises(ValueError, match="support_x_margin"):
         PhaseParams(support_x_margin=float("nan"))
+
+
+def test_phase_logic_x_condition_bounds_the_front_and_gates_requests() -> None:
+    """``support_x_reach`` bounds the capture point past the toe; ``support_x_requests``
+    drops a recovery's requested single support while it is behind that foot's heel."""
+    corner_y = np.array([-0.047, -0.047, -0.123, -0.123, 0.123, 0.123, 0.047, 0.047])
+    corner_x = np.array([0.52, 0.72, 0.52, 0.72, 0.22, 0.42, 0.22, 0.42])  # left behind
+    loaded = np.full(8, 100.0)
+    params = PhaseParams(support_x_margin=0.02, support_x_reach=0.05)
+    for xi_x, expected in ((0.42 + 0.05 - 1e-4, Phase.LEFT), (0.42 + 0.05 + 1e-4, Phase.DOUBLE)):
+        logic = PhaseLogic(params)  # the trunk sways over the trailing (left) foot
+        assert logic.update(0.5, 0.058, corner_y, loaded, along=(xi_x, corner_x, 1.0)) == expected
+    # A request for right support with the capture point 2.7 cm behind the right heel:
+    # kept without support_x_requests, dropped with it, kept again once xi is past it.
+    behind = (0.493, corner_x, 1.0)
+    plain = PhaseLogic(params)
+    assert plain.update(0.5, 0.0, corner_y, loaded, request=Phase.RIGHT, along=behind) == (
+        Phase.RIGHT
+    )
+    gated = PhaseLogic(dataclasses.replace(params, support_x_requests=True))
+    assert gated.update(0.5, 0.0, corner_y, loaded, request=Phase.RIGHT, along=behind) == (
+        Phase.DOUBLE
+    )
+    over = (0.55, corner_x, 1.0)
+    assert gated.update(0.6, 0.0, corner_y, loaded, request=Phase.RIGHT, along=over) == (
+        Phase.RIGHT
+    )
+    with pytest.raises(ValueError, match="support_x_reach"):
+        PhaseParams(support_x_reach=float("inf"))

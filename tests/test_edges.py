@@ -30,7 +30,9 @@ from hybrid_walk.scenarios import (
     STAIRS_CROSS,
     STAIRS_DOWN,
     STAIRS_EDGES,
+    STAIRS_OVER,
     STAIRS_RISER,
+    STAIRS_WAIT,
     scenario,
     with_overrides,
 )
@@ -527,3 +529,44 @@ def test_a_riser_felt_in_the_swing_is_stepped_over(step_over) -> None:
         pytest.approx(0.5 + 0.04 + BACK),
         True,
     )
+
+
+def test_stairs_wait_sets_the_phase_logic_and_clock() -> None:
+    """``STAIRS_WAIT`` reaches the controller's parameters (a key misspelt would not)."""
+    s = with_overrides(scenario("forward-hold"), STAIRS_WAIT)
+    phase = s.controller.phase
+    assert phase.support_x_margin == pytest.approx(0.02)
+    assert phase.support_x_reach == pytest.approx(0.05)
+    assert phase.support_x_requests
+    assert s.controller.gait_clock.max_lead == pytest.approx(-0.01)
+    assert scenario("forward-hold").controller.phase.support_x_margin is None  # HOLD's
+
+
+@pytest.mark.slow
+def test_forward_up_steps_onto_the_first_tread_with_the_legs_waiting() -> None:
+    """12.5 s forward-hold up 5 x 5 cm stairs (first edge x = 0.5 m) with the STAIRS_*
+    fixes and ``STAIRS_WAIT``: the right foot steps over the first riser and stands
+    wholly on the first tread (heel beyond the edge, sole 5 cm up); without
+    ``STAIRS_WAIT`` the walk falls sideways at 11.2 s (measured), the reference held at
+    the stance toe through the long swing over the riser."""
+    overrides = {
+        "terrain.kind": "stairs",
+        "terrain.height": "0.05",
+        "terrain.edge": "0.5",
+        "terrain.tread": "0.3",
+        "terrain.count": "5",
+        "run.min_trunk_height": "0.05",
+        "run.duration": "12.5",
+        **STAIRS_EDGES,
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **STAIRS_DOWN,
+        **STAIRS_OVER,
+        **STAIRS_WAIT,
+    }
+    result = with_overrides(scenario("forward-hold"), overrides).execute()
+    assert result.ok, result.message
+    right = result.log["sole_pos"][-1, 0]
+    assert right[0] - BACK > 0.5
+    assert right[2] == pytest.approx(0.05, abs=0.005)
