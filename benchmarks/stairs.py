@@ -17,7 +17,10 @@ the two-sided clearance spring (``ground.clearance_lift``), ``riser-passed``
 ``STAIRS_CROSS`` (a crossing that has passed the edge stays passed), ``riser-down``
 ``STAIRS_CROSS`` and ``STAIRS_DOWN`` (no wait for the rise from a foot across an edge
 with the lower tread ahead), ``riser-over`` those and ``STAIRS_OVER`` (a riser felt is
-stepped over in the same swing).
+stepped over in the same swing), ``riser-wait`` those and ``STAIRS_WAIT`` (a single
+support waits for the capture point past the new stance heel), ``riser-toe`` those and
+``STAIRS_TOE`` (the reference held inside the stance toe, a front bound on the capture
+point).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1] [--set KEY=VALUE ...]
@@ -46,6 +49,7 @@ from hybrid_walk.scenarios import (
     STAIRS_EDGES,
     STAIRS_OVER,
     STAIRS_RISER,
+    STAIRS_TOE,
     STAIRS_WAIT,
     scenario,
     with_overrides,
@@ -88,6 +92,15 @@ VARIANTS = {
         **STAIRS_DOWN,
         **STAIRS_OVER,
         **STAIRS_WAIT,
+    },
+    "riser-toe": {
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **STAIRS_DOWN,
+        **STAIRS_OVER,
+        **STAIRS_WAIT,
+        **STAIRS_TOE,
     },
 }
 

@@ -684,17 +684,28 @@ STAIRS_DOWN = {"controller.ground.share_down": "true"}
 #: -> 13.6 s (not traced). Forward down and backward down unchanged.
 STAIRS_OVER = {"controller.ground.edges.step_over": "true"}
 #: Stairs, on top of ``STAIRS_RISER``, ``STAIRS_CROSS``, ``STAIRS_DOWN`` and ``STAIRS_OVER``
-#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-wait``): the legs
-#: wait for the CoM. A single support starts only with the capture point 2 cm past the
-#: new stance foot's rear edge along the walk and at most 5 cm past its front edge, a
-#: recovery's requested one too (``phase.support_x_margin``, ``support_x_reach``,
-#: ``support_x_requests``; Pratt et al. 2006: the capture point within the support);
-#: and in single support the ramp's clock holds the reference 1 cm inside the stance
-#: toe, not 1 cm beyond it (``gait_clock.max_lead``). Forward up on sim (with ``HOLD``'s
-#: ramp): 11.2 -> 16.7 s (the x condition alone: 11.2 s; without the ramp 23.1 ->
-#: 30.8 s); the README's terrain section has the table.
-STAIRS_WAIT = {
-    "controller.phase.support_x_margin": "0.02",
+#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-wait``): the
+#: trailing leg waits for the CoM. A single support starts only with the capture point
+#: 2 cm past the new stance foot's rear edge along the walk (``phase.support_x_margin``;
+#: Pratt et al. 2006: the capture point within the support). Sim: forward up without
+#: the ramp (``controller.load_transfer_time`` 0) 23.1 -> 30.8 s (before, the trailing
+#: leg lifted with the capture point 0.4 cm behind the new heel on the second tread);
+#: with ``HOLD``'s ramp 11.2 s unchanged (that fall is not of this kind, see
+#: ``STAIRS_TOE``); forward down, backward up and down unchanged (38.5, 26.6, 40 s).
+#: MuJoCo, forward up: 13.6 -> 14.6 s.
+STAIRS_WAIT = {"controller.phase.support_x_margin": "0.02"}
+#: Stairs, on top of ``STAIRS_WAIT`` (experimental, in no preset; variant ``riser-toe``):
+#: in single support the ramp's clock holds the reference 1 cm inside the stance toe,
+#: not 1 cm beyond it (``gait_clock.max_lead``: through the 2 s swing over the first
+#: riser the CoM stood at the stance toe, the foot rolled onto its toe corners and the
+#: trunk fell sideways, forward up at 11.2 s with the ramp); no single support while the
+#: capture point is more than 5 cm past the stance toe (``phase.support_x_reach``: the
+#: sway toward the trailing foot made it the stance foot 12.7 cm behind the CoM), and a
+#: recovery's requested single support waits like the others (``support_x_requests``).
+#: Sim, forward up with the ramp: 11.2 -> 16.7 s (the foot on the first tread; the
+#: 30 cm stride it leaves holds the trunk back); but without the ramp 30.8 -> 17.6 s and
+#: forward down 38.5 -> 27.9 s; backward unchanged.
+STAIRS_TOE = {
     "controller.phase.support_x_reach": "0.05",
     "controller.phase.support_x_requests": "true",
     "controller.gait_clock.max_lead": "-0.01",

@@ -32,6 +32,7 @@ from hybrid_walk.scenarios import (
     STAIRS_EDGES,
     STAIRS_OVER,
     STAIRS_RISER,
+    STAIRS_TOE,
     STAIRS_WAIT,
     scenario,
     with_overrides,
@@ -532,8 +533,8 @@ def test_a_riser_felt_in_the_swing_is_stepped_over(step_over) -> None:
 
 
 def test_stairs_wait_sets_the_phase_logic_and_clock() -> None:
-    """``STAIRS_WAIT`` reaches the controller's parameters (a key misspelt would not)."""
-    s = with_overrides(scenario("forward-hold"), STAIRS_WAIT)
+    """``STAIRS_WAIT``, ``STAIRS_TOE`` reach the controller's parameters (no key misspelt)."""
+    s = with_overrides(scenario("forward-hold"), {**STAIRS_WAIT, **STAIRS_TOE})
     phase = s.controller.phase
     assert phase.support_x_margin == pytest.approx(0.02)
     assert phase.support_x_reach == pytest.approx(0.05)
@@ -545,9 +546,9 @@ def test_stairs_wait_sets_the_phase_logic_and_clock() -> None:
 @pytest.mark.slow
 def test_forward_up_steps_onto_the_first_tread_with_the_legs_waiting() -> None:
     """12.5 s forward-hold up 5 x 5 cm stairs (first edge x = 0.5 m) with the STAIRS_*
-    fixes and ``STAIRS_WAIT``: the right foot steps over the first riser and stands
+    fixes, ``STAIRS_WAIT`` and ``STAIRS_TOE``: the right foot steps over the first riser and stands
     wholly on the first tread (heel beyond the edge, sole 5 cm up); without
-    ``STAIRS_WAIT`` the walk falls sideways at 11.2 s (measured), the reference held at
+    them the walk falls sideways at 11.2 s (measured), the reference held at
     the stance toe through the long swing over the riser."""
     overrides = {
         "terrain.kind": "stairs",
@@ -564,6 +565,7 @@ def test_forward_up_steps_onto_the_first_tread_with_the_legs_waiting() -> None:
         **STAIRS_DOWN,
         **STAIRS_OVER,
         **STAIRS_WAIT,
+        **STAIRS_TOE,
     }
     result = with_overrides(scenario("forward-hold"), overrides).execute()
     assert result.ok, result.message
