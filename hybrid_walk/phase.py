@@ -38,8 +38,39 @@ class PhaseParams:
     #: default, our reading); "hold" computes no new torque and holds the last one, as
     #: the listing does (its branch calls no control routine).
     after_crossing: str = "control"
+    #: Change (issue 12, stairs): a single support starts only once the capture point
+    #: xi_x = c_x + c_x-dot / omega lies at least this far [m] beyond the new stance
+    #: foot's rear edge along the walk (its heel corners walking forward, its toe ones
+    #: backward): the trailing leg does not lift while the CoM is still behind the foot
+    #: it would stand on (5 x 5 cm stairs up: the foot landed on the second tread 7 cm
+    #: ahead of the trunk, the trailing leg lifted with the capture point 0.4 cm behind
+    #: the new heel and the trunk fell backward). The capture point must lie within the
+    #: support for a single support to be balanced without a step (Pratt et al.,
+    #: "Capture point: a step toward humanoid push recovery", Humanoids 2006), as the
+    #: phase machines of stair-climbing walkers wait for the weight over the upper foot
+    #: before lifting the lower one. None (default): Appendix B's y condition alone.
+    support_x_margin: float | None = None
+    #: With ``support_x_margin``: a single support requested from double support
+    #: (``update``'s ``request``, :mod:`hybrid_walk.recovery`) also waits for it (the
+    #: request is dropped while the capture point is behind the requested stance foot:
+    #: on stairs up a recovery step lifted the trailing foot with the capture point 2.7 cm
+    #: behind the upper foot's heel, and the trunk fell backward). False (default): a
+    #: request starts its single support at once.
+    support_x_requests: bool = False
+    #: With ``support_x_margin``: nor while the capture point lies more than this [m]
+    #: beyond the stance foot's front edge along the walk (its toe corners walking
+    #: forward): the trailing foot is not taken as the stance foot once the CoM has gone
+    #: on past it (stairs up: after a double support that let the CoM onto the upper
+    #: foot, the sway toward the lower one started its support with the capture point
+    #: 12.7 cm past its toe, and the trunk fell forward). The flat walks start a single
+    #: support with the CoM at the stance toe. None (default): no front bound.
+    support_x_reach: float | None = None
 
     def __post_init__(self) -> None:
+        for name in ("support_x_margin", "support_x_reach"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value}")
         if self.after_crossing not in AFTER_CROSSING:
             raise ValueError(
                 f"after_crossing must be one of {AFTER_CROSSING}, got {self.after_crossing!r}"
@@ -110,6 +141,7 @@ class PhaseLogic:
         normal_forces: np.ndarray,
         accept_touchdown: bool = False,
         request: Phase | None = None,
+        along: tuple[float, np.ndarray, float] | None = None,
     ) -> Phase:
         """Phase at t from the trunk's y, the corners' y (8, right then left) [m] and forces [N].
 
@@ -120,6 +152,10 @@ class PhaseLogic:
         support, that single support starts now, latched, whatever the trunk's y (before
         the sway's: a capture point beyond the feet sideways needs the foot on its side to
         step); its touchdown counts once the swing foot has lifted. None: the thesis's.
+        ``along`` (with ``support_x_margin``): the capture point's x [m], the 8 corners'
+        x [m] and the walking direction (+1 / -1); a single support not yet latched
+        starts only with the capture point ``support_x_margin`` beyond the stance foot's
+        rear edge. None: no x condition.
         """
         p = self.params
         right_edge = max(corner_y[0:4].tolist())  # (lists: half the cost of ndarray.max here)
@@ -138,6 +174,16 @@ class PhaseLogic:
             in_left = False
             if trunk_y < left_edge:
                 self._ended_early = None
+        if along is not None and p.support_x_margin is not None:
+            xi_x, corner_x, direction = along
+            if not self.trigger_1 and not self._ahead_of(xi_x, corner_x[0:4], direction):
+                in_right = False  # the CoM still behind the right foot: no lift of the left
+            if not self.trigger_2 and not self._ahead_of(xi_x, corner_x[4:8], direction):
+                in_left = False
+            if p.support_x_requests and request in (Phase.RIGHT, Phase.LEFT):
+                foot = corner_x[0:4] if request == Phase.RIGHT else corner_x[4:8]
+                if not self._ahead_of(xi_x, foot, direction):
+                    request = None  # the capture point is not over the requested stance foot
         keeping = self.keep is not None and self.phase == self.keep
         if keeping:  # a crossing swing: its touchdown counts only as accept_touchdown's
             in_right, in_left = self.keep == Phase.RIGHT, self.keep == Phase.LEFT
@@ -155,6 +201,20 @@ class PhaseLogic:
             back = trunk_y < left_edge and not keeping
             self._single(t, Phase.LEFT, back, right_load, accept_touchdown)
         return self.phase
+
+    def _ahead_of(self, xi_x: float, corner_x: np.ndarray, direction: float) -> bool:
+        """True if xi_x lies over the foot along the walk (``support_x_margin``, ``_reach``).
+
+        At least ``support_x_margin`` past its rear edge and, with ``support_x_reach``,
+        at most that far past its front edge.
+        """
+        p = self.params
+        lo, hi = min(corner_x.tolist()), max(corner_x.tolist())
+        rear, front = (lo, hi) if direction >= 0.0 else (hi, lo)
+        assert p.support_x_margin is not None
+        if direction * (xi_x - rear) < p.support_x_margin:
+            return False
+        return p.support_x_reach is None or direction * (xi_x - front) <= p.support_x_reach
 
     def _single(
         self, t: float, phase: Phase, trunk_back: bool, swing_load: float, early: bool = False
