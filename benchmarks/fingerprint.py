@@ -45,7 +45,8 @@ WALKS: dict[str, tuple[str, dict[str, str]]] = {
 }
 WALKS.update(
     {
-        "forward-hold@2": ("forward-hold", {"run.control_every": "2"}),
+        # The hold presets run their controller at 1 kHz (ROBUST_RATE): this one at 2 kHz.
+        "forward-hold@1": ("forward-hold", {"run.control_every": "1"}),
         "forward-hold+push-single-0": (
             "forward-hold",
             {"push.impulse": "20", "push.phase": "single", "push.step": "2"},
