@@ -822,6 +822,8 @@ class WalkingController:
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
         cross, xy_gain = self.cross, None
+        if push.reach_gain is not None and adjuster.early and self._pushed_along():
+            xy_gain = push.reach_gain  # the capture swing's x, y in task space (reach_gain)
         if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
             params = self.params.cross
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain

@@ -31,6 +31,12 @@ component of motion", IEEE T-RO 31(2), 2015):
   descent waits until the sole is near its foothold (the swing's duration bounded below by
   what the foot can travel, as in Khadiv et al.'s step timing), for at most
   ``descent_wait``. Measured: it helps backward, loses forward; not in ``ROBUST_RUN``.
+- ``reach_gain``: the capture swing's x and y under task-space position control
+  (operational-space PD, Khatib, IEEE J. Robot. Autom. 3(1), 1987) at a multiple of the
+  swing law's stiffness. Traced (``backward-hold``, 25 N s at 180 deg in the first left
+  support): the step timing's call sends the foot 19 cm behind where it is, and under
+  (7.8)'s joint-space PD (x weighed 0.3) it travels 5 cm in the 0.15 s to touchdown
+  (at most 0.47 m/s), landing 19 cm short.
 
 Off by default (``follow_error = None``, ``descent_reach = None``): the controller is
 bit-identical to the step adjustment and the recovery alone.
@@ -87,6 +93,11 @@ class PushStepParams:
     #: the walk (needs ``follow_error``), not the pushed swings of a sideways push, whose
     #: foot has little to travel along x (False: every pushed swing, as before).
     descent_along: bool = False
+    #: The capture swing of a push along the walk (``follow_error``) tracks its foothold's
+    #: x and y in task space at this many times the swing law's stiffness
+    #: (``SwingState.xy_gain``, as a crossed step's), instead of (7.8)'s joint-space PD
+    #: with x weighed 0.3; None: the swing law's own (off).
+    reach_gain: float | None = None
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
@@ -112,6 +123,11 @@ class PushStepParams:
             raise ValueError("push_steps.along_from_double needs push_steps.follow_error")
         if self.weight_shift_swing and self.weight_shift is None:
             raise ValueError("push_steps.weight_shift_swing needs push_steps.weight_shift")
+        if self.reach_gain is not None:
+            if not self.reach_gain > 0.0:
+                raise ValueError(f"push_steps.reach_gain must be > 0, got {self.reach_gain}")
+            if self.follow_error is None:
+                raise ValueError("push_steps.reach_gain needs push_steps.follow_error")
 
     @property
     def gates_descent(self) -> bool:

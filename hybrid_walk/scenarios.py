@@ -527,6 +527,24 @@ ROBUST_TOE = {
     "controller.push_steps.descent_along": "true",
     "controller.push_steps.along_from_double": "false",
 }
+#: Issue 12's capture swing of a push along the walk in task space (experimental, in no
+#: preset; on top of ``HOLD``): ``push_steps.reach_gain`` puts the x and y of the swing
+#: called early by a push along the walk (``ROBUST_TOE``'s ``follow_error``) under
+#: task-space position control at the swing law's stiffness (``SwingState.xy_gain`` = 1:
+#: 400 N/m, 80 N s/m, as a crossed step's; an operational-space PD, Khatib 1987), instead
+#: of (7.8)'s joint-space PD with x weighed 0.3. Traced (``sim``, ``backward-hold``,
+#: 25 N s at 180 deg in the first left support, called at 3.07 s): under ``HOLD`` the foot,
+#: 7 mm above the ground and sent 19-27 cm behind itself, travels 5 cm (at most 0.47 m/s)
+#: by its touchdown at 3.22 s and lands 19 cm short of its foothold; at 3 times the
+#: stiffness it reaches 1.3 m/s and lands 4 cm short at 3.39 s, and the walk holds.
+#: Measured (bisection, 2.5 N s, ``sim``, ``HOLD`` -> this): backward -x single 22.5 ->
+#: 27.5, forward +x single 37.5 -> 37.5; no loss at forward single 270 (45), forward
+#: double 0 (40), backward single 0 (50), backward double 180 (32.5). Stiffer costs
+#: forward: gain 1.5: 30 / 30, gain 2: 32.5 / 27.5, gain 3: 32.5 / 25 (backward /
+#: forward; forward the capture step then lands on its foothold 33 cm ahead, the next
+#: step is sent 20 cm back and the walk falls 2.5 s later). The nominal walks are
+#: bit-identical (nothing fires).
+ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
