@@ -535,8 +535,9 @@ ROBUST_TOE = {
 #: of (7.8)'s joint-space PD with x weighed 0.3. Traced (``sim``, ``backward-hold``,
 #: 25 N s at 180 deg in the first left support, called at 3.07 s): under ``HOLD`` the foot,
 #: 7 mm above the ground and sent 19-27 cm behind itself, travels 5 cm (at most 0.47 m/s)
-#: by its touchdown at 3.22 s and lands 19 cm short of its foothold; at 3 times the
-#: stiffness it reaches 1.3 m/s and lands 4 cm short at 3.39 s, and the walk holds.
+#: by its touchdown at 3.22 s and lands 19 cm short of its foothold, and the walk falls;
+#: with this, it travels 12 cm (at most 0.73 m/s) by 3.29 s and lands 11 cm short (at 3
+#: times the stiffness: 23 cm, 1.3 m/s, 4 cm short at 3.39 s), and the walk holds.
 #: Measured (bisection, 2.5 N s, ``sim``, ``HOLD`` -> this): backward -x single 22.5 ->
 #: 27.5, forward +x single 37.5 -> 37.5; no loss at forward single 270 (45), forward
 #: double 0 (40), backward single 0 (50), backward double 180 (32.5). Stiffer costs

@@ -27,7 +27,15 @@ from hybrid_walk.push_steps import (
 )
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import HOLD, NO_LANDING, ROBUST_RUN, ROBUST_TOE, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    NO_LANDING,
+    ROBUST_REACH,
+    ROBUST_RUN,
+    ROBUST_TOE,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.swing import HybridSwing
 
 ALONG = np.array([0.1, 0.01])  # a DCM error along the walk [m]
@@ -94,6 +102,11 @@ def test_push_step_parameters_are_checked_by_name() -> None:
             PushStepParams(descent_along=True, **bad)
     with pytest.raises(ValueError, match="along_from_double needs push_steps.follow_error"):
         PushStepParams(along_from_double=False)
+    for gain in (0.0, -1.0):
+        with pytest.raises(ValueError, match="reach_gain must be > 0"):
+            PushStepParams(follow_error=0.03, reach_gain=gain)
+    with pytest.raises(ValueError, match="reach_gain needs push_steps.follow_error"):
+        PushStepParams(reach_gain=1.0)
 
 
 def test_push_steps_need_the_step_adjustment_and_the_recovery() -> None:
@@ -323,3 +336,49 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
     assert results["toe"].ok, results["toe"].message
     assert steps["toe"] > steps["hold"] + 0.02, steps
     assert set(HOLD).isdisjoint(set(ROBUST_TOE) - set(ROBUST_RUN))  # new keys only
+
+
+def test_reach_gain_puts_only_a_push_along_the_walk_in_task_space() -> None:
+    """With ``reach_gain`` the swing pushed along x (|e_x| > 0.03 m) gets the task-space
+    law's torques J^T (Kx S' e + Dx S'_rate e_dot) (S' with x, y at the gain), computed
+    here from the swing law's own foot errors for that state, not the joint-space PD's;
+    a swing pushed sideways (e_x ~ 0) is bit-identical to no reach gain."""
+    follow = {"follow_error": 0.03}
+    for v_base in ((0.8, 0.0), (0.3, -0.5)):
+        taus = {
+            name: _pushed_swing_tau(PushStepParams(**follow, **extra), v_base)
+            for name, extra in (("none", {}), ("reach", {"reach_gain": 2.0}))
+        }
+        if v_base[0] > 0.3:
+            assert np.abs(taus["reach"] - taus["none"]).max() > 1e-2
+        else:
+            np.testing.assert_array_equal(taus["reach"], taus["none"])
+
+
+def test_a_push_against_the_backward_walk_is_caught_with_robust_reach() -> None:
+    """25 N s along -x in backward-hold's first left support: ``HOLD`` falls (its capture
+    step, sent 19-27 cm behind itself, travels 5 cm under (7.8)'s joint-space PD and lands
+    19 cm short of its foothold), with ``ROBUST_REACH`` it walks, its capture step longer.
+
+    Measured (sim): HOLD falls at 4.48 s, its capture step 10.4 cm long; with
+    ROBUST_REACH the foot travels 12 cm, the step is 18.4 cm long and the walk holds (to
+    27.5 N s).
+    """
+    push = {
+        "push.impulse": "25",
+        "push.direction": "180",
+        "push.phase": "single",
+        "push.stance": "left",
+        "push.step": "1",
+        "run.duration": "6",
+    }
+    results, steps = {}, {}
+    for name, extra in (("hold", {}), ("reach", ROBUST_REACH)):
+        s = with_overrides(scenario("backward-hold"), {**push, **extra}).resolved()
+        controller, plant = s.build()
+        results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
+        steps[name] = _landed_behind(results[name], s.push.time)
+    assert not results["hold"].ok and "fell" in results["hold"].message
+    assert results["reach"].ok, results["reach"].message
+    assert steps["reach"] > steps["hold"] + 0.05, steps
+    assert set(HOLD).isdisjoint(ROBUST_REACH)  # a new key only
