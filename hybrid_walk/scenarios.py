@@ -538,13 +538,17 @@ ROBUST_TOE = {
 #: by its touchdown at 3.22 s and lands 19 cm short of its foothold, and the walk falls;
 #: with this, it travels 12 cm (at most 0.73 m/s) by 3.29 s and lands 11 cm short (at 3
 #: times the stiffness: 23 cm, 1.3 m/s, 4 cm short at 3.39 s), and the walk holds.
-#: Measured (bisection, 2.5 N s, ``sim``, ``HOLD`` -> this): backward -x single 22.5 ->
-#: 27.5, forward +x single 37.5 -> 37.5; no loss at forward single 270 (45), forward
-#: double 0 (40), backward single 0 (50), backward double 180 (32.5). Stiffer costs
-#: forward: gain 1.5: 30 / 30, gain 2: 32.5 / 27.5, gain 3: 32.5 / 25 (backward /
-#: forward; forward the capture step then lands on its foothold 33 cm ahead, the next
-#: step is sent 20 cm back and the walk falls 2.5 s later). The nominal walks are
-#: bit-identical (nothing fires).
+#: Measured (bisection, 2.5 N s, first left support, ``HOLD`` -> this): backward -x
+#: single 22.5 -> 27.5 (``sim``), 22.5 -> 30 (MuJoCo); forward +x single 37.5 -> 37.5
+#: (``sim``), 40 -> 37.5 (MuJoCo: a loss of one step; its capture step lands 1.5 cm
+#: wider, y now under the task-space gain, and the walk falls sideways at 4.8 s); no loss
+#: at forward single 270 (45 ``sim`` / 47.5 MuJoCo), forward double 0 (40), backward
+#: single 0 (50), backward double 180 (32.5) on either plant. Other gains (``sim``,
+#: backward / forward): 0.7: 25 / 35 (MuJoCo 25 / 35), 1.5: 30 / 30, 2: 32.5 / 27.5,
+#: 3: 32.5 / 25 (forward the capture step then lands on its foothold 33 cm ahead, the
+#: next step is sent 20 cm back and the walk falls 2.5 s later). The nominal walks are
+#: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call: it trades one
+#: bisection step forward on MuJoCo for 5-7.5 N s backward).
 ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
