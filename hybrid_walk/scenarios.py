@@ -528,6 +528,29 @@ ROBUST_TOE = {
     "controller.push_steps.descent_along": "true",
     "controller.push_steps.along_from_double": "false",
 }
+#: Issue 12's capture swing of a push along the walk in task space (experimental, in no
+#: preset; on top of ``HOLD``): ``push_steps.reach_gain`` puts the x and y of the swing
+#: called early by a push along the walk (``ROBUST_TOE``'s ``follow_error``) under
+#: task-space position control at the swing law's stiffness (``SwingState.xy_gain`` = 1:
+#: 400 N/m, 80 N s/m, as a crossed step's; an operational-space PD, Khatib 1987), instead
+#: of (7.8)'s joint-space PD with x weighed 0.3. Traced (``sim``, ``backward-hold``,
+#: 25 N s at 180 deg in the first left support, called at 3.07 s): under ``HOLD`` the foot,
+#: 7 mm above the ground and sent 19-27 cm behind itself, travels 5 cm (at most 0.47 m/s)
+#: by its touchdown at 3.22 s and lands 19 cm short of its foothold, and the walk falls;
+#: with this, it travels 12 cm (at most 0.73 m/s) by 3.29 s and lands 11 cm short (at 3
+#: times the stiffness: 23 cm, 1.3 m/s, 4 cm short at 3.39 s), and the walk holds.
+#: Measured (bisection, 2.5 N s, first left support, ``HOLD`` -> this): backward -x
+#: single 22.5 -> 27.5 (``sim``), 22.5 -> 30 (MuJoCo); forward +x single 37.5 -> 37.5
+#: (``sim``), 40 -> 37.5 (MuJoCo: a loss of one step; its capture step lands 1.5 cm
+#: wider, y now under the task-space gain, and the walk falls sideways at 4.8 s); no loss
+#: at forward single 270 (45 ``sim`` / 47.5 MuJoCo), forward double 0 (40), backward
+#: single 0 (50), backward double 180 (32.5) on either plant. Other gains (``sim``,
+#: backward / forward): 0.7: 25 / 35 (MuJoCo 25 / 35), 1.5: 30 / 30, 2: 32.5 / 27.5,
+#: 3: 32.5 / 25 (forward the capture step then lands on its foothold 33 cm ahead, the
+#: next step is sent 20 cm back and the walk falls 2.5 s later). The nominal walks are
+#: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call: it trades one
+#: bisection step forward on MuJoCo for 5-7.5 N s backward).
+ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
