@@ -666,9 +666,9 @@ class WalkingController:
         adjuster = self.step_adjuster
         assert adjuster is not None
         k = 1 if SWING_SIDE[phase] == "l" else 0
-        corners = self.model.corner_in_world[4 * k : 4 * k + 4].tolist()
-        ground = self.ground
-        height = min(z - (0.0 if ground is None else ground.height(x, y)) for x, y, z in corners)
+        corners = self.model.corner_in_world[4 * k : 4 * k + 4]
+        ground = self.ground  # the heights above it, or above z = 0 without one
+        height = min(corners[:, 2].tolist() if ground is None else ground.heights_above(corners))
         peak, start = self._swing_peak, self.phase_logic.swing_start
         if peak[0] != start:
             peak[0], peak[1] = start, height

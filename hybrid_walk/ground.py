@@ -312,6 +312,10 @@ class GroundEstimate:
             z + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, z, s_x, s_y in self._support_planes
         ]
 
+    def heights_above(self, points: np.ndarray) -> list[float]:
+        """Each point's height above :meth:`height` under it [m]; points world (n, 3) [m]."""
+        return [z - self.height(x, y) for x, y, z in points.tolist()]
+
     def height(self, x: float, y: float) -> float:
         """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
 

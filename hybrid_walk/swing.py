@@ -594,9 +594,8 @@ class HybridSwing:
             tau = tau if self.push_landing_time is None else self.push_landing_time
             top = top if self.push_landing_max_speed is None else self.push_landing_max_speed
         corners = model.corner_in_world[4 * k : 4 * k + 4]
-        heights = corners[:, 2].tolist()
-        if ground is not None:  # above the ground estimate
-            heights = [z - ground.height(x, y) for x, y, z in corners.tolist()]
+        # above the ground estimate, or z = 0 without one
+        heights = corners[:, 2].tolist() if ground is None else ground.heights_above(corners)
         c = 4 * k + heights.index(min(heights))
         height = min(heights)
         rate = model.J_corners[3 * c + 2] @ model.v
