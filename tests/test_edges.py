@@ -334,11 +334,9 @@ def test_clearance_lift_keeps_the_spring_on_the_rise_ahead(robot) -> None:
     assert gz[200.0] - gz[0.0] == pytest.approx(200.0 * rise, abs=1e-9)
 
 
-@pytest.mark.parametrize("share", [True, False])
-def test_clearance_share_holds_the_step_until_the_foot_rises(robot, share) -> None:
-    """A sole resting on the ground (rise 0) at the start of its swing: with the share
-    (default) (6.1)'s target x stays at the lift-off x; without it, it is (6.1)'s own
-    x = x_ref + offset + d, the same as with no clearance at all."""
+def _standing_swing(robot):
+    """Mari-2 standing, the hybrid law and the reference at 2 s: (law, target, the left
+    sole's lift-off x, (6.1)'s own x = x_ref + offset + d) [m], the two 5 cm or more apart."""
     q = stand_configuration(robot)
     robot.update(q, np.zeros(robot.model.nv))
     law = HybridSwing()
@@ -346,6 +344,15 @@ def test_clearance_share_holds_the_step_until_the_foot_rises(robot, share) -> No
     lift_x = float(robot.sole_in_world[1, 0])
     nominal = float(target.position[0]) + law.foot_x_offset + law.lead
     assert abs(nominal - lift_x) > 0.05  # the reference has moved on: a real step
+    return law, target, lift_x, nominal
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_clearance_share_holds_the_step_until_the_foot_rises(robot, share) -> None:
+    """A sole resting on the ground (rise 0) at the start of its swing: with the share
+    (default) (6.1)'s target x stays at the lift-off x; without it, it is (6.1)'s own
+    x = x_ref + offset + d, the same as with no clearance at all."""
+    law, target, lift_x, nominal = _standing_swing(robot)
     ground = GroundEstimate(GroundParams(enabled=True, step_clearance=0.07, clearance_share=share))
     _stand(ground, float(robot.sole_in_world[1, 2]), 0.0)
     state = SwingState("l", 2.0, 2.0, True, target, 1.0, 0.0, 5e-4, {}, ground=ground)
@@ -449,13 +456,7 @@ def test_no_wait_for_the_rise_from_a_foot_across_a_step_down(robot, share_down) 
     """The stance (right) foot across an edge, its toe 5 cm lower (a step down ahead),
     the left sole resting on the edge plane (its rise 0): without ``share_down`` (6.1)'s
     target x stays at the lift-off x; with it, it is (6.1)'s own, x_ref + offset + d."""
-    q = stand_configuration(robot)
-    robot.update(q, np.zeros(robot.model.nv))
-    law = HybridSwing()
-    target = WalkReference()(2.0)
-    lift_x = float(robot.sole_in_world[1, 0])
-    nominal = float(target.position[0]) + law.foot_x_offset + law.lead
-    assert abs(nominal - lift_x) > 0.05
+    law, target, lift_x, nominal = _standing_swing(robot)
     params = GroundParams(enabled=True, step_clearance=0.07, max_slope=10.0, share_down=share_down)
     ground = GroundEstimate(params)
     z = float(robot.sole_in_world[1, 2])  # the edge plane: level at the highest corner

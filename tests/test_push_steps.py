@@ -322,6 +322,26 @@ def _landed_behind(result, push_time: float) -> float:
     return float(sole[after, 1, 0] - sole[after, 0, 0])
 
 
+def _backward_push_walks(name: str, base: dict, impulse: str, duration: str, variants: dict):
+    """Walk ``name`` with ``base``, pushed ``impulse`` N s along -x in its first left single
+    support, once per variant (label: overrides): each run's result and capture step."""
+    push = {
+        "push.impulse": impulse,
+        "push.direction": "180",
+        "push.phase": "single",
+        "push.stance": "left",
+        "push.step": "1",
+        "run.duration": duration,
+    }
+    results, steps = {}, {}
+    for label, extra in variants.items():
+        s = with_overrides(scenario(name), {**base, **push, **extra}).resolved()
+        controller, plant = s.build()
+        results[label] = run(controller, plant, s.run, sensor=s.contact_sensor())
+        steps[label] = _landed_behind(results[label], s.push.time)
+    return results, steps, s
+
+
 def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
     """22.5 N s along -x in backward-hold's first left support: ``HOLD`` without
     ``ROBUST_TOE`` falls (its capture step comes down 7 cm behind the left sole, 19 cm
@@ -332,21 +352,9 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
     and ``ROBUST_RATE`` joined it): it fell at 4.36 s; ROBUST_TOE walked to 22.5 N s
     (fell at 25).
     """
-    push = {
-        "push.impulse": "22.5",
-        "push.direction": "180",
-        "push.phase": "single",
-        "push.stance": "left",
-        "push.step": "1",
-        "run.duration": "5.5",
-    }
-    results, steps = {}, {}
-    hold = _hold_without(ROBUST_TOE)
-    for name, extra in (("hold", {}), ("toe", ROBUST_TOE)):
-        s = with_overrides(scenario("backward"), {**hold, **push, **extra}).resolved()
-        controller, plant = s.build()
-        results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
-        steps[name] = _landed_behind(results[name], s.push.time)
+    results, steps, s = _backward_push_walks(
+        "backward", _hold_without(ROBUST_TOE), "22.5", "5.5", {"hold": {}, "toe": ROBUST_TOE}
+    )
     assert not results["hold"].ok and "fell" in results["hold"].message
     assert results["toe"].ok, results["toe"].message
     assert steps["toe"] > steps["hold"] + 0.02, steps
@@ -379,20 +387,9 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_reach() -> None:
     ROBUST_REACH the foot travels 12 cm, the step is 18.4 cm long and the walk holds (to
     27.5 N s).
     """
-    push = {
-        "push.impulse": "25",
-        "push.direction": "180",
-        "push.phase": "single",
-        "push.stance": "left",
-        "push.step": "1",
-        "run.duration": "6",
-    }
-    results, steps = {}, {}
-    for name, extra in (("hold", {}), ("reach", ROBUST_REACH)):
-        s = with_overrides(scenario("backward-hold"), {**push, **extra}).resolved()
-        controller, plant = s.build()
-        results[name] = run(controller, plant, s.run, sensor=s.contact_sensor())
-        steps[name] = _landed_behind(results[name], s.push.time)
+    results, steps, _ = _backward_push_walks(
+        "backward-hold", {}, "25", "6", {"hold": {}, "reach": ROBUST_REACH}
+    )
     assert not results["hold"].ok and "fell" in results["hold"].message
     assert results["reach"].ok, results["reach"].message
     assert steps["reach"] > steps["hold"] + 0.05, steps
