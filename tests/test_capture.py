@@ -375,20 +375,21 @@ def _planted_slip(log, min_force: float = 5.0) -> float:
 
 @pytest.mark.slow
 def test_backward_up_5_deg_on_mujoco_holds_when_the_reference_follows_the_feet_slip() -> None:
-    """MuJoCo, 40 s backward up 5 deg: without ``ROBUST_SLIP`` ``backward-hold`` falls (at
-    30.4 s), its planted feet creeping downhill; with it (the preset) the reference
-    follows them and it walks."""
+    """MuJoCo, 40 s backward up 5 deg: without ``ROBUST_SLIP`` ``backward-hold``'s planted
+    feet creep downhill and the reference does not follow them: the walk now holds (the
+    later ``HOLD`` dicts catch what fell at 30.4 s), but 10 of its 20 swings scuff the
+    ground; with it (the preset) none does."""
     pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
     s = with_overrides(
         scenario("backward-hold"),
         {"plant": "mujoco", "terrain.kind": "slope", "terrain.angle": "-5"},
     )
     without = with_overrides(s, {"controller.step_adjustment.slip_x": "0"}).execute()
-    assert without.outcome == "fell" and 20.0 < without.log["t"][-1] < 40.0
+    assert walk_figures(without.log, s.direction).scuffed_steps >= 5
     result = s.execute()
     assert result.ok
     f = walk_figures(result.log, s.direction)
-    assert f.touchdowns == 20 and f.clean_steps == 20
+    assert f.touchdowns == 20 and f.clean_steps == 20 and f.scuffed_steps == 0
     assert f.height_error_max < 0.005 and f.tilt_max < math.radians(1.0)
     # The cause, from the log alone: the planted soles slide downhill (+x), 10 cm in all
     # (about 5 mm a stance; sim's stick springs: 0.5 cm in all).

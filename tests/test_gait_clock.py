@@ -127,12 +127,21 @@ def test_walk_reference_holds_while_the_clock_waits():
 
 @pytest.mark.slow
 def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
-    """5 x 5 cm stairs from x = 0.5 m, ``STAIRS_EDGES`` + ``STAIRS_CLOCK``, 17.5 s on sim:
-    the robot stands with both feet on the first tread (0.05 m, the terrain's own height
-    under the soles), every touchdown clean; without the clock it has fallen by 10.6 s."""
+    """5 x 5 cm stairs from x = 0.5 m, 17.5 s on sim, ``STAIRS_EDGES`` + ``STAIRS_CLOCK``
+    and the riser fixes (``benchmarks/stairs.py``'s ``riser-wait``): the robot stands with
+    both feet on the first tread (0.05 m, the terrain's own height under the soles), every
+    touchdown clean; with the clock alone (on today's ``HOLD``) it has fallen by 14.5 s."""
     from hybrid_walk.metrics import walk_figures
     from hybrid_walk.perturbations import terrain_height
-    from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES
+    from hybrid_walk.scenarios import (
+        STAIRS_CLOCK,
+        STAIRS_CROSS,
+        STAIRS_DOWN,
+        STAIRS_EDGES,
+        STAIRS_OVER,
+        STAIRS_RISER,
+        STAIRS_WAIT,
+    )
 
     stairs = {
         "terrain.kind": "stairs",
@@ -141,7 +150,10 @@ def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
         "run.min_trunk_height": "0.05",
         "run.duration": "17.5",
     }
-    s = with_overrides(scenario("forward-hold"), {**stairs, **STAIRS_EDGES, **STAIRS_CLOCK})
+    clock = with_overrides(scenario("forward-hold"), {**stairs, **STAIRS_EDGES, **STAIRS_CLOCK})
+    assert clock.execute().outcome == "fell"
+    riser = {**STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN, **STAIRS_OVER, **STAIRS_WAIT}
+    s = with_overrides(clock, riser)
     result = s.execute()
     assert result.outcome == "ok"
     log = result.log
