@@ -20,7 +20,8 @@ with the lower tread ahead), ``riser-over`` those and ``STAIRS_OVER`` (a riser f
 stepped over in the same swing), ``riser-wait`` those and ``STAIRS_WAIT`` (a single
 support waits for the capture point past the new stance heel), ``riser-toe`` those and
 ``STAIRS_TOE`` (the reference held inside the stance toe, a front bound on the capture
-point).
+point), ``riser-drop`` those of ``riser-wait`` and ``STAIRS_DROP`` (a down edge bounded by
+the stance foot standing across it, later footholds moved beyond it).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1] [--set KEY=VALUE ...]
@@ -46,6 +47,7 @@ from hybrid_walk.scenarios import (
     STAIRS_CLOCK,
     STAIRS_CROSS,
     STAIRS_DOWN,
+    STAIRS_DROP,
     STAIRS_EDGES,
     STAIRS_OVER,
     STAIRS_RISER,
@@ -92,6 +94,15 @@ VARIANTS = {
         **STAIRS_DOWN,
         **STAIRS_OVER,
         **STAIRS_WAIT,
+    },
+    "riser-drop": {
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **STAIRS_DOWN,
+        **STAIRS_OVER,
+        **STAIRS_WAIT,
+        **STAIRS_DROP,
     },
     "riser-toe": {
         **STAIRS_CLOCK,

@@ -93,6 +93,25 @@ class EdgeParams:
     #: stance foot stood across the edge, from which the trailing leg could not lift
     #: (forward up, both plants).
     step_over: bool = False
+    #: A down edge felt by the stance foot: a foot that stands across an edge with the
+    #: lower level ahead (its loaded corners fit a ramp steeper than ``ground.max_slope``,
+    #: :meth:`~hybrid_walk.ground.GroundEstimate.edge_plane`) bounds that edge by its
+    #: corners on the lower level: the edge lies behind their far x. Every later foothold
+    #: whose sole, widened by ``margin``, would span that bound is moved beyond it
+    #: (:func:`clear_of_edge`), as the riser felt by the toe moves them going up; beyond
+    #: the bound the swing's ground is that lower level (their height), and with
+    #: ``ground.trunk_ground = lowest`` the trunk's ground is it too while a stance foot
+    #: stands across (the swing leg reaches the lower tread: with the trunk held above
+    #: the upper one the leg to the cleared foothold was stretched straight). It is
+    #: the stance foot's contact used as the terrain sensor (Focchi et al. 2020, in
+    #: :mod:`hybrid_walk.ground`) for the step-length adaptation of capture-point walking
+    #: (Englsberger et al. 2011, above): without it a foot stepping down from a straddling
+    #: one was placed by the clock alone, and on 5 x 5 cm stairs down three landings in a
+    #: row straddled the same edge (forward down on sim: the stance foot across the third
+    #: edge slid 9 cm over its lip and the walk fell at 38.5 s). The bound is the far side
+    #: of where the edge can be (the sole gives no better one), so the step is the longer
+    #: one. False (default): only the risers felt by the swing toe move footholds.
+    down_edges: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -137,6 +156,44 @@ class EdgeMemory:
         self.swing: object = None  # the swing in which it was felt
         #: Every edge felt, (t, x, rise), for the log and tests.
         self.felt: list[tuple[float, float, float]] = []
+        #: ``down_edges``: the far bound x [m] of the last down edge a stance foot stood
+        #: across, or None, and the side its lower level lies on (+1: x > drop).
+        self.drop: float | None = None
+        self.drop_side = 1.0
+        self.drop_top = 0.0  # the lower level's height, its corners' mean z [m]
+
+    def observe_drop(self, corners: np.ndarray, slope_x: float) -> bool:
+        """Bound a down edge from a foot standing across it: corners (4, 3) [m], dz/dx.
+
+        ``slope_x`` is the ramp fitted to the foot's loaded corners (an edge plane's,
+        :attr:`~hybrid_walk.ground.GroundEstimate.straddle`): its lower level lies at
+        +x if it falls along +x. The corners more than ``rise_min`` below the highest
+        stand on that level, so the edge lies before the farthest of them: that x is
+        the bound kept (:attr:`drop`), their mean height the level's
+        (:meth:`drop_floor`). Returns True if one was taken (``down_edges``).
+        """
+        if not self.params.down_edges or slope_x == 0.0:
+            return False
+        lower = corners[:, 2] < float(corners[:, 2].max()) - self.params.rise_min
+        if not lower.any():
+            return False
+        side = 1.0 if slope_x < 0.0 else -1.0
+        xs = corners[lower, 0]
+        self.drop = float(xs.max()) if side > 0 else float(xs.min())
+        self.drop_side = side
+        self.drop_top = float(corners[lower, 2].mean())
+        return True
+
+    def drop_floor(self, x: float) -> float | None:
+        """The lower level's height [m] beyond a down edge's bound at x [m], else None.
+
+        Beyond :attr:`drop` the ground is the level the straddling foot's lower corners
+        stand on (``down_edges``): the swing's references there are taken above it, not
+        above the support's plane, so a foot stepping down aims at the tread it lands on.
+        """
+        if self.drop is None or (x - self.drop) * self.drop_side <= 0.0:
+            return None
+        return self.drop_top
 
     def observe(
         self,
@@ -192,8 +249,12 @@ class EdgeMemory:
         ``margin`` / 2 short of it: the foot is low and near; the next swing crosses it
         knowing where it is). Otherwise a target across the edge is moved clear of it
         (:func:`clear_of_edge`), and the swing crosses if the foot lifted before it.
+        With ``down_edges``, a target across the bound of a down edge ahead
+        (:meth:`observe_drop`) is first moved beyond it.
         """
         edge, side, margin = self.edge, self.side, self.params.margin
+        if self.drop is not None and self.drop_side == direction:  # down_edges
+            x = clear_of_edge(x, self.drop, back, front, margin, direction)
         if edge is None or side != direction:
             return x, False
         if self.swing == swing:

@@ -69,6 +69,17 @@ class GaitClockParams:
     #: ZMP/CoM references are, Kajita et al., ICRA 2003). None (default): the ramp runs
     #: in double support.
     double_max_lead: float | None = None
+    #: The sway's clock in double support: reference time into a double support after
+    #: which the sway waits for the single support to begin [s]. A double support held
+    #: on by the phase logic (``phase.support_x_margin``: the capture point not yet over
+    #: the new stance foot) let the sway run through its extreme and back: on 5 x 5 cm
+    #: stairs down the single support then began with the sway already returning toward
+    #: the swing foot, and the trunk fell that way (forward down on sim, with
+    #: ``edges.down_edges``, at 17.3 s). The flat walks' double supports last 0.8 s. It is
+    #: the same phase-variable rule as ``late_after`` (Westervelt et al. 2003, above): the
+    #: sway indexed by the gait's event, here the start of the single support. None
+    #: (default): the sway runs in double support.
+    double_late_after: float | None = None
     #: The reference clocks' rate ds/dt while they wait [-], in [0, 1): 0 holds them.
     rate: float = 0.0
     #: A swing foot whose corners' normal forces have a norm above this has touched [N]
@@ -81,6 +92,13 @@ class GaitClockParams:
         if self.double_max_lead is not None and not math.isfinite(self.double_max_lead):
             raise ValueError(
                 f"gait_clock.double_max_lead must be finite or None, got {self.double_max_lead}"
+            )
+        if self.double_late_after is not None and not (
+            math.isfinite(self.double_late_after) and self.double_late_after >= 0.0
+        ):
+            raise ValueError(
+                "gait_clock.double_late_after must be finite and >= 0 or None, "
+                f"got {self.double_late_after}"
             )
         if not math.isfinite(self.max_lead):
             raise ValueError(f"gait_clock.max_lead must be finite, got {self.max_lead}")
@@ -114,6 +132,7 @@ class GaitClock:
         self._last_t: float | None = None
         self._single = False
         self._entry = 0.0  # the sway's reference time at the single support's start [s]
+        self._double_entry = 0.0  # ... at the double support's start [s]
         self._swing_start: float | None = None
         #: The waits of each clock, [start, end] in wall time [s].
         self.waits: dict[str, list[list[float]]] = {"x": [], "y": []}
@@ -166,10 +185,14 @@ class GaitClock:
         s_y = t - self.lag_y
         if single and (not self._single or swing_start != self._swing_start):
             self._entry = s_y
+        if not single and self._single:
+            self._double_entry = s_y
         self._swing_start = swing_start
         self._single = single
         up = single and swing_load < p.contact_force
         wait_y = up and s_y - self._entry > p.late_after
+        if not single and p.double_late_after is not None:
+            wait_y = s_y - self._double_entry > p.double_late_after
         wait_x = up and (lead > p.max_lead or (wait_y and p.ramp_waits_with_sway))
         if not single and p.double_max_lead is not None:
             wait_x = lead > p.double_max_lead

@@ -189,6 +189,8 @@ class GroundEstimate:
                 self._coefficients[side] = self._fit(corners[rows])
                 if self._max_gradient is not None:
                     self.straddle[side], self._fitted_edge = self._fitted_edge, 0.0
+                    if self.edges is not None and self.straddle[side] != 0.0:
+                        self.edges.observe_drop(corners[rows], self.straddle[side])
         if support != self._support and len(support) == 1:
             self._swing_start = t
         self._support = support
@@ -204,6 +206,13 @@ class GroundEstimate:
                 )
         if self.params.trunk_ground == "lowest":
             under = self._support_heights(trunk_xy[0], trunk_xy[1])
+            edges = self.edges
+            if (
+                edges is not None
+                and edges.drop is not None
+                and any(self.straddle[side] != 0.0 for side in support)
+            ):  # edges.down_edges: a stance foot across it stands on its lower level too
+                under.append(edges.drop_top)
             target = min(under) if under else None
         else:
             target = self.support_height(trunk_xy[0], trunk_xy[1])
@@ -319,12 +328,15 @@ class GroundEstimate:
     def height(self, x: float, y: float) -> float:
         """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
 
-        With ``edges``, beyond the last edge felt at least the height touched there.
+        With ``edges``, beyond the last edge felt at least the height touched there;
+        with ``edges.down_edges``, beyond a down edge's bound the lower level's height.
         """
         h = self.support_height(x, y)
         h = 0.0 if h is None else h
         if self.edges is not None and (floor := self.edges.floor(x)) is not None:
             h = max(h, floor)  # beyond a felt edge: at least the height touched there
+        if self.edges is not None and (drop := self.edges.drop_floor(x)) is not None:
+            h = drop  # beyond a down edge's bound: the lower level stood on (edges.down_edges)
         return h
 
     def gradient(self) -> np.ndarray:

@@ -743,6 +743,15 @@ STAIRS_TOE = {
     "controller.phase.support_x_requests": "true",
     "controller.gait_clock.max_lead": "-0.01",
 }
+#: Stairs down, on top of ``STAIRS_WAIT`` (experimental, in no preset; benchmarks/stairs.py,
+#: variant ``riser-drop``): a stance foot standing across a down edge (its corners' ramp
+#: steeper than ``ground.max_slope``, falling along the walk) bounds the edge by its
+#: corners on the lower tread, and later footholds across that bound are moved beyond it
+#: (``edges.down_edges``; :meth:`hybrid_walk.edges.EdgeMemory.observe_drop`).
+STAIRS_DROP = {
+    "controller.ground.edges.down_edges": "true",
+    "controller.gait_clock.double_late_after": "1.0",
+}
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
 #: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at

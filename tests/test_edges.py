@@ -29,6 +29,7 @@ from hybrid_walk.scenarios import (
     STAIRS_CLOCK,
     STAIRS_CROSS,
     STAIRS_DOWN,
+    STAIRS_DROP,
     STAIRS_EDGES,
     STAIRS_OVER,
     STAIRS_RISER,
@@ -576,3 +577,110 @@ def test_forward_up_steps_onto_the_first_tread_with_the_legs_waiting() -> None:
     right = result.log["sole_pos"][-1, 0]
     assert right[0] - BACK > 0.5
     assert right[2] == pytest.approx(0.05, abs=0.005)
+
+
+def _straddled(down_edges: bool, heel: float, toe: float, x: float = 0.425) -> GroundEstimate:
+    """A ground estimate (edge planes, edges, ``down_edges``) after the right sole, centred
+    at x, stood loaded with its heel corners at ``heel`` and its toe corners at ``toe``."""
+    edges = EdgeParams(enabled=True, down_edges=down_edges)
+    ground = GroundEstimate(GroundParams(enabled=True, max_slope=10.0, edges=edges))
+    feet = np.vstack((_sole(x, -0.085, heel, toe), _sole(0.3, 0.085, 1.0, 1.0)))
+    ground.update(0.0, ("r",), feet, np.r_[np.full(4, 50.0), np.zeros(4)], np.zeros(2))
+    return ground
+
+
+@pytest.mark.parametrize("down_edges", [False, True])
+def test_a_sole_across_a_down_edge_bounds_it_and_moves_the_footholds(down_edges) -> None:
+    """The right sole (centre x = 0.425 m) across a down edge, toe corners 5 cm lower: the
+    edge lies before the toe corners, x = 0.425 + 0.1503. With ``down_edges`` a forward
+    target across that bound (0.55 m) moves to bound + margin + heel span, a target short
+    of it (toe margin before) stays, the ground beyond the bound is the lower level (-5
+    cm) and before it the edge plane (0); a backward walk's targets are not moved. Off:
+    nothing is kept, the target stays and the ground is the edge plane's."""
+    ground = _straddled(down_edges, 0.0, -0.05)
+    edges = ground.edges
+    m = edges.params.margin
+    bound = 0.425 + FRONT
+    x, crossing = edges.foothold(0.55, 0.3, 1.0, 1.0, BACK, FRONT)
+    assert not crossing
+    assert edges.foothold(0.2, 0.1, 1.0, -1.0, BACK, FRONT)[0] == 0.2
+    short = bound - m - FRONT
+    assert edges.foothold(short, 0.1, 1.0, 1.0, BACK, FRONT)[0] == short
+    assert ground.height(bound - 0.01, 0.085) == pytest.approx(0.0, abs=1e-15)
+    if down_edges:
+        assert edges.drop == pytest.approx(bound, abs=1e-12) and edges.drop_side == 1.0
+        assert x == pytest.approx(bound + m + BACK, abs=1e-12)
+        assert ground.height(bound + 0.01, 0.085) == pytest.approx(-0.05, abs=1e-12)
+    else:
+        assert edges.drop is None and x == 0.55
+        assert ground.height(bound + 0.01, 0.085) == pytest.approx(0.0, abs=1e-15)
+
+
+def test_a_down_edge_walking_backward_is_bounded_by_the_heel_corners() -> None:
+    """Heel corners 5 cm lower (the ground falls at -x): the bound is the heel corners' x,
+    0.425 - 0.0503; a backward target across it moves to bound - margin - toe span; a
+    forward one stays; the level is -5 cm at x < bound."""
+    ground = _straddled(True, -0.05, 0.0)
+    edges = ground.edges
+    bound = 0.425 - BACK
+    assert edges.drop == pytest.approx(bound, abs=1e-12) and edges.drop_side == -1.0
+    x = edges.foothold(0.35, 0.5, 1.0, -1.0, BACK, FRONT)[0]
+    assert x == pytest.approx(bound - edges.params.margin - FRONT, abs=1e-12)
+    assert edges.foothold(0.35, 0.2, 1.0, 1.0, BACK, FRONT)[0] == 0.35
+    assert ground.height(bound - 0.01, -0.085) == pytest.approx(-0.05, abs=1e-12)
+    assert ground.edges.observe_drop(_sole(0.4, 0.0, 0.0, 0.0), 0.0) is False  # no ramp
+
+
+@pytest.mark.parametrize(("down_edges", "expected"), [(False, 0.0), (True, -0.05)])
+def test_the_trunk_ground_of_a_foot_across_a_down_edge(down_edges, expected) -> None:
+    """``trunk_ground = lowest``, the right sole standing across a down edge (toe corners 5
+    cm lower): its edge plane is level at the upper corners (0); with ``down_edges`` the
+    trunk's ground is the lower level the toe corners stand on; after 10 time constants
+    of the low-pass within e^-10 of it."""
+    edges = EdgeParams(enabled=True, down_edges=down_edges)
+    params = GroundParams(enabled=True, max_slope=10.0, edges=edges, trunk_ground="lowest")
+    ground = GroundEstimate(params)
+    feet = np.vstack((_sole(0.0, -0.085, 0.0, -0.05), _sole(0.3, 0.085, 0.0, 0.0)))
+    forces = np.full(8, 50.0)
+    ground.update(0.0, ("r", "l"), feet, forces, np.array([0.15, 0.0]))  # the origin: 0
+    for k in range(1, 52):
+        ground.update(0.1 * k, ("r",), feet, forces, np.array([0.15, 0.0]))
+    assert ground.filtered == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("drop", [False, True])
+def test_forward_down_the_foot_after_a_straddle_lands_beyond_the_edge(drop) -> None:
+    """14.5 s forward-hold down 5 x 5 cm stairs (first edge x = 0.5 m) with the STAIRS_*
+    fixes up to ``STAIRS_WAIT``: the right foot lands across the first edge at 11.1 s
+    (toe 2.7 cm beyond it, measured); the left foot's step after it, with ``STAIRS_DROP``,
+    lands wholly on the lower tread (heel beyond the edge, sole 5 cm down; measured:
+    heel 4.6 cm beyond at 14.1 s); without it, across the edge too (heel 9.4 cm short)."""
+    overrides = {
+        "terrain.kind": "stairs",
+        "terrain.height": "-0.05",
+        "terrain.edge": "0.5",
+        "terrain.tread": "0.3",
+        "terrain.count": "5",
+        "run.min_trunk_height": "0.05",
+        "run.duration": "14.5",
+        **STAIRS_EDGES,
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **STAIRS_DOWN,
+        **STAIRS_OVER,
+        **STAIRS_WAIT,
+        **(STAIRS_DROP if drop else {}),
+    }
+    result = with_overrides(scenario("forward-hold"), overrides).execute()
+    assert result.ok, result.message
+    log = result.log
+    right = log["sole_pos"][np.searchsorted(log["t"], 11.3), 0, 0]
+    assert right - BACK < 0.5 < right + FRONT  # the right foot across the edge
+    left = log["sole_pos"][-1, 1]
+    if drop:
+        assert left[0] - BACK > 0.5
+        assert left[2] == pytest.approx(-0.05, abs=0.005)
+    else:
+        assert left[0] - BACK < 0.5 < left[0] + FRONT

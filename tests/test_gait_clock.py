@@ -172,3 +172,25 @@ def test_ramp_clock_waits_in_double_support_past_the_leading_toe(double_max_lead
         assert np.ptp(s[201:801, 0]) == pytest.approx(0.0, abs=1e-12)
     with pytest.raises(ValueError, match="double_max_lead"):
         GaitClockParams(double_max_lead=float("nan"))
+
+
+@pytest.mark.parametrize("double_late_after", [None, 0.8])
+def test_sway_clock_waits_in_a_long_double_support(double_late_after):
+    """Single support (swing foot loaded: no wait) to 1 s, double support 1-3 s, then
+    single again. With ``double_late_after`` = 0.8 s the sway's s_y is t up to 1.8 s, held
+    to 3 s, then t - 1.2 s; the ramp's never waits. None (default): both are t."""
+    p = GaitClockParams(enabled=True, double_late_after=double_late_after)
+    times = np.arange(int(4.0 / H) + 1) * H
+    n = len(times)
+    single = [not (1.0 <= t < 3.0) for t in times]
+    s = _drive(GaitClock(p), times, single, [50.0] * n, [-1.0] * n)
+    np.testing.assert_array_equal(s[:, 0], times)
+    if double_late_after is None:
+        np.testing.assert_array_equal(s[:, 1], times)
+        return
+    expected = np.clip(times, None, 1.8)
+    expected[times >= 3.0] = times[times >= 3.0] - 1.2
+    np.testing.assert_allclose(s[:, 1], expected, atol=2 * H)
+    for bad in (float("nan"), -0.1):
+        with pytest.raises(ValueError, match="double_late_after"):
+            GaitClockParams(double_late_after=bad)
