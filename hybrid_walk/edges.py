@@ -24,6 +24,7 @@ the one of (6.1) (with the step adjustment's shift), as before.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,8 +113,29 @@ class EdgeParams:
     #: of where the edge can be (the sole gives no better one), so the step is the longer
     #: one. False (default): only the risers felt by the swing toe move footholds.
     down_edges: bool = False
+    #: With ``down_edges``, where the edge is taken between its two bounds: ``far`` (the
+    #: lower corners' far x, default: sure to be cleared, but a sole 14.5 cm across put
+    #: the next foothold 12 cm past the edge and across the next one, 0.3 m on:
+    #: backward down, both plants) or ``middle``: the midpoint of that bound and the
+    #: near one, the far end of the corners on the upper level, the other stance foot's
+    #: too when it stands loaded on that level (the estimate whose worst error over the
+    #: interval is least), latched for the straddle (its near bound only grows).
+    down_edge_at: str = "far"
+    #: With ``down_edges``: the footholds' clearance from the down edge's estimate [m];
+    #: None (default): ``margin``.
+    down_margin: float | None = None
 
     def __post_init__(self) -> None:
+        if self.down_edge_at not in ("far", "middle"):
+            raise ValueError(
+                f"ground.edges.down_edge_at must be 'far' or 'middle', got {self.down_edge_at!r}"
+            )
+        if self.down_margin is not None and not (
+            math.isfinite(self.down_margin) and self.down_margin >= 0.0
+        ):
+            raise ValueError(
+                f"ground.edges.down_margin must be finite and >= 0 or None, got {self.down_margin}"
+            )
         require_nonnegative(
             self,
             "ground.edges",
@@ -161,8 +183,12 @@ class EdgeMemory:
         self.drop: float | None = None
         self.drop_side = 1.0
         self.drop_top = 0.0  # the lower level's height, its corners' mean z [m]
+        self._drop_far = 0.0  # the far bound, along drop_side [m]
+        self._drop_near = 0.0  # the near bound, along drop_side [m]
 
-    def observe_drop(self, corners: np.ndarray, slope_x: float) -> bool:
+    def observe_drop(
+        self, corners: np.ndarray, slope_x: float, other: np.ndarray | None = None
+    ) -> bool:
         """Bound a down edge from a foot standing across it: corners (4, 3) [m], dz/dx.
 
         ``slope_x`` is the ramp fitted to the foot's loaded corners (an edge plane's,
@@ -170,16 +196,30 @@ class EdgeMemory:
         +x if it falls along +x. The corners more than ``rise_min`` below the highest
         stand on that level, so the edge lies before the farthest of them: that x is
         the bound kept (:attr:`drop`), their mean height the level's
-        (:meth:`drop_floor`). Returns True if one was taken (``down_edges``).
+        (:meth:`drop_floor`). With ``down_edge_at = middle`` :attr:`drop` is the midpoint
+        of that bound and the near one: the far end of the corners on the upper level
+        and of ``other`` (the other foot's corners (4, 3), given when it stands loaded),
+        if these stand on that level too. Returns True if one was taken (``down_edges``).
         """
-        if not self.params.down_edges or slope_x == 0.0:
+        p = self.params
+        if not p.down_edges or slope_x == 0.0:
             return False
-        lower = corners[:, 2] < float(corners[:, 2].max()) - self.params.rise_min
+        top = float(corners[:, 2].max())
+        lower = corners[:, 2] < top - p.rise_min
         if not lower.any():
             return False
         side = 1.0 if slope_x < 0.0 else -1.0
-        xs = corners[lower, 0]
-        self.drop = float(xs.max()) if side > 0 else float(xs.min())
+        along = side * corners[:, 0]
+        far = float(along[lower].max())
+        near = float(along[~lower].max())
+        if other is not None and abs(float(other[:, 2].max()) - top) < p.rise_min:
+            near = max(near, float((side * other[:, 0]).max()))
+        near = min(near, far)
+        new = self.drop is None or side != self.drop_side or abs(far - self._drop_far) > p.rise_min
+        self._drop_near = near if new else max(self._drop_near, near)
+        self._drop_far = far
+        at = far if p.down_edge_at == "far" else 0.5 * (far + self._drop_near)
+        self.drop = side * at
         self.drop_side = side
         self.drop_top = float(corners[lower, 2].mean())
         return True
@@ -254,7 +294,8 @@ class EdgeMemory:
         """
         edge, side, margin = self.edge, self.side, self.params.margin
         if self.drop is not None and self.drop_side == direction:  # down_edges
-            x = clear_of_edge(x, self.drop, back, front, margin, direction)
+            down = margin if self.params.down_margin is None else self.params.down_margin
+            x = clear_of_edge(x, self.drop, back, front, down, direction)
         if edge is None or side != direction:
             return x, False
         if self.swing == swing:

@@ -190,7 +190,9 @@ class GroundEstimate:
                 if self._max_gradient is not None:
                     self.straddle[side], self._fitted_edge = self._fitted_edge, 0.0
                     if self.edges is not None and self.straddle[side] != 0.0:
-                        self.edges.observe_drop(corners[rows], self.straddle[side])
+                        rest = FOOT_CORNERS["l" if side == "r" else "r"]
+                        other = corners[rest] if all(loaded[rest]) else None
+                        self.edges.observe_drop(corners[rows], self.straddle[side], other)
         if support != self._support and len(support) == 1:
             self._swing_start = t
         self._support = support

@@ -745,11 +745,23 @@ STAIRS_TOE = {
 }
 #: Stairs down, on top of ``STAIRS_WAIT`` (experimental, in no preset; benchmarks/stairs.py,
 #: variant ``riser-drop``): a stance foot standing across a down edge (its corners' ramp
-#: steeper than ``ground.max_slope``, falling along the walk) bounds the edge by its
-#: corners on the lower tread, and later footholds across that bound are moved beyond it
-#: (``edges.down_edges``; :meth:`hybrid_walk.edges.EdgeMemory.observe_drop`).
+#: steeper than ``ground.max_slope``, falling along the walk) tells that the edge lies
+#: between its corners on the upper level (and the other foot's there) and those on the
+#: lower one; the edge is taken at the midpoint, later footholds across it are moved 2 cm
+#: beyond it, the swing's ground beyond it is the lower level and the trunk's ground the
+#: lower level while a stance foot stands across (``edges.down_edges``,
+#: ``down_edge_at``, ``down_margin``; :meth:`hybrid_walk.edges.EdgeMemory.observe_drop`);
+#: and the sway waits in a double support longer than 1 s (``gait_clock.
+#: double_late_after``: the phase logic held it for the capture point, ``STAIRS_WAIT``,
+#: and the single support began with the sway returning). 40 s: forward down on sim
+#: 38.5 s -> 40 s (13/13 clean), backward down 33.8 -> 40 s (sim, 12/12) and 39.7 -> 40
+#: s (MuJoCo, 12/12). The edge at the far bound instead (``down_edge_at = far``, 4 cm):
+#: forward down on sim 40 s, backward down 20.3 s (sim) and 30.1 s (MuJoCo), the next
+#: foothold across the next edge.
 STAIRS_DROP = {
     "controller.ground.edges.down_edges": "true",
+    "controller.ground.edges.down_edge_at": "middle",
+    "controller.ground.edges.down_margin": "0.02",
     "controller.gait_clock.double_late_after": "1.0",
 }
 #: Issue 12's controller rate for the walks that hold: the controller every other plant

@@ -631,6 +631,29 @@ def test_a_down_edge_walking_backward_is_bounded_by_the_heel_corners() -> None:
     assert ground.edges.observe_drop(_sole(0.4, 0.0, 0.0, 0.0), 0.0) is False  # no ramp
 
 
+def test_a_down_edge_taken_midway_between_its_bounds_is_latched() -> None:
+    """``down_edge_at = middle``: the right sole (centre 0.425 m) across a down edge, toe
+    corners 5 cm lower, the left sole loaded beside it on the upper level with its toe
+    at 0.25 + 0.1503 m: the edge is taken midway between the right toe corners' x (far)
+    and the left toe's (near, beyond the right heel corners); once the left foot lifts
+    (unloaded) the near bound stays; the footholds clear it by ``down_margin``."""
+    edges = EdgeParams(enabled=True, down_edges=True, down_edge_at="middle", down_margin=0.02)
+    ground = GroundEstimate(GroundParams(enabled=True, max_slope=10.0, edges=edges))
+    right, left = _sole(0.425, -0.085, 0.0, -0.05), _sole(0.25, 0.085, 0.0, 0.0)
+    ground.update(0.0, ("r", "l"), np.vstack((right, left)), np.full(8, 50.0), np.zeros(2))
+    expected = 0.5 * ((0.425 + FRONT) + (0.25 + FRONT))
+    assert ground.edges.drop == pytest.approx(expected, abs=1e-12)
+    lifted = np.vstack((right, _sole(0.3, 0.085, 0.05, 0.05)))
+    ground.update(0.1, ("r",), lifted, np.r_[np.full(4, 50.0), np.zeros(4)], np.zeros(2))
+    assert ground.edges.drop == pytest.approx(expected, abs=1e-12)
+    x = ground.edges.foothold(0.5, 0.3, 1.0, 1.0, BACK, FRONT)[0]
+    assert x == pytest.approx(expected + 0.02 + BACK, abs=1e-12)
+    with pytest.raises(ValueError, match="down_edge_at"):
+        EdgeParams(down_edge_at="near")
+    with pytest.raises(ValueError, match="down_margin"):
+        EdgeParams(down_margin=-0.01)
+
+
 @pytest.mark.parametrize(("down_edges", "expected"), [(False, 0.0), (True, -0.05)])
 def test_the_trunk_ground_of_a_foot_across_a_down_edge(down_edges, expected) -> None:
     """``trunk_ground = lowest``, the right sole standing across a down edge (toe corners 5
@@ -654,8 +677,9 @@ def test_forward_down_the_foot_after_a_straddle_lands_beyond_the_edge(drop) -> N
     """14.5 s forward-hold down 5 x 5 cm stairs (first edge x = 0.5 m) with the STAIRS_*
     fixes up to ``STAIRS_WAIT``: the right foot lands across the first edge at 11.1 s
     (toe 2.7 cm beyond it, measured); the left foot's step after it, with ``STAIRS_DROP``,
-    lands wholly on the lower tread (heel beyond the edge, sole 5 cm down; measured:
-    heel 4.6 cm beyond at 14.1 s); without it, across the edge too (heel 9.4 cm short)."""
+    lands wholly on the lower tread (heel beyond the edge, sole 5 cm down; measured: 1.7
+    cm beyond at 14.1 s); without it,
+    across the edge too (measured: heel 4.3 cm short)."""
     overrides = {
         "terrain.kind": "stairs",
         "terrain.height": "-0.05",
