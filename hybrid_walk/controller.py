@@ -272,6 +272,8 @@ class WalkingController:
         )
         #: The ground under the feet (``params.ground``), None when off.
         self.ground = GroundEstimate(self.params.ground) if self.params.ground.enabled else None
+        if self.ground is not None and self.ground.edges is not None:  # (edges.down_edges)
+            self.ground.edges.direction = self.direction
         #: Capture-point step adjustment (``params.step_adjustment``), None when off.
         self.step_adjuster: StepAdjuster | None = None
         if self.params.step_adjustment.enabled:

@@ -185,6 +185,10 @@ class EdgeMemory:
         self.drop_top = 0.0  # the lower level's height, its corners' mean z [m]
         self._drop_far = 0.0  # the far bound, along drop_side [m]
         self._drop_near = 0.0  # the near bound, along drop_side [m]
+        #: The walking direction (+1: +x), set by the controller: a down edge is one with
+        #: its lower level ahead (a sole across an edge whose lower level lies behind
+        #: stands across a riser met going up).
+        self.direction = 1.0
 
     def observe_drop(
         self, corners: np.ndarray, slope_x: float, other: np.ndarray | None = None
@@ -195,11 +199,12 @@ class EdgeMemory:
         :attr:`~hybrid_walk.ground.GroundEstimate.straddle`): its lower level lies at
         +x if it falls along +x. The corners more than ``rise_min`` below the highest
         stand on that level, so the edge lies before the farthest of them: that x is
-        the bound kept (:attr:`drop`), their mean height the level's
-        (:meth:`drop_floor`). With ``down_edge_at = middle`` :attr:`drop` is the midpoint
-        of that bound and the near one: the far end of the corners on the upper level
-        and of ``other`` (the other foot's corners (4, 3), given when it stands loaded),
-        if these stand on that level too. Returns True if one was taken (``down_edges``).
+        the bound kept (:attr:`drop`) if that level lies ahead (:attr:`direction`),
+        their mean height the level's (:meth:`drop_floor`). With ``down_edge_at =
+        middle`` :attr:`drop` is the midpoint of that bound and the near one: the far
+        end of the corners on the upper level and of ``other`` (the other foot's corners
+        (4, 3), given when it stands loaded), if these stand on that level too.
+        Returns True if one was taken (``down_edges``).
         """
         p = self.params
         if not p.down_edges or slope_x == 0.0:
@@ -209,6 +214,8 @@ class EdgeMemory:
         if not lower.any():
             return False
         side = 1.0 if slope_x < 0.0 else -1.0
+        if side != self.direction:
+            return False  # the lower level behind: a riser, not a down edge
         along = side * corners[:, 0]
         far = float(along[lower].max())
         near = float(along[~lower].max())

@@ -75,7 +75,9 @@ class GaitClockParams:
     #: the new stance foot) let the sway run through its extreme and back: on 5 x 5 cm
     #: stairs down the single support then began with the sway already returning toward
     #: the swing foot, and the trunk fell that way (forward down on sim, with
-    #: ``edges.down_edges``, at 17.3 s). The flat walks' double supports last 0.8 s. It is
+    #: ``edges.down_edges`` and ``down_edge_at = far``, at 17.3 s; 40 s with it). It costs
+    #: the walks up (forward up on sim with ``STAIRS_WAIT``: 30.8 -> 12.6 s; not traced),
+    #: so it is in no dict. The flat walks' double supports last 0.8 s. It is
     #: the same phase-variable rule as ``late_after`` (Westervelt et al. 2003, above): the
     #: sway indexed by the gait's event, here the start of the single support. None
     #: (default): the sway runs in double support.

@@ -750,19 +750,18 @@ STAIRS_TOE = {
 #: lower one; the edge is taken at the midpoint, later footholds across it are moved 2 cm
 #: beyond it, the swing's ground beyond it is the lower level and the trunk's ground the
 #: lower level while a stance foot stands across (``edges.down_edges``,
-#: ``down_edge_at``, ``down_margin``; :meth:`hybrid_walk.edges.EdgeMemory.observe_drop`);
-#: and the sway waits in a double support longer than 1 s (``gait_clock.
-#: double_late_after``: the phase logic held it for the capture point, ``STAIRS_WAIT``,
-#: and the single support began with the sway returning). 40 s: forward down on sim
-#: 38.5 s -> 40 s (13/13 clean), backward down 33.8 -> 40 s (sim, 12/12) and 39.7 -> 40
-#: s (MuJoCo, 12/12). The edge at the far bound instead (``down_edge_at = far``, 4 cm):
-#: forward down on sim 40 s, backward down 20.3 s (sim) and 30.1 s (MuJoCo), the next
-#: foothold across the next edge.
+#: ``down_edge_at``, ``down_margin``; :meth:`hybrid_walk.edges.EdgeMemory.observe_drop`).
+#: 40 s: forward down on sim 38.5 s -> 40 s (13/13 clean), backward down 33.8 -> 40 s
+#: (sim, 12/12) and 39.7 -> 40 s (MuJoCo, 12/12). The edge at the far bound instead
+#: (``down_edge_at = far``, 4 cm): backward down 20.3 s (sim) and 30.1 s (MuJoCo), the
+#: next foothold across the next edge; forward down on sim then needs the sway to wait
+#: in the long double support that follows (``gait_clock.double_late_after = 1``; 17.3 s
+#: without), which is not in this dict: it costs the walks up (forward up on sim 30.8
+#: -> 12.6 s).
 STAIRS_DROP = {
     "controller.ground.edges.down_edges": "true",
     "controller.ground.edges.down_edge_at": "middle",
     "controller.ground.edges.down_margin": "0.02",
-    "controller.gait_clock.double_late_after": "1.0",
 }
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``

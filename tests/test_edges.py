@@ -579,11 +579,15 @@ def test_forward_up_steps_onto_the_first_tread_with_the_legs_waiting() -> None:
     assert right[2] == pytest.approx(0.05, abs=0.005)
 
 
-def _straddled(down_edges: bool, heel: float, toe: float, x: float = 0.425) -> GroundEstimate:
-    """A ground estimate (edge planes, edges, ``down_edges``) after the right sole, centred
-    at x, stood loaded with its heel corners at ``heel`` and its toe corners at ``toe``."""
+def _straddled(
+    down_edges: bool, heel: float, toe: float, x: float = 0.425, direction: float = 1.0
+) -> GroundEstimate:
+    """A ground estimate (edge planes, edges, ``down_edges``, walking along ``direction``)
+    after the right sole, centred at x, stood loaded with its heel corners at ``heel`` and
+    its toe corners at ``toe``."""
     edges = EdgeParams(enabled=True, down_edges=down_edges)
     ground = GroundEstimate(GroundParams(enabled=True, max_slope=10.0, edges=edges))
+    ground.edges.direction = direction
     feet = np.vstack((_sole(x, -0.085, heel, toe), _sole(0.3, 0.085, 1.0, 1.0)))
     ground.update(0.0, ("r",), feet, np.r_[np.full(4, 50.0), np.zeros(4)], np.zeros(2))
     return ground
@@ -619,8 +623,10 @@ def test_a_sole_across_a_down_edge_bounds_it_and_moves_the_footholds(down_edges)
 def test_a_down_edge_walking_backward_is_bounded_by_the_heel_corners() -> None:
     """Heel corners 5 cm lower (the ground falls at -x): the bound is the heel corners' x,
     0.425 - 0.0503; a backward target across it moves to bound - margin - toe span; a
-    forward one stays; the level is -5 cm at x < bound."""
-    ground = _straddled(True, -0.05, 0.0)
+    forward one stays; the level is -5 cm at x < bound. Walking forward the same sole
+    stands across a riser met going up: no down edge is taken."""
+    assert _straddled(True, -0.05, 0.0).edges.drop is None
+    ground = _straddled(True, -0.05, 0.0, direction=-1.0)
     edges = ground.edges
     bound = 0.425 - BACK
     assert edges.drop == pytest.approx(bound, abs=1e-12) and edges.drop_side == -1.0
