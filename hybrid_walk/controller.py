@@ -25,8 +25,10 @@ from hybrid_walk.cross_step import (
     cross_call,
     crossed_foothold,
     landing_clear,
+    lifted,
     outer_edge,
     predicted_capture,
+    uncrossed_x,
     uncrossed_y,
 )
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
@@ -413,16 +415,24 @@ class WalkingController:
             if moved is not None and moved == logic.swing_start:
                 self._reanchor_to_edge_step(target, side)
             cross = self.cross
-            if cross is not None and side == cross.uncrossing:  # the gait's x stays
+            if (
+                cross is not None
+                and side == cross.uncrossing
+                and cross.params.uncross_x == "behind"
+            ):
                 adjuster.shift = np.array([0.0, float(adjuster.shift[1])])
             adjuster.touchdown(t, side)
             if self.cross is not None:
                 crossed = self.cross.crossing == side
-                if self.cross.uncrossing == side and self.params.cross.recentre:
+                uncrossed = self.cross.uncrossing == side
+                if uncrossed and self.params.cross.recentre:
                     # the sway's centre (y = 0 with the offset) on the feet's midpoint
                     adjuster.offset[1] = float(m.sole_in_world[0:2, 1].mean())
+                if uncrossed and self.params.cross.resettle > 0.0:
+                    self.cross.uncrossed_at = t  # both feet loaded before the next swing
                 self.cross.touchdown(side)
-                logic.keep = Phase.DOUBLE if crossed else None  # the crossed foot loaded
+                kept = crossed or self.cross.uncrossed_at is not None
+                logic.keep = Phase.DOUBLE if kept else None  # the crossed foot loaded
             self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
@@ -835,13 +845,15 @@ class WalkingController:
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
-        cross, xy_gain = self.cross, None
+        cross, xy_gain, gz_high = self.cross, None, None
         if push.reach_gain is not None and adjuster.early and self._pushed_along():
             xy_gain = push.reach_gain  # the capture swing's x, y in task space (reach_gain)
         if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
             params = self.params.cross
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain
             shift = self._cross_shift(nominal[0:2], shift, phase, fields["side"])
+            if not cross.crossing:
+                gz_high = params.uncross_gz
             if adjuster.early:  # (the uncrossing's call comes on its swing's second tick)
                 lift = params.travel_time if cross.crossing else params.uncross_time
                 descent = adjuster.early_since + lift
@@ -853,7 +865,11 @@ class WalkingController:
             foothold = nominal[0:2] + shift
             descent = gate.descent(descent, fields["t"], m.sole_in_world[swing_k, 0:2], foothold)
         return SwingState(
-            **fields, foot_shift=lateral + shift, descent_start=descent, xy_gain=xy_gain
+            **fields,
+            foot_shift=lateral + shift,
+            descent_start=descent,
+            xy_gain=xy_gain,
+            gz_high=gz_high,
         )
 
     def _cross_foothold(
@@ -916,6 +932,11 @@ class WalkingController:
         params, adjuster = self.params.cross, self.step_adjuster
         assert self.cross is not None and adjuster is not None
         elapsed = t - self.phase_logic.last_touchdown
+        if self.cross.uncrossed_at is not None:  # after the uncrossing (``resettle``)
+            done = t - self.cross.uncrossed_at >= params.resettle
+            if done:
+                self.cross.uncrossed_at = None
+            return done
         if elapsed < params.settle:
             return False
         if elapsed >= params.settle_max or self.cross.uncrossing is None:
@@ -940,6 +961,11 @@ class WalkingController:
             return
         if cross.crossing is not None:
             return
+        start = self.phase_logic.swing_start
+        if cross.support[0] != start:  # this support's first tick: was the state at rest?
+            cross.support = (start, math.hypot(*adjuster.error.tolist()) <= cross.params.min_error)
+        if cross.params.fresh_only and not cross.support[1]:
+            return  # a state carried from before: the N-step recovery's
         k = 0 if stance_side == "r" else 1
         outward = 1.0 if m.sole_in_world[k, 1] > m.sole_in_world[1 - k, 1] else -1.0
         if not cross_call(float(xi[1]), stance[:, 1], outward, adjuster.error, cross.params):
@@ -994,25 +1020,47 @@ class WalkingController:
                 foothold = cross.foothold if cross.foothold is not None else target
             cross.foothold = foothold
         else:  # uncrossing: on its own side of the crossed (stance) foot
-            if cross.swing_start != self.phase_logic.swing_start:  # passing on its side
+            first = cross.swing_start != self.phase_logic.swing_start
+            if first:  # passing on its side
                 cross.swing_start = self.phase_logic.swing_start
                 dx = float(sole[0] - stance[0])
                 cross.passing = math.copysign(1.0, dx) if dx != 0.0 else self.direction
+                cross.lift_xy = sole.copy()
             side = 1.0 if swing == "l" else -1.0
             params = cross.params
-            x = float(stance[0]) + cross.passing * params.gap_x  # a step across, no corner
-            # the crossed foot's edge toward it
-            edge = outer_edge(m.corner_in_world[4 * k : 4 * k + 4, 1], side)
-            duration = max(adjuster.early_since + params.travel_time - self._last_t, 0.0)
-            predicted = predicted_capture(float(adjuster.xi[1]), edge, adjuster.omega, duration)
-            hip = self._hip(swing)
-            lateral = math.sqrt(max(params.reach**2 - (x - float(hip[0])) ** 2, 0.0))
-            y = uncrossed_y(
-                float(target[1]), float(stance[1]), side, params, predicted, float(hip[1]), lateral
-            )
-            foothold = np.array([x, y])
+            if params.uncross_freeze and not first and cross.uncross_foothold is not None:
+                foothold = cross.uncross_foothold
+            else:
+                x = uncrossed_x(float(stance[0]), cross.passing, self.direction, params)
+                # the crossed foot's edge toward it
+                edge = outer_edge(m.corner_in_world[4 * k : 4 * k + 4, 1], side)
+                duration = max(adjuster.early_since + params.travel_time - self._last_t, 0.0)
+                predicted = predicted_capture(float(adjuster.xi[1]), edge, adjuster.omega, duration)
+                hip = self._hip(swing)
+                lateral = math.sqrt(max(params.reach**2 - (x - float(hip[0])) ** 2, 0.0))
+                y = uncrossed_y(
+                    float(target[1]),
+                    float(stance[1]),
+                    side,
+                    params,
+                    predicted,
+                    float(hip[1]),
+                    lateral,
+                )
+                foothold = cross.uncross_foothold = np.array([x, y])
+            if params.uncross_lift > 0.0:
+                z = float(m.sole_in_world[1 - k, 2])
+                if self.ground is not None:
+                    z -= self.ground.height(float(sole[0]), float(sole[1]))
+                elapsed = self._last_t - self.phase_logic.swing_start
+                cross.up = not first and (cross.up or lifted(z, elapsed, params))
+                if not cross.up:
+                    cross.clear = False
+                    adjuster.shift = foothold - nominal
+                    return cross.lift_xy - nominal  # x, y held where it lifted
         waypoint = clear_waypoint(sole, foothold, stance, cross.passing, cross.params)
-        cross.clear = landing_clear(sole, foothold, stance, cross.params)
+        x_tolerance = cross.params.land_x_tolerance if cross.crossing != swing else None
+        cross.clear = landing_clear(sole, foothold, stance, cross.params, x_tolerance)
         adjuster.shift = foothold - nominal
         return waypoint - nominal
 

@@ -115,6 +115,34 @@ class CrossStepParams:
     #: foot's box (the CoM carried over it along the walk too), at most ``settle_max`` [s].
     settle_margin: float = 0.0
     settle_max: float = 0.2
+    #: Only for a push that arrives in this single support: a crossed step is called only
+    #: if the DCM error's norm was at most ``min_error`` at the support's first tick (a
+    #: state carried from before, such as a push in double support or the steps after a
+    #: caught one, is left to the N-step recovery, ``recovery.outward_margin``, which
+    #: catches those).
+    fresh_only: bool = False
+    #: The uncrossing step's foothold along x: "behind" (straight across, ``gap_x`` from
+    #: the crossed foot on the side it is on) or "beside" (at the crossed foot's x plus
+    #: ``uncross_ahead`` along the walk: the feet side by side, the CoM over both; the path
+    #: still passes ``gap_x`` behind the crossed foot, then comes forward on its own side).
+    uncross_x: str = "behind"
+    uncross_ahead: float = 0.0
+    #: ... its touchdown counts only within this of the foothold's x [m] (None: any x).
+    land_x_tolerance: float | None = None
+    #: The uncrossing foothold's y set once, at its swing's first tick, not re-predicted
+    #: every tick (the predicted capture point ran away from the foot, which never landed).
+    uncross_freeze: bool = False
+    #: The uncrossing swing's x, y held where it lifted until its sole is this high above
+    #: the ground [m] (or ``lift_time`` [s] has passed): the foot lifts before it moves
+    #: across (0: no hold).
+    uncross_lift: float = 0.0
+    lift_time: float = 0.15
+    #: The uncrossing swing's (7.10) g_high [m/s^2] (the swing law's 12 lifted the foot
+    #: 1.5 cm, and it dragged); None: the law's.
+    uncross_gz: float | None = None
+    #: The double support after the uncrossing's touchdown lasts at least this [s] (the
+    #: trunk re-centred over both feet before the gait's next swing; 0: none kept).
+    resettle: float = 0.0
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -138,8 +166,20 @@ class CrossStepParams:
                 "settle",
                 "settle_margin",
                 "settle_max",
+                "uncross_ahead",
+                "uncross_lift",
+                "lift_time",
+                "resettle",
             ),
         )
+        if self.uncross_x not in ("behind", "beside"):
+            raise ValueError(
+                f"cross.uncross_x must be 'behind' or 'beside', got {self.uncross_x!r}"
+            )
+        if self.land_x_tolerance is not None and not self.land_x_tolerance > 0.0:
+            raise ValueError(
+                f"cross.land_x_tolerance must be > 0 or None, got {self.land_x_tolerance}"
+            )
         if not math.isfinite(self.margin):
             raise ValueError(f"cross.margin must be finite, got {self.margin}")
         if self.min_cross > self.max_cross:
@@ -261,6 +301,29 @@ def uncrossed_y(
     return y
 
 
+def uncrossed_x(
+    crossed_x: float, passing: float, direction: float, params: CrossStepParams
+) -> float:
+    """The uncrossing step's x [m] (``uncross_x``).
+
+    "behind": ``gap_x`` from the crossed foot's x on the ``passing`` side (+1, -1) the
+    foot is on; "beside": the crossed foot's x plus ``uncross_ahead`` along the walk
+    (``direction`` +1 forward, -1 backward).
+    """
+    if params.uncross_x == "beside":
+        return crossed_x + direction * params.uncross_ahead
+    return crossed_x + passing * params.gap_x
+
+
+def lifted(height: float, elapsed: float, params: CrossStepParams) -> bool:
+    """Whether the uncrossing swing may move across (``uncross_lift``).
+
+    Its sole ``height`` [m] above the ground at least ``uncross_lift``, or ``elapsed`` [s]
+    since its start at least ``lift_time``.
+    """
+    return height >= params.uncross_lift or elapsed >= params.lift_time
+
+
 def predicted_capture(xi_y: float, edge: float, omega: float, duration: float) -> float:
     """The lateral capture point after ``duration`` [s], the CoP held at ``edge`` [m].
 
@@ -300,13 +363,18 @@ def clear_waypoint(
 
 
 def landing_clear(
-    sole: np.ndarray, foothold: np.ndarray, stance: np.ndarray, params: CrossStepParams
+    sole: np.ndarray,
+    foothold: np.ndarray,
+    stance: np.ndarray,
+    params: CrossStepParams,
+    x_tolerance: float | None = None,
 ) -> bool:
     """Whether a crossing (or uncrossing) swing at ``sole`` (x, y) may land [m].
 
     On the foothold's side of the stance sole's centre ``stance``, out of the box
-    |x - x_s| < ``pass_x``, |y - y_s| < ``pass_y`` around it, and across at least to
-    within ``land_tolerance`` of the foothold's y (or beyond it).
+    |x - x_s| < ``pass_x``, |y - y_s| < ``pass_y`` around it, across at least to
+    within ``land_tolerance`` of the foothold's y (or beyond it), and with ``x_tolerance``
+    within it of the foothold's x.
     """
     x, y = float(sole[0]), float(sole[1])
     sx, sy = float(stance[0]), float(stance[1])
@@ -315,6 +383,8 @@ def landing_clear(
     if side * (y - sy) <= 0.0:
         return False
     if abs(x - sx) < params.pass_x and abs(y - sy) < params.pass_y:
+        return False
+    if x_tolerance is not None and abs(x - float(foothold[0])) > x_tolerance:
         return False
     return side * (y - fy) >= -params.land_tolerance
 
@@ -388,6 +458,17 @@ class CrossStep:
         self.clear = False
         #: The start of the swing whose passing side was last set (the uncrossing's) [s].
         self.swing_start: float | None = None
+        #: The uncrossing's foothold (x, y) set at its first tick (``uncross_freeze``) [m].
+        self.uncross_foothold: np.ndarray | None = None
+        #: The uncrossing's touchdown time while its double support is kept (``resettle``).
+        self.uncrossed_at: float | None = None
+        #: The uncrossing swing's sole (x, y) at its first tick [m] and whether it has
+        #: lifted (``uncross_lift``).
+        self.lift_xy: np.ndarray | None = None
+        self.up = False
+        #: The single support whose first tick's DCM error was at most ``min_error``
+        #: (``fresh_only``): (its start [s], fresh).
+        self.support: tuple[float, bool] = (-math.inf, False)
 
     def lands(self, elapsed: float) -> bool:
         """Whether a crossing or uncrossing swing ``elapsed`` [s] after its call may land."""

@@ -69,6 +69,9 @@ class SwingState:
     #: this; the damping rows to its square root, the damping ratio kept), the PD in task
     #: space (``task_space``: z force-free, a stiff x, y then lifts no foot); None: S.
     xy_gain: float | None = None
+    #: Crossed steps' uncrossing swing: (7.10)'s g_high for this swing [m/s^2] (a
+    #: quicker lift under the same height bound); None: the law's ``gz_high``.
+    gz_high: float | None = None
 
     def gz_time(self, clock: str) -> float:
         """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
@@ -500,7 +503,8 @@ class HybridSwing:
         if over is not None and state.t >= t_clock + self.gz_hold:
             gz = self.gz_high  # the hold goes on: the foot has not yet passed the edge
         else:
-            gz = decaying_gravity(state.t, t_clock, self.gz_high, self.gz_hold)
+            g_high = self.gz_high if state.gz_high is None else state.gz_high
+            gz = decaying_gravity(state.t, t_clock, g_high, self.gz_hold)
         bound = self.max_height
         if ground is not None and ground.params.step_clearance > 0.0:
             bound = max(bound or 0.0, ground.params.step_clearance)
