@@ -30,6 +30,7 @@ from hybrid_walk.cross_step import (
     predicted_capture,
     uncrossed_x,
     uncrossed_y,
+    unrolled,
 )
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
@@ -428,6 +429,8 @@ class WalkingController:
                 if uncrossed and self.params.cross.recentre:
                     # the sway's centre (y = 0 with the offset) on the feet's midpoint
                     adjuster.offset[1] = float(m.sole_in_world[0:2, 1].mean())
+                if uncrossed and self.params.cross.catch_up:
+                    self.cross.follow = side  # the rear foot steps again, to the front
                 if uncrossed and self.params.cross.resettle > 0.0:
                     self.cross.uncrossed_at = t  # both feet loaded before the next swing
                 self.cross.touchdown(side)
@@ -436,7 +439,7 @@ class WalkingController:
             self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
-        if self.cross is not None and self.cross.uncrossing is not None and self.params.cross.onto:
+        if self.cross is not None and self.cross.held is not None and self.params.cross.onto:
             target = self._onto_crossed(target)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
@@ -447,7 +450,13 @@ class WalkingController:
             single = phase != Phase.DOUBLE  # the stance foot's corners' y, its outer side
             stance_y = m.corner_in_world[CORNERS[phase], 1] if single else None
             outward = 1.0 if single and STANCE_SIDE[phase] == "l" else -1.0
-            roll = self.hip.update(float(adjuster.xi[1]), stance_y, outward, adjuster.error, dt)
+            cross = self.cross
+            if cross is not None and cross.params.hip_rate is not None and cross.active:
+                # a crossed step under way catches the push: the roll back to 0
+                roll = self.hip.roll = unrolled(self.hip.roll, cross.params.hip_rate * dt)
+            else:
+                xi_y = float(adjuster.xi[1])
+                roll = self.hip.update(xi_y, stance_y, outward, adjuster.error, dt)
             if roll != 0.0:
                 com = self.model.robot.trunk_com if self.params.hip.about_com else None
                 position, rotation = rolled(target.position, target.rotation, roll, com)
@@ -800,6 +809,8 @@ class WalkingController:
         if swing is None and cross is not None:
             if cross.uncrossing is not None:  # the step after a crossed one, requested
                 swing = cross.uncrossing
+            elif cross.follow is not None:  # the uncrossed foot again (``catch_up``)
+                swing, cross.follow, cross.catching = cross.follow, None, cross.follow
             elif self.params.cross.double:
                 swing = self._cross_call_double(t)
             if swing is not None:  # its stance may be the support that just ended early
@@ -845,7 +856,7 @@ class WalkingController:
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
-        cross, xy_gain, gz_high = self.cross, None, None
+        cross, xy_gain, gz_high, lift_height = self.cross, None, None, None
         if push.reach_gain is not None and adjuster.early and self._pushed_along():
             xy_gain = push.reach_gain  # the capture swing's x, y in task space (reach_gain)
         if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
@@ -853,10 +864,12 @@ class WalkingController:
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain
             shift = self._cross_shift(nominal[0:2], shift, phase, fields["side"])
             if not cross.crossing:
-                gz_high = params.uncross_gz
+                gz_high, lift_height = params.uncross_gz, params.uncross_height
             if adjuster.early:  # (the uncrossing's call comes on its swing's second tick)
                 lift = params.travel_time if cross.crossing else params.uncross_time
                 descent = adjuster.early_since + lift
+                if cross.uncrossing and params.descent_clear:  # and over its foothold
+                    descent = max(descent, cross.direct_since)
         gate = self._descent_gate
         if gate is not None and push.descent_along and not self._pushed_along():
             gate = None  # only a push along the walk's swings wait (descent_along)
@@ -870,6 +883,7 @@ class WalkingController:
             descent_start=descent,
             xy_gain=xy_gain,
             gz_high=gz_high,
+            lift_height=lift_height,
         )
 
     def _cross_foothold(
@@ -902,8 +916,8 @@ class WalkingController:
 
     def _crossed_index(self) -> int:
         """The crossed foot's index (0: right, 1: left) until the uncrossing lands."""
-        assert self.cross is not None and self.cross.uncrossing is not None
-        return 1 if self.cross.uncrossing == "r" else 0
+        assert self.cross is not None and self.cross.held is not None
+        return 1 if self.cross.held == "r" else 0
 
     def _onto_crossed(self, target: TrunkTarget) -> TrunkTarget:
         """The trunk reference's y on the crossed foot until the uncrossing lands (``cross.onto``).
@@ -918,6 +932,10 @@ class WalkingController:
         acceleration = target.acceleration.copy()
         position[1] = float(self.model.sole_in_world[k, 1])
         velocity[1] = acceleration[1] = 0.0
+        back = self.params.cross.onto_x
+        if back is not None:  # and its x behind the crossed foot: the rear foot in reach
+            position[0] = float(self.model.sole_in_world[k, 0]) - self.direction * back
+            velocity[0] = acceleration[0] = 0.0
         return dataclasses.replace(
             target, position=position, velocity=velocity, acceleration=acceleration
         )
@@ -1026,6 +1044,7 @@ class WalkingController:
                 dx = float(sole[0] - stance[0])
                 cross.passing = math.copysign(1.0, dx) if dx != 0.0 else self.direction
                 cross.lift_xy = sole.copy()
+                cross.direct_since = math.inf
             side = 1.0 if swing == "l" else -1.0
             params = cross.params
             if params.uncross_freeze and not first and cross.uncross_foothold is not None:
@@ -1059,6 +1078,11 @@ class WalkingController:
                     adjuster.shift = foothold - nominal
                     return cross.lift_xy - nominal  # x, y held where it lifted
         waypoint = clear_waypoint(sole, foothold, stance, cross.passing, cross.params)
+        if cross.crossing != swing and cross.direct_since == math.inf:
+            near = cross.params.land_x_tolerance  # (and within it of the foothold's x)
+            near = near is None or abs(float(sole[0] - foothold[0])) <= near
+            if near and bool(np.all(waypoint == foothold)):  # the path free: straight to it
+                cross.direct_since = self._last_t
         x_tolerance = cross.params.land_x_tolerance if cross.crossing != swing else None
         cross.clear = landing_clear(sole, foothold, stance, cross.params, x_tolerance)
         adjuster.shift = foothold - nominal

@@ -97,6 +97,10 @@ class CrossStepParams:
     #: From the crossed step's touchdown to the uncrossing's, the trunk reference's y on
     #: the crossed foot (the sway would swing it toward that foot's usual side).
     onto: bool = True
+    #: ... and its x this far behind the crossed foot along the walk [m] (None: the
+    #: gait's x): the CoM between the feet, the rear foot within its leg's reach (0.21 m
+    #: behind the hip, the uncrossing foot could not lift and dragged).
+    onto_x: float | None = None
     #: The crossing and uncrossing swings' x, y under position control at this many times
     #: the swing law's stiffness (``SwingState.xy_gain``; (7.8)'s S weighs x 0.3: at 1,
     #: the foot took 0.35 s to pass the stance foot); None: the law's S.
@@ -112,7 +116,8 @@ class CrossStepParams:
     #: crossed foot takes the load before the other lifts to uncross).
     settle: float = 0.2
     #: ... and until the capture point lies within ``settle_margin`` [m] of the crossed
-    #: foot's box (the CoM carried over it along the walk too), at most ``settle_max`` [s].
+    #: foot's box (the CoM carried over it along the walk too), at most ``settle_max`` [s]
+    #: (a negative margin: that far inside the box).
     settle_margin: float = 0.0
     settle_max: float = 0.2
     #: Only for a push that arrives in this single support: a crossed step is called only
@@ -137,9 +142,28 @@ class CrossStepParams:
     #: across (0: no hold).
     uncross_lift: float = 0.0
     lift_time: float = 0.15
+    #: The uncrossing swing's z under position control (at ``uncross_gain``) to this
+    #: height [m] above the ground until its descent (``SwingState.lift_height``; None:
+    #: force-free, (7.10)'s g_z).
+    uncross_height: float | None = None
     #: The uncrossing swing's (7.10) g_high [m/s^2] (the swing law's 12 lifted the foot
     #: 1.5 cm, and it dragged); None: the law's.
     uncross_gz: float | None = None
+    #: The uncrossing's descent starts no sooner than its path is free (its waypoint the
+    #: foothold itself: across and out of the stance foot's band; with
+    #: ``land_x_tolerance``, within it of the foothold's x), not only on the clock.
+    descent_clear: bool = False
+    #: While a crossed step is under way (call to the uncrossing's touchdown) the hip
+    #: strategy's roll (``controller.hip``) goes back to 0 at this rate [rad/s]: the
+    #: crossed foothold catches the push, and the roll's later return would carry the
+    #: CoM outward beyond the crossed foot (measured: trunk roll -17 deg at the crossed
+    #: touchdown, the foot then tipped). None: the hip strategy as it is.
+    hip_rate: float | None = None
+    #: After the uncrossing's touchdown, the same foot steps again (a requested step of
+    #: the recovery, its foothold the step adjustment's): an uncrossing straight across
+    #: lands ``gap_x`` behind the crossed foot, the CoM over that one, and the gait's
+    #: next swing would stand on the rear foot with the CoM beyond its toe.
+    catch_up: bool = False
     #: The double support after the uncrossing's touchdown lasts at least this [s] (the
     #: trunk re-centred over both feet before the gait's next swing; 0: none kept).
     resettle: float = 0.0
@@ -164,9 +188,7 @@ class CrossStepParams:
                 "min_swing",
                 "land_tolerance",
                 "settle",
-                "settle_margin",
                 "settle_max",
-                "uncross_ahead",
                 "uncross_lift",
                 "lift_time",
                 "resettle",
@@ -180,13 +202,19 @@ class CrossStepParams:
             raise ValueError(
                 f"cross.land_x_tolerance must be > 0 or None, got {self.land_x_tolerance}"
             )
+        if not math.isfinite(self.settle_margin):
+            raise ValueError(f"cross.settle_margin must be finite, got {self.settle_margin}")
         if not math.isfinite(self.margin):
             raise ValueError(f"cross.margin must be finite, got {self.margin}")
         if self.min_cross > self.max_cross:
             raise ValueError(
                 f"cross.min_cross ({self.min_cross}) must be <= max_cross ({self.max_cross})"
             )
-        for name in ("swing_gain", "uncross_gain"):
+        if not math.isfinite(self.uncross_ahead):
+            raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
+        if self.onto_x is not None and not math.isfinite(self.onto_x):
+            raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
+        for name in ("swing_gain", "uncross_gain", "hip_rate", "uncross_height"):
             gain = getattr(self, name)
             if gain is not None and not gain > 0.0:
                 raise ValueError(f"cross.{name} must be > 0 or None, got {gain}")
@@ -322,6 +350,11 @@ def lifted(height: float, elapsed: float, params: CrossStepParams) -> bool:
     since its start at least ``lift_time``.
     """
     return height >= params.uncross_lift or elapsed >= params.lift_time
+
+
+def unrolled(roll: float, step: float) -> float:
+    """The roll [rad] moved ``step`` [rad] toward 0, not past it."""
+    return roll - math.copysign(min(step, abs(roll)), roll)
 
 
 def predicted_capture(xi_y: float, edge: float, omega: float, duration: float) -> float:
@@ -466,9 +499,34 @@ class CrossStep:
         #: lifted (``uncross_lift``).
         self.lift_xy: np.ndarray | None = None
         self.up = False
+        #: The uncrossing's first tick with its path free (``descent_clear``) [s].
+        self.direct_since = math.inf
         #: The single support whose first tick's DCM error was at most ``min_error``
         #: (``fresh_only``): (its start [s], fresh).
         self.support: tuple[float, bool] = (-math.inf, False)
+        #: The foot whose next step is requested after the uncrossing (``catch_up``).
+        self.follow: str | None = None
+        #: The foot of that requested step, from its request to its touchdown.
+        self.catching: str | None = None
+
+    @property
+    def active(self) -> bool:
+        """Whether a crossed step is under way.
+
+        From its call to the uncrossing's touchdown, or with ``catch_up`` to the
+        touchdown of the step after it.
+        """
+        return self.crossing is not None or self.held is not None
+
+    @property
+    def held(self) -> str | None:
+        """The foot that steps while the other (crossed, or under the CoM) holds the trunk.
+
+        The uncrossing foot, then with ``catch_up`` the same foot's next step; None after.
+        """
+        if self.uncrossing is not None:
+            return self.uncrossing
+        return self.follow if self.follow is not None else self.catching
 
     def lands(self, elapsed: float) -> bool:
         """Whether a crossing or uncrossing swing ``elapsed`` [s] after its call may land."""
@@ -490,3 +548,5 @@ class CrossStep:
             self.clear = False
         elif self.uncrossing == side:
             self.uncrossing = None
+        elif self.catching == side:
+            self.catching = None

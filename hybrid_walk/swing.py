@@ -70,8 +70,13 @@ class SwingState:
     #: space (``task_space``: z force-free, a stiff x, y then lifts no foot); None: S.
     xy_gain: float | None = None
     #: Crossed steps' uncrossing swing: (7.10)'s g_high for this swing [m/s^2] (a
-    #: quicker lift under the same height bound); None: the law's ``gz_high``.
+    #: quicker lift under the same height bound), held until ``descent_start`` when
+    #: that is set (rather than ``gz_hold`` after the clock); None: the law's ``gz_high``.
     gz_high: float | None = None
+    #: Crossed steps' uncrossing swing (with ``xy_gain``): the z row of S e under position
+    #: control too, at ``xy_gain``, to this height [m] above (6.1)'s z until
+    #: ``descent_start`` (an explicit lift: force-free, the foot dragged); None: S's z.
+    lift_height: float | None = None
 
     def gz_time(self, clock: str) -> float:
         """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
@@ -454,6 +459,10 @@ class HybridSwing:
             return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
         S, S_rate = S.copy(), S.copy()  # S's x, y rows at the gain, their rates at its root
         S[0:2], S_rate[0:2] = state.xy_gain, math.sqrt(state.xy_gain)
+        lift = state.lift_height
+        if lift is not None and (state.descent_start is None or state.t < state.descent_start):
+            error[2] += lift  # the reference raised by the lift, z under position control
+            S[2], S_rate[2] = state.xy_gain, math.sqrt(state.xy_gain)
         return S * error, S_rate * error_rate, J[:, model.leg_v_indices(state.side)]
 
     def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
@@ -492,6 +501,8 @@ class HybridSwing:
         descent = t_clock + self.gz_hold
         if state.descent_start is not None:
             descent = min(descent, state.descent_start)
+            if state.gz_high is not None:  # (an uncrossing: its lift held to its descent)
+                descent = state.descent_start
         ground = state.ground
         over = None if ground is None else self._over_edge(model, state, descent)
         if over is None and ground is not None and ground.params.ahead_rise > 0.0:
@@ -503,8 +514,10 @@ class HybridSwing:
         if over is not None and state.t >= t_clock + self.gz_hold:
             gz = self.gz_high  # the hold goes on: the foot has not yet passed the edge
         else:
-            g_high = self.gz_high if state.gz_high is None else state.gz_high
-            gz = decaying_gravity(state.t, t_clock, g_high, self.gz_hold)
+            g_high, hold = self.gz_high, self.gz_hold
+            if state.gz_high is not None:
+                g_high, hold = state.gz_high, max(hold, descent - t_clock)
+            gz = decaying_gravity(state.t, t_clock, g_high, hold)
         bound = self.max_height
         if ground is not None and ground.params.step_clearance > 0.0:
             bound = max(bound or 0.0, ground.params.step_clearance)
