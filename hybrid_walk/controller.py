@@ -461,8 +461,22 @@ class WalkingController:
                 com = self.model.robot.trunk_com if self.params.hip.about_com else None
                 position, rotation = rolled(target.position, target.rotation, roll, com)
                 target = dataclasses.replace(target, position=position, rotation=rotation)
-        if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
-            target = self._reach_target(target, phase, q, R)
+        reach = self.params.recovery.leg_reach if self.params.recovery.enabled else None
+        cross = self.cross
+        floor = -math.inf
+        if (
+            cross is not None
+            and cross.params.leg_reach is not None
+            and (
+                cross.held is not None
+                if cross.params.leg_reach_from == "touchdown"
+                else cross.active
+            )
+        ):
+            reach = cross.params.leg_reach  # the feet 0.22 m apart along x: the trunk lower
+            floor = float(target.position[2]) - cross.params.max_drop
+        if reach is not None:
+            target = self._reach_target(target, phase, q, R, reach, floor)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -697,9 +711,15 @@ class WalkingController:
             self._late_call = t if peak[1] > limit > height else None
 
     def _reach_target(
-        self, target: TrunkTarget, phase: Phase, q: np.ndarray, R: np.ndarray
+        self,
+        target: TrunkTarget,
+        phase: Phase,
+        q: np.ndarray,
+        R: np.ndarray,
+        reach: float,
+        floor: float = -math.inf,
     ) -> TrunkTarget:
-        """The trunk target no higher than every support leg reaches (``recovery.leg_reach``).
+        """The trunk target no higher than every support leg reaches at the share ``reach``.
 
         :func:`~hybrid_walk.recovery.reach_height` of each support foot, its hip at the
         trunk frame's origin plus its offset (Appendix A), its hip-to-ankle length the
@@ -710,7 +730,7 @@ class WalkingController:
         m = self.model
         robot = m.robot
         ankle = robot.leg[-1].a
-        leg = self.params.recovery.leg_reach * (robot.leg_length - ankle)
+        leg = reach * (robot.leg_length - ankle)
         sides = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
         top = math.inf
         for side in sides:
@@ -722,7 +742,7 @@ class WalkingController:
         if top >= target.position[2]:
             return target
         position = target.position.copy()
-        position[2] = top
+        position[2] = max(top, floor)  # (no lower than ``floor`` [m])
         return dataclasses.replace(target, position=position)
 
     def _pushed_along(self) -> bool:

@@ -159,6 +159,17 @@ class CrossStepParams:
     #: CoM outward beyond the crossed foot (measured: trunk roll -17 deg at the crossed
     #: touchdown, the foot then tipped). None: the hip strategy as it is.
     hip_rate: float | None = None
+    #: While a crossed step is under way (``leg_reach_from``), the trunk reference no
+    #: higher than each support leg reaches at this share of its hip-to-ankle length (the recovery's
+    #: ``leg_reach`` cap, :func:`~hybrid_walk.recovery.reach_height`): the crossed foot
+    #: lands 0.22 m ahead and 0.1-0.13 m across, beyond the 0.216 m a leg reaches
+    #: horizontally at the walk's height; the rear knee straightened (-0.02 rad) and
+    #: the CoM could not go over the crossed foot. None: no cap.
+    leg_reach: float | None = None
+    #: ... lowered by at most this [m] below the reference's height.
+    max_drop: float = 0.1
+    #: ... from the call ("call") or from the crossed step's touchdown ("touchdown").
+    leg_reach_from: str = "call"
     #: After the uncrossing's touchdown, the same foot steps again (a requested step of
     #: the recovery, its foothold the step adjustment's): an uncrossing straight across
     #: lands ``gap_x`` behind the crossed foot, the CoM over that one, and the gait's
@@ -192,8 +203,13 @@ class CrossStepParams:
                 "uncross_lift",
                 "lift_time",
                 "resettle",
+                "max_drop",
             ),
         )
+        if self.leg_reach_from not in ("call", "touchdown"):
+            raise ValueError(
+                f"cross.leg_reach_from must be 'call' or 'touchdown', got {self.leg_reach_from!r}"
+            )
         if self.uncross_x not in ("behind", "beside"):
             raise ValueError(
                 f"cross.uncross_x must be 'behind' or 'beside', got {self.uncross_x!r}"
@@ -214,7 +230,7 @@ class CrossStepParams:
             raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
         if self.onto_x is not None and not math.isfinite(self.onto_x):
             raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
-        for name in ("swing_gain", "uncross_gain", "hip_rate", "uncross_height"):
+        for name in ("swing_gain", "uncross_gain", "hip_rate", "uncross_height", "leg_reach"):
             gain = getattr(self, name)
             if gain is not None and not gain > 0.0:
                 raise ValueError(f"cross.{name} must be > 0 or None, got {gain}")

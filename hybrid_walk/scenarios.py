@@ -691,6 +691,27 @@ ROBUST_CROSS = {
     "controller.cross.enabled": "true",
     "controller.cross.uncross_gain": "8",
 }
+#: Issue 12's crossed steps that resume the gait, on top of ``ROBUST_CROSS`` (experimental,
+#: in no preset; :mod:`hybrid_walk.cross_step`): a crossing only for a push arriving in this
+#: single support (``fresh_only``: forward double 90 deg at 30 N s and single 270 deg at
+#: 45 N s walk again), the hip strategy's roll back to 0 while crossed (``hip_rate``), the
+#: CoM carried 3 cm inside the crossed foot before the other lifts (``settle_*``), the
+#: trunk lowered to the legs' reach (``leg_reach``, at most ``max_drop``), the uncrossing
+#: at a third of the crossing's gain and 0.16 m wide, then the same foot's catch-up step
+#: (``catch_up``) and 0.2 s of double support (``resettle``). Forward single 90 deg on
+#: ``sim``: 17.5 and 20 N s walk on (15 falls: README).
+ROBUST_CROSS_RESUME = {
+    **ROBUST_CROSS,
+    "controller.cross.fresh_only": "true",
+    "controller.cross.hip_rate": "5",
+    "controller.cross.uncross_gain": "6",
+    "controller.cross.uncross_width": "0.16",
+    "controller.cross.catch_up": "true",
+    "controller.cross.resettle": "0.2",
+    "controller.cross.settle_margin": "-0.03",
+    "controller.cross.settle_max": "0.6",
+    "controller.cross.leg_reach": "0.95",
+}
 #: Stairs up, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
 #: variant ``riser-passed``): a crossing swing whose sole has passed the edge stays passed
 #: (``edges.keep_passed``): before, a foot drifting 2 cm back in its descent onto the tread

@@ -23,15 +23,26 @@ from hybrid_walk.cross_step import (
     cross_call,
     crossed_foothold,
     landing_clear,
+    lifted,
     predicted_capture,
     segment_distance,
     shank_clearance,
+    uncrossed_x,
     uncrossed_y,
+    unrolled,
 )
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
 from hybrid_walk.posture import stand_configuration
-from hybrid_walk.scenarios import HOLD, ROBUST_CROSS, scenario, with_overrides
+from hybrid_walk.references import TrunkTarget
+from hybrid_walk.scenarios import (
+    HOLD,
+    ROBUST_CROSS,
+    ROBUST_CROSS_RESUME,
+    scenario,
+    with_overrides,
+)
+from hybrid_walk.swing import HybridSwing, SwingState
 
 PARAMS = CrossStepParams(enabled=True)
 LEFT_Y = np.array([0.044, 0.044, 0.120, 0.120])  # a left stance foot's corners' y [m]
@@ -250,3 +261,113 @@ def test_robust_cross_sits_on_hold() -> None:
     assert s.controller.cross.enabled and not s.controller.cross.double  # (measured: it loses)
     assert not scenario("forward-hold").controller.cross.enabled  # HOLD as it was
     assert not any(k.startswith("controller.cross") for k in HOLD)
+
+
+RESUME = CrossStepParams(
+    enabled=True, uncross_x="beside", uncross_ahead=0.03, land_x_tolerance=0.05, uncross_lift=0.02
+)
+
+
+def test_uncrossing_x_behind_or_beside_the_crossed_foot() -> None:
+    # Behind: gap_x on the side the foot is on; beside: at the crossed x plus the lead
+    # along the walk (backward walking: behind it along x).
+    assert uncrossed_x(0.30, -1.0, 1.0, PARAMS) == pytest.approx(0.30 - PARAMS.gap_x)
+    assert uncrossed_x(0.30, -1.0, 1.0, RESUME) == pytest.approx(0.33)
+    assert uncrossed_x(-0.30, 1.0, -1.0, RESUME) == pytest.approx(-0.33)
+
+
+def test_beside_uncrossing_path_goes_behind_then_forward_and_lands_on_x() -> None:
+    stance = np.array([0.30, 0.20])  # the crossed right foot
+    start = np.array([0.08, 0.085])  # the left foot, 0.22 m behind it
+    target = np.array([uncrossed_x(0.30, -1.0, 1.0, RESUME), 0.20 + 0.16])
+    path = _follow(start, target, stance, -1.0, RESUME)
+    assert not any(_box_violation(p, stance, RESUME) for p in path)
+    assert np.linalg.norm(path[-1] - target) < 1e-3
+    # It passes behind: while within pass_y of the stance centre sideways, x stays at
+    # least pass_x behind it.
+    inside = [p for p in path if abs(p[1] - stance[1]) < RESUME.pass_y - 1e-9]
+    assert inside and max(p[0] for p in inside) <= stance[0] - RESUME.pass_x + 1e-9
+    # The touchdown counts on the foothold's x only: across but still behind, it waits.
+    across_behind = np.array([0.08, target[1]])
+    assert landing_clear(across_behind, target, stance, RESUME)  # without the x test
+    assert not landing_clear(across_behind, target, stance, RESUME, RESUME.land_x_tolerance)
+    assert landing_clear(path[-1], target, stance, RESUME, RESUME.land_x_tolerance)
+
+
+def test_lift_gate_and_roll_return_closed_forms() -> None:
+    assert not lifted(0.019, 0.1, RESUME) and lifted(0.02, 0.0, RESUME)
+    assert lifted(0.0, RESUME.lift_time, RESUME)  # the time bound, foot held down
+    # The roll moves step by step toward 0 and stops there: n = ceil(|roll| / step).
+    roll, step, n = -0.3, 0.005, 0
+    while roll != 0.0:
+        roll, n = unrolled(roll, step), n + 1
+        assert roll <= 0.0
+    assert n == math.ceil(0.3 / 0.005 - 1e-9)
+    assert unrolled(0.002, 0.005) == 0.0 and unrolled(0.2, 0.05) == pytest.approx(0.15)
+
+
+def test_catch_up_state_holds_the_trunk_until_the_step_after_the_uncrossing() -> None:
+    cross = CrossStep(CrossStepParams(enabled=True, catch_up=True))
+    cross.start(1.0, "r", 1.0, 1.0)
+    assert cross.active and cross.held is None  # crossing: nothing held yet
+    cross.touchdown("r")
+    assert cross.held == "l" and cross.active  # the left uncrosses, the right holds
+    cross.follow = "l"  # (set by the controller at the uncrossing's touchdown)
+    cross.touchdown("l")
+    assert cross.held == "l" and cross.active  # its catch-up step is pending
+    cross.follow, cross.catching = None, "l"  # requested
+    cross.touchdown("r")  # (a touchdown of the other foot does not end it)
+    assert cross.held == "l"
+    cross.touchdown("l")
+    assert cross.held is None and not cross.active
+
+
+def test_lift_height_puts_the_z_row_under_position_control() -> None:
+    """SwingState.lift_height: S e's z equals gain (z_ref + lift - z_sole) until the descent."""
+    model = RobotModel()
+    q = stand_configuration(model)
+    model.update(q, np.zeros(model.model.nv))
+    law = HybridSwing()
+    target = TrunkTarget(
+        q[0:3].copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3)
+    )
+    base = dict(
+        side="r", t=1.0, swing_start=0.5, first_step_done=True, target=target, direction=1.0
+    )
+    z_sole = float(model.sole_in_world[0, 2])
+    gain, lift = 3.0, 0.04
+    plain = law.foot_errors(model, SwingState(**base, xy_gain=gain))[0]
+    assert plain[2] == 0.0  # (6.9)'s S: z force-free
+    lifted_state = SwingState(**base, xy_gain=gain, lift_height=lift, descent_start=1.2)
+    e = law.foot_errors(model, lifted_state)[0]
+    assert e[2] == pytest.approx(gain * (0.0 + lift - z_sole), abs=1e-12)
+    assert np.allclose(e[[0, 1, 3, 4, 5]], plain[[0, 1, 3, 4, 5]], atol=1e-12)
+    after = SwingState(**base, xy_gain=gain, lift_height=lift, descent_start=0.9)
+    assert law.foot_errors(model, after)[0][2] == 0.0  # descending: the landing law's
+
+
+def test_new_parameters_are_checked() -> None:
+    with pytest.raises(ValueError, match="uncross_x"):
+        CrossStepParams(uncross_x="front")
+    with pytest.raises(ValueError, match="land_x_tolerance"):
+        CrossStepParams(land_x_tolerance=0.0)
+    with pytest.raises(ValueError, match="leg_reach_from"):
+        CrossStepParams(leg_reach_from="push")
+    with pytest.raises(ValueError, match="uncross_ahead"):
+        CrossStepParams(uncross_ahead=math.inf)
+    with pytest.raises(ValueError, match="hip_rate"):
+        CrossStepParams(hip_rate=0.0)
+    with pytest.raises(ValueError, match="cross.max_drop"):
+        CrossStepParams(max_drop=-0.01)
+
+
+def test_robust_cross_resume_sits_on_robust_cross_and_defaults_stay_off() -> None:
+    s = with_overrides(scenario("forward-hold"), ROBUST_CROSS_RESUME)
+    c = s.controller.cross
+    assert c.enabled and c.fresh_only and c.catch_up and c.leg_reach == pytest.approx(0.95)
+    assert ROBUST_CROSS.keys() <= ROBUST_CROSS_RESUME.keys()
+    assert c.uncross_gain == pytest.approx(6.0)  # (ROBUST_CROSS's 8: the crossed foot tipped)
+    d = CrossStepParams()
+    assert not (d.fresh_only or d.catch_up or d.uncross_freeze or d.descent_clear)
+    assert d.uncross_x == "behind" and d.hip_rate is None and d.leg_reach is None
+    assert d.resettle == 0.0 and d.uncross_lift == 0.0 and d.uncross_height is None
