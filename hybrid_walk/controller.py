@@ -829,7 +829,8 @@ class WalkingController:
         if swing is None and cross is not None:
             if cross.uncrossing is not None:  # the step after a crossed one, requested
                 swing = cross.uncrossing
-            elif cross.follow is not None:  # the uncrossed foot again (``catch_up``)
+            elif cross.follow is not None and logic.keep is None:  # (after ``resettle``)
+                # the uncrossed foot again (``catch_up``)
                 swing, cross.follow, cross.catching = cross.follow, None, cross.follow
             elif self.params.cross.double:
                 swing = self._cross_call_double(t)
