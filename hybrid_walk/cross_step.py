@@ -36,6 +36,15 @@ stepping as the strategy after the ankle and the hip.
 :func:`segment_distance` and :func:`shank_clearance` measure the distance between the
 two shanks (knee to ankle, Pinocchio's joint placements) for tests and reports.
 
+Options for the steps after it (each off by default): ``fresh_only`` (a crossing only for
+a push arriving in this single support), ``hip_rate`` (the hip strategy's roll back to 0
+while crossed), ``uncross_x`` "beside" with ``land_x_tolerance``, ``uncross_freeze``,
+``uncross_lift`` / ``uncross_height`` / ``uncross_gz`` (a lift before the foot moves
+across), ``descent_clear``, ``onto_x``, ``settle_margin`` < 0, ``leg_reach`` /
+``max_drop`` (the trunk lowered to the legs' reach: the feet 0.22 m apart along x and
+0.1-0.13 m across are beyond the 0.216 m a leg reaches at the walk's height),
+``catch_up`` (the uncrossed foot steps again) and ``resettle``.
+
 Off by default (``CrossStepParams.enabled = False``): no step crosses.
 """
 

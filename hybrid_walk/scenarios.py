@@ -698,8 +698,11 @@ ROBUST_CROSS = {
 #: CoM carried 3 cm inside the crossed foot before the other lifts (``settle_*``), the
 #: trunk lowered to the legs' reach (``leg_reach``, at most ``max_drop``), the uncrossing
 #: at a third of the crossing's gain and 0.16 m wide, then the same foot's catch-up step
-#: (``catch_up``) and 0.2 s of double support (``resettle``). Forward single 90 deg on
-#: ``sim``: 17.5 and 20 N s walk on (15 falls: README).
+#: (``catch_up``) and 0.2 s of double support (``resettle``). Forward single 90 deg,
+#: ``sim``: 17.5 and 20 N s upright 4 s after the push (15, 22.5, 25 fall), but the gait
+#: does not resume: both fall 4.5 s after it (the uncrossing foot hangs 3-4 cm up, out of
+#: its leg's reach, or the robot stands in double support); MuJoCo: 15-20 N s fall.
+#: Not a walk that holds: the measures of a direction still open (README).
 ROBUST_CROSS_RESUME = {
     **ROBUST_CROSS,
     "controller.cross.fresh_only": "true",
