@@ -25,9 +25,12 @@ from hybrid_walk.cross_step import (
     cross_call,
     crossed_foothold,
     landing_clear,
+    lifted,
     outer_edge,
     predicted_capture,
+    uncrossed_x,
     uncrossed_y,
+    unrolled,
 )
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
@@ -415,20 +418,30 @@ class WalkingController:
             if moved is not None and moved == logic.swing_start:
                 self._reanchor_to_edge_step(target, side)
             cross = self.cross
-            if cross is not None and side == cross.uncrossing:  # the gait's x stays
+            if (
+                cross is not None
+                and side == cross.uncrossing
+                and cross.params.uncross_x == "behind"
+            ):
                 adjuster.shift = np.array([0.0, float(adjuster.shift[1])])
             adjuster.touchdown(t, side)
             if self.cross is not None:
                 crossed = self.cross.crossing == side
-                if self.cross.uncrossing == side and self.params.cross.recentre:
+                uncrossed = self.cross.uncrossing == side
+                if uncrossed and self.params.cross.recentre:
                     # the sway's centre (y = 0 with the offset) on the feet's midpoint
                     adjuster.offset[1] = float(m.sole_in_world[0:2, 1].mean())
+                if uncrossed and self.params.cross.catch_up:
+                    self.cross.follow = side  # the rear foot steps again, to the front
+                if uncrossed and self.params.cross.resettle > 0.0:
+                    self.cross.uncrossed_at = t  # both feet loaded before the next swing
                 self.cross.touchdown(side)
-                logic.keep = Phase.DOUBLE if crossed else None  # the crossed foot loaded
+                kept = crossed or self.cross.uncrossed_at is not None
+                logic.keep = Phase.DOUBLE if kept else None  # the crossed foot loaded
             self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
-        if self.cross is not None and self.cross.uncrossing is not None and self.params.cross.onto:
+        if self.cross is not None and self.cross.held is not None and self.params.cross.onto:
             target = self._onto_crossed(target)
         if self.ground is not None:  # z: the trunk's height above the estimated ground
             support = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
@@ -439,13 +452,33 @@ class WalkingController:
             single = phase != Phase.DOUBLE  # the stance foot's corners' y, its outer side
             stance_y = m.corner_in_world[CORNERS[phase], 1] if single else None
             outward = 1.0 if single and STANCE_SIDE[phase] == "l" else -1.0
-            roll = self.hip.update(float(adjuster.xi[1]), stance_y, outward, adjuster.error, dt)
+            cross = self.cross
+            if cross is not None and cross.params.hip_rate is not None and cross.active:
+                # a crossed step under way catches the push: the roll back to 0
+                roll = self.hip.roll = unrolled(self.hip.roll, cross.params.hip_rate * dt)
+            else:
+                xi_y = float(adjuster.xi[1])
+                roll = self.hip.update(xi_y, stance_y, outward, adjuster.error, dt)
             if roll != 0.0:
                 com = self.model.robot.trunk_com if self.params.hip.about_com else None
                 position, rotation = rolled(target.position, target.rotation, roll, com)
                 target = dataclasses.replace(target, position=position, rotation=rotation)
-        if self.params.recovery.enabled and self.params.recovery.leg_reach is not None:
-            target = self._reach_target(target, phase, q, R)
+        reach = self.params.recovery.leg_reach if self.params.recovery.enabled else None
+        cross = self.cross
+        floor = -math.inf
+        if (
+            cross is not None
+            and cross.params.leg_reach is not None
+            and (
+                cross.held is not None
+                if cross.params.leg_reach_from == "touchdown"
+                else cross.active
+            )
+        ):
+            reach = cross.params.leg_reach  # the feet 0.22 m apart along x: the trunk lower
+            floor = float(target.position[2]) - cross.params.max_drop
+        if reach is not None:
+            target = self._reach_target(target, phase, q, R, reach, floor)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -680,9 +713,15 @@ class WalkingController:
             self._late_call = t if peak[1] > limit > height else None
 
     def _reach_target(
-        self, target: TrunkTarget, phase: Phase, q: np.ndarray, R: np.ndarray
+        self,
+        target: TrunkTarget,
+        phase: Phase,
+        q: np.ndarray,
+        R: np.ndarray,
+        reach: float,
+        floor: float = -math.inf,
     ) -> TrunkTarget:
-        """The trunk target no higher than every support leg reaches (``recovery.leg_reach``).
+        """The trunk target no higher than every support leg reaches at the share ``reach``.
 
         :func:`~hybrid_walk.recovery.reach_height` of each support foot, its hip at the
         trunk frame's origin plus its offset (Appendix A), its hip-to-ankle length the
@@ -693,7 +732,7 @@ class WalkingController:
         m = self.model
         robot = m.robot
         ankle = robot.leg[-1].a
-        leg = self.params.recovery.leg_reach * (robot.leg_length - ankle)
+        leg = reach * (robot.leg_length - ankle)
         sides = ("r", "l") if phase == Phase.DOUBLE else (STANCE_SIDE[phase],)
         top = math.inf
         for side in sides:
@@ -705,7 +744,7 @@ class WalkingController:
         if top >= target.position[2]:
             return target
         position = target.position.copy()
-        position[2] = top
+        position[2] = max(top, floor)  # (no lower than ``floor`` [m])
         return dataclasses.replace(target, position=position)
 
     def _pushed_along(self) -> bool:
@@ -792,6 +831,9 @@ class WalkingController:
         if swing is None and cross is not None:
             if cross.uncrossing is not None:  # the step after a crossed one, requested
                 swing = cross.uncrossing
+            elif cross.follow is not None and logic.keep is None:  # (after ``resettle``)
+                # the uncrossed foot again (``catch_up``)
+                swing, cross.follow, cross.catching = cross.follow, None, cross.follow
             elif self.params.cross.double:
                 swing = self._cross_call_double(t)
             if swing is not None:  # its stance may be the support that just ended early
@@ -837,16 +879,20 @@ class WalkingController:
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
-        cross, xy_gain = self.cross, None
+        cross, xy_gain, gz_high, lift_height = self.cross, None, None, None
         if push.reach_gain is not None and adjuster.early and self._pushed_along():
             xy_gain = push.reach_gain  # the capture swing's x, y in task space (reach_gain)
         if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
             params = self.params.cross
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain
             shift = self._cross_shift(nominal[0:2], shift, phase, fields["side"])
+            if not cross.crossing:
+                gz_high, lift_height = params.uncross_gz, params.uncross_height
             if adjuster.early:  # (the uncrossing's call comes on its swing's second tick)
                 lift = params.travel_time if cross.crossing else params.uncross_time
                 descent = adjuster.early_since + lift
+                if cross.uncrossing and params.descent_clear:  # and over its foothold
+                    descent = max(descent, cross.direct_since)
         gate = self._descent_gate
         if gate is not None and push.descent_along and not self._pushed_along():
             gate = None  # only a push along the walk's swings wait (descent_along)
@@ -855,7 +901,12 @@ class WalkingController:
             foothold = nominal[0:2] + shift
             descent = gate.descent(descent, fields["t"], m.sole_in_world[swing_k, 0:2], foothold)
         return SwingState(
-            **fields, foot_shift=lateral + shift, descent_start=descent, xy_gain=xy_gain
+            **fields,
+            foot_shift=lateral + shift,
+            descent_start=descent,
+            xy_gain=xy_gain,
+            gz_high=gz_high,
+            lift_height=lift_height,
         )
 
     def _cross_foothold(
@@ -888,8 +939,8 @@ class WalkingController:
 
     def _crossed_index(self) -> int:
         """The crossed foot's index (0: right, 1: left) until the uncrossing lands."""
-        assert self.cross is not None and self.cross.uncrossing is not None
-        return 1 if self.cross.uncrossing == "r" else 0
+        assert self.cross is not None and self.cross.held is not None
+        return 1 if self.cross.held == "r" else 0
 
     def _onto_crossed(self, target: TrunkTarget) -> TrunkTarget:
         """The trunk reference's y on the crossed foot until the uncrossing lands (``cross.onto``).
@@ -904,6 +955,10 @@ class WalkingController:
         acceleration = target.acceleration.copy()
         position[1] = float(self.model.sole_in_world[k, 1])
         velocity[1] = acceleration[1] = 0.0
+        back = self.params.cross.onto_x
+        if back is not None:  # and its x behind the crossed foot: the rear foot in reach
+            position[0] = float(self.model.sole_in_world[k, 0]) - self.direction * back
+            velocity[0] = acceleration[0] = 0.0
         return dataclasses.replace(
             target, position=position, velocity=velocity, acceleration=acceleration
         )
@@ -918,6 +973,11 @@ class WalkingController:
         params, adjuster = self.params.cross, self.step_adjuster
         assert self.cross is not None and adjuster is not None
         elapsed = t - self.phase_logic.last_touchdown
+        if self.cross.uncrossed_at is not None:  # after the uncrossing (``resettle``)
+            done = t - self.cross.uncrossed_at >= params.resettle
+            if done:
+                self.cross.uncrossed_at = None
+            return done
         if elapsed < params.settle:
             return False
         if elapsed >= params.settle_max or self.cross.uncrossing is None:
@@ -942,6 +1002,11 @@ class WalkingController:
             return
         if cross.crossing is not None:
             return
+        start = self.phase_logic.swing_start
+        if cross.support[0] != start:  # this support's first tick: was the state at rest?
+            cross.support = (start, math.hypot(*adjuster.error.tolist()) <= cross.params.min_error)
+        if cross.params.fresh_only and not cross.support[1]:
+            return  # a state carried from before: the N-step recovery's
         k = 0 if stance_side == "r" else 1
         outward = 1.0 if m.sole_in_world[k, 1] > m.sole_in_world[1 - k, 1] else -1.0
         if not cross_call(float(xi[1]), stance[:, 1], outward, adjuster.error, cross.params):
@@ -996,25 +1061,53 @@ class WalkingController:
                 foothold = cross.foothold if cross.foothold is not None else target
             cross.foothold = foothold
         else:  # uncrossing: on its own side of the crossed (stance) foot
-            if cross.swing_start != self.phase_logic.swing_start:  # passing on its side
+            first = cross.swing_start != self.phase_logic.swing_start
+            if first:  # passing on its side
                 cross.swing_start = self.phase_logic.swing_start
                 dx = float(sole[0] - stance[0])
                 cross.passing = math.copysign(1.0, dx) if dx != 0.0 else self.direction
+                cross.lift_xy = sole.copy()
+                cross.direct_since = math.inf
             side = 1.0 if swing == "l" else -1.0
             params = cross.params
-            x = float(stance[0]) + cross.passing * params.gap_x  # a step across, no corner
-            # the crossed foot's edge toward it
-            edge = outer_edge(m.corner_in_world[4 * k : 4 * k + 4, 1], side)
-            duration = max(adjuster.early_since + params.travel_time - self._last_t, 0.0)
-            predicted = predicted_capture(float(adjuster.xi[1]), edge, adjuster.omega, duration)
-            hip = self._hip(swing)
-            lateral = math.sqrt(max(params.reach**2 - (x - float(hip[0])) ** 2, 0.0))
-            y = uncrossed_y(
-                float(target[1]), float(stance[1]), side, params, predicted, float(hip[1]), lateral
-            )
-            foothold = np.array([x, y])
+            if params.uncross_freeze and not first and cross.uncross_foothold is not None:
+                foothold = cross.uncross_foothold
+            else:
+                x = uncrossed_x(float(stance[0]), cross.passing, self.direction, params)
+                # the crossed foot's edge toward it
+                edge = outer_edge(m.corner_in_world[4 * k : 4 * k + 4, 1], side)
+                duration = max(adjuster.early_since + params.travel_time - self._last_t, 0.0)
+                predicted = predicted_capture(float(adjuster.xi[1]), edge, adjuster.omega, duration)
+                hip = self._hip(swing)
+                lateral = math.sqrt(max(params.reach**2 - (x - float(hip[0])) ** 2, 0.0))
+                y = uncrossed_y(
+                    float(target[1]),
+                    float(stance[1]),
+                    side,
+                    params,
+                    predicted,
+                    float(hip[1]),
+                    lateral,
+                )
+                foothold = cross.uncross_foothold = np.array([x, y])
+            if params.uncross_lift > 0.0:
+                z = float(m.sole_in_world[1 - k, 2])
+                if self.ground is not None:
+                    z -= self.ground.height(float(sole[0]), float(sole[1]))
+                elapsed = self._last_t - self.phase_logic.swing_start
+                cross.up = not first and (cross.up or lifted(z, elapsed, params))
+                if not cross.up:
+                    cross.clear = False
+                    adjuster.shift = foothold - nominal
+                    return cross.lift_xy - nominal  # x, y held where it lifted
         waypoint = clear_waypoint(sole, foothold, stance, cross.passing, cross.params)
-        cross.clear = landing_clear(sole, foothold, stance, cross.params)
+        if cross.crossing != swing and cross.direct_since == math.inf:
+            near = cross.params.land_x_tolerance  # (and within it of the foothold's x)
+            near = near is None or abs(float(sole[0] - foothold[0])) <= near
+            if near and bool(np.all(waypoint == foothold)):  # the path free: straight to it
+                cross.direct_since = self._last_t
+        x_tolerance = cross.params.land_x_tolerance if cross.crossing != swing else None
+        cross.clear = landing_clear(sole, foothold, stance, cross.params, x_tolerance)
         adjuster.shift = foothold - nominal
         return waypoint - nominal
 

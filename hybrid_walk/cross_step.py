@@ -36,6 +36,15 @@ stepping as the strategy after the ankle and the hip.
 :func:`segment_distance` and :func:`shank_clearance` measure the distance between the
 two shanks (knee to ankle, Pinocchio's joint placements) for tests and reports.
 
+Options for the steps after it (each off by default): ``fresh_only`` (a crossing only for
+a push arriving in this single support), ``hip_rate`` (the hip strategy's roll back to 0
+while crossed), ``uncross_x`` "beside" with ``land_x_tolerance``, ``uncross_freeze``,
+``uncross_lift`` / ``uncross_height`` / ``uncross_gz`` (a lift before the foot moves
+across), ``descent_clear``, ``onto_x``, ``settle_margin`` < 0, ``leg_reach`` /
+``max_drop`` (the trunk lowered to the legs' reach: the feet 0.22 m apart along x and
+0.1-0.13 m across are beyond the 0.216 m a leg reaches at the walk's height),
+``catch_up`` (the uncrossed foot steps again) and ``resettle``.
+
 Off by default (``CrossStepParams.enabled = False``): no step crosses.
 """
 
@@ -97,6 +106,10 @@ class CrossStepParams:
     #: From the crossed step's touchdown to the uncrossing's, the trunk reference's y on
     #: the crossed foot (the sway would swing it toward that foot's usual side).
     onto: bool = True
+    #: ... and its x this far behind the crossed foot along the walk [m] (None: the
+    #: gait's x): the CoM between the feet, the rear foot within its leg's reach (0.21 m
+    #: behind the hip, the uncrossing foot could not lift and dragged).
+    onto_x: float | None = None
     #: The crossing and uncrossing swings' x, y under position control at this many times
     #: the swing law's stiffness (``SwingState.xy_gain``; (7.8)'s S weighs x 0.3: at 1,
     #: the foot took 0.35 s to pass the stance foot); None: the law's S.
@@ -112,9 +125,68 @@ class CrossStepParams:
     #: crossed foot takes the load before the other lifts to uncross).
     settle: float = 0.2
     #: ... and until the capture point lies within ``settle_margin`` [m] of the crossed
-    #: foot's box (the CoM carried over it along the walk too), at most ``settle_max`` [s].
+    #: foot's box (the CoM carried over it along the walk too), at most ``settle_max`` [s]
+    #: (a negative margin: that far inside the box).
     settle_margin: float = 0.0
     settle_max: float = 0.2
+    #: Only for a push that arrives in this single support: a crossed step is called only
+    #: if the DCM error's norm was at most ``min_error`` at the support's first tick (a
+    #: state carried from before, such as a push in double support or the steps after a
+    #: caught one, is left to the N-step recovery, ``recovery.outward_margin``, which
+    #: catches those).
+    fresh_only: bool = False
+    #: The uncrossing step's foothold along x: "behind" (straight across, ``gap_x`` from
+    #: the crossed foot on the side it is on) or "beside" (at the crossed foot's x plus
+    #: ``uncross_ahead`` along the walk: the feet side by side, the CoM over both; the path
+    #: still passes ``gap_x`` behind the crossed foot, then comes forward on its own side).
+    uncross_x: str = "behind"
+    uncross_ahead: float = 0.0
+    #: ... its touchdown counts only within this of the foothold's x [m] (None: any x).
+    land_x_tolerance: float | None = None
+    #: The uncrossing foothold's y set once, at its swing's first tick, not re-predicted
+    #: every tick (the predicted capture point ran away from the foot, which never landed).
+    uncross_freeze: bool = False
+    #: The uncrossing swing's x, y held where it lifted until its sole is this high above
+    #: the ground [m] (or ``lift_time`` [s] has passed): the foot lifts before it moves
+    #: across (0: no hold).
+    uncross_lift: float = 0.0
+    lift_time: float = 0.15
+    #: The uncrossing swing's z under position control (at ``uncross_gain``) to this
+    #: height [m] above the ground until its descent (``SwingState.lift_height``; None:
+    #: force-free, (7.10)'s g_z).
+    uncross_height: float | None = None
+    #: The uncrossing swing's (7.10) g_high [m/s^2] (the swing law's 12 lifted the foot
+    #: 1.5 cm, and it dragged); None: the law's.
+    uncross_gz: float | None = None
+    #: The uncrossing's descent starts no sooner than its path is free (its waypoint the
+    #: foothold itself: across and out of the stance foot's band; with
+    #: ``land_x_tolerance``, within it of the foothold's x), not only on the clock.
+    descent_clear: bool = False
+    #: While a crossed step is under way (call to the uncrossing's touchdown) the hip
+    #: strategy's roll (``controller.hip``) goes back to 0 at this rate [rad/s]: the
+    #: crossed foothold catches the push, and the roll's later return would carry the
+    #: CoM outward beyond the crossed foot (measured: trunk roll -17 deg at the crossed
+    #: touchdown, the foot then tipped). None: the hip strategy as it is.
+    hip_rate: float | None = None
+    #: While a crossed step is under way (``leg_reach_from``), the trunk reference no
+    #: higher than each support leg reaches at this share of its hip-to-ankle length (the recovery's
+    #: ``leg_reach`` cap, :func:`~hybrid_walk.recovery.reach_height`): the crossed foot
+    #: lands 0.22 m ahead and 0.1-0.13 m across, beyond the 0.216 m a leg reaches
+    #: horizontally at the walk's height; the rear knee straightened (-0.02 rad) and
+    #: the CoM could not go over the crossed foot. None: no cap.
+    leg_reach: float | None = None
+    #: ... lowered by at most this [m] below the reference's height.
+    max_drop: float = 0.1
+    #: ... from the call ("call") or from the crossed step's touchdown ("touchdown").
+    leg_reach_from: str = "call"
+    #: After the uncrossing's touchdown, the same foot steps again (a requested step of
+    #: the recovery, its foothold the step adjustment's): an uncrossing straight across
+    #: lands ``gap_x`` behind the crossed foot, the CoM over that one, and the gait's
+    #: next swing would stand on the rear foot with the CoM beyond its toe.
+    catch_up: bool = False
+    #: The double support after the uncrossing's touchdown lasts at least this [s] (the
+    #: trunk re-centred over both feet before the gait's next swing; 0: none kept).
+    resettle: float = 0.0
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -136,17 +208,38 @@ class CrossStepParams:
                 "min_swing",
                 "land_tolerance",
                 "settle",
-                "settle_margin",
                 "settle_max",
+                "uncross_lift",
+                "lift_time",
+                "resettle",
+                "max_drop",
             ),
         )
+        if self.leg_reach_from not in ("call", "touchdown"):
+            raise ValueError(
+                f"cross.leg_reach_from must be 'call' or 'touchdown', got {self.leg_reach_from!r}"
+            )
+        if self.uncross_x not in ("behind", "beside"):
+            raise ValueError(
+                f"cross.uncross_x must be 'behind' or 'beside', got {self.uncross_x!r}"
+            )
+        if self.land_x_tolerance is not None and not self.land_x_tolerance > 0.0:
+            raise ValueError(
+                f"cross.land_x_tolerance must be > 0 or None, got {self.land_x_tolerance}"
+            )
+        if not math.isfinite(self.settle_margin):
+            raise ValueError(f"cross.settle_margin must be finite, got {self.settle_margin}")
         if not math.isfinite(self.margin):
             raise ValueError(f"cross.margin must be finite, got {self.margin}")
         if self.min_cross > self.max_cross:
             raise ValueError(
                 f"cross.min_cross ({self.min_cross}) must be <= max_cross ({self.max_cross})"
             )
-        for name in ("swing_gain", "uncross_gain"):
+        if not math.isfinite(self.uncross_ahead):
+            raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
+        if self.onto_x is not None and not math.isfinite(self.onto_x):
+            raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
+        for name in ("swing_gain", "uncross_gain", "hip_rate", "uncross_height", "leg_reach"):
             gain = getattr(self, name)
             if gain is not None and not gain > 0.0:
                 raise ValueError(f"cross.{name} must be > 0 or None, got {gain}")
@@ -261,6 +354,34 @@ def uncrossed_y(
     return y
 
 
+def uncrossed_x(
+    crossed_x: float, passing: float, direction: float, params: CrossStepParams
+) -> float:
+    """The uncrossing step's x [m] (``uncross_x``).
+
+    "behind": ``gap_x`` from the crossed foot's x on the ``passing`` side (+1, -1) the
+    foot is on; "beside": the crossed foot's x plus ``uncross_ahead`` along the walk
+    (``direction`` +1 forward, -1 backward).
+    """
+    if params.uncross_x == "beside":
+        return crossed_x + direction * params.uncross_ahead
+    return crossed_x + passing * params.gap_x
+
+
+def lifted(height: float, elapsed: float, params: CrossStepParams) -> bool:
+    """Whether the uncrossing swing may move across (``uncross_lift``).
+
+    Its sole ``height`` [m] above the ground at least ``uncross_lift``, or ``elapsed`` [s]
+    since its start at least ``lift_time``.
+    """
+    return height >= params.uncross_lift or elapsed >= params.lift_time
+
+
+def unrolled(roll: float, step: float) -> float:
+    """The roll [rad] moved ``step`` [rad] toward 0, not past it."""
+    return roll - math.copysign(min(step, abs(roll)), roll)
+
+
 def predicted_capture(xi_y: float, edge: float, omega: float, duration: float) -> float:
     """The lateral capture point after ``duration`` [s], the CoP held at ``edge`` [m].
 
@@ -300,13 +421,18 @@ def clear_waypoint(
 
 
 def landing_clear(
-    sole: np.ndarray, foothold: np.ndarray, stance: np.ndarray, params: CrossStepParams
+    sole: np.ndarray,
+    foothold: np.ndarray,
+    stance: np.ndarray,
+    params: CrossStepParams,
+    x_tolerance: float | None = None,
 ) -> bool:
     """Whether a crossing (or uncrossing) swing at ``sole`` (x, y) may land [m].
 
     On the foothold's side of the stance sole's centre ``stance``, out of the box
-    |x - x_s| < ``pass_x``, |y - y_s| < ``pass_y`` around it, and across at least to
-    within ``land_tolerance`` of the foothold's y (or beyond it).
+    |x - x_s| < ``pass_x``, |y - y_s| < ``pass_y`` around it, across at least to
+    within ``land_tolerance`` of the foothold's y (or beyond it), and with ``x_tolerance``
+    within it of the foothold's x.
     """
     x, y = float(sole[0]), float(sole[1])
     sx, sy = float(stance[0]), float(stance[1])
@@ -315,6 +441,8 @@ def landing_clear(
     if side * (y - sy) <= 0.0:
         return False
     if abs(x - sx) < params.pass_x and abs(y - sy) < params.pass_y:
+        return False
+    if x_tolerance is not None and abs(x - float(foothold[0])) > x_tolerance:
         return False
     return side * (y - fy) >= -params.land_tolerance
 
@@ -388,6 +516,42 @@ class CrossStep:
         self.clear = False
         #: The start of the swing whose passing side was last set (the uncrossing's) [s].
         self.swing_start: float | None = None
+        #: The uncrossing's foothold (x, y) set at its first tick (``uncross_freeze``) [m].
+        self.uncross_foothold: np.ndarray | None = None
+        #: The uncrossing's touchdown time while its double support is kept (``resettle``).
+        self.uncrossed_at: float | None = None
+        #: The uncrossing swing's sole (x, y) at its first tick [m] and whether it has
+        #: lifted (``uncross_lift``).
+        self.lift_xy: np.ndarray | None = None
+        self.up = False
+        #: The uncrossing's first tick with its path free (``descent_clear``) [s].
+        self.direct_since = math.inf
+        #: The single support whose first tick's DCM error was at most ``min_error``
+        #: (``fresh_only``): (its start [s], fresh).
+        self.support: tuple[float, bool] = (-math.inf, False)
+        #: The foot whose next step is requested after the uncrossing (``catch_up``).
+        self.follow: str | None = None
+        #: The foot of that requested step, from its request to its touchdown.
+        self.catching: str | None = None
+
+    @property
+    def active(self) -> bool:
+        """Whether a crossed step is under way.
+
+        From its call to the uncrossing's touchdown, or with ``catch_up`` to the
+        touchdown of the step after it.
+        """
+        return self.crossing is not None or self.held is not None
+
+    @property
+    def held(self) -> str | None:
+        """The foot that steps while the other (crossed, or under the CoM) holds the trunk.
+
+        The uncrossing foot, then with ``catch_up`` the same foot's next step; None after.
+        """
+        if self.uncrossing is not None:
+            return self.uncrossing
+        return self.follow if self.follow is not None else self.catching
 
     def lands(self, elapsed: float) -> bool:
         """Whether a crossing or uncrossing swing ``elapsed`` [s] after its call may land."""
@@ -409,3 +573,5 @@ class CrossStep:
             self.clear = False
         elif self.uncrossing == side:
             self.uncrossing = None
+        elif self.catching == side:
+            self.catching = None
