@@ -751,6 +751,20 @@ STAIRS_TOE = {
 #: ``sim`` are the same cell for cell at 1 and 2 kHz (16 cells each), and the 40 s walk's
 #: figures the same to a digit. Part of ``HOLD``.
 ROBUST_RATE = {"run.control_every": "2"}
+#: Issue 12's touch, experimental, on top of ``HOLD`` (not in it; the lead's call): the
+#: landing profile's ground is where the foot touches, not the ground estimate's plane
+#: (``swing.landing_sensed_ground``, ``swing.landing_contact_offset``). The estimate lies
+#: at the stance feet's loaded corners, sunk ~1 mm into the contact (``sim``), so the
+#: landing foot met the surface with the profile still asking for h / tau ~ 6 mm/s more
+#: descent, and after the first contact its damper pressed the foot into the ground at
+#: ~10 N for the 50 ms to the phase's touchdown: ``forward-hold`` flat's 30 ms impulse
+#: 0.31 N s, twice the stiff baseline's 0.157. With it the first contact latches the
+#: foot on the ground (reference 0, the press loads it) and the next landings aim at the
+#: height the last one met the ground (at most 3 mm above the estimate).
+ROBUST_TOUCH = {
+    "swing.landing_sensed_ground": "true",
+    "swing.landing_contact_offset": "0.003",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

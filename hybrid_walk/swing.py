@@ -253,6 +253,23 @@ class HybridSwing:
     push_landing_speed: float | None = None
     push_landing_time: float | None = None
     push_landing_max_speed: float | None = None
+    #: Change (issue 12, ``ROBUST_TOUCH``): once the foot is on the ground (a corner
+    #: sensed loaded, or at the estimate), the landing profile's height is 0: the sensed
+    #: contact overrides the ground estimate's plane. The estimate lies at the stance
+    #: feet's corners, sunk under their load (0.8-1 mm on ``sim``), so a foot that touches
+    #: the unloaded surface reads ~1 mm above it, and the profile's h / tau term asked it to
+    #: go on descending at ~8 mm/s: the damper then pressed it into the ground (the 30 ms
+    #: impulse). False: the estimate's height throughout.
+    landing_sensed_ground: bool = False
+    #: Change (issue 12, ``ROBUST_TOUCH``, with ``landing_sensed_ground``): the largest
+    #: height [m] above the ground estimate at which a landing's first contact is taken
+    #: as the ground for the next landings (0: none). Each landing stores where its
+    #: lowest corner met the ground, clipped to [0, this]; the next profile's h is the
+    #: height above that, so the foot arrives at v_td where it will touch, not ~1 mm
+    #: short of the estimate's plane (an adaptive contact height, as the sunk stance
+    #: corners give the estimate's: Bledt et al., "Contact model fusion for event-based
+    #: locomotion in unstructured terrains", ICRA 2018, fuse such contact evidence).
+    landing_contact_offset: float = 0.0  # [m]
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -286,6 +303,13 @@ class HybridSwing:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"HybridSwing.{name} must be finite and > 0 or None, got {value}")
+        offset = self.landing_contact_offset
+        if not (math.isfinite(offset) and offset >= 0.0):
+            raise ValueError(
+                f"HybridSwing.landing_contact_offset must be finite and >= 0, got {offset}"
+            )
+        if offset > 0.0 and not self.landing_sensed_ground:
+            raise ValueError("HybridSwing.landing_contact_offset > 0 needs landing_sensed_ground")
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
@@ -613,12 +637,28 @@ class HybridSwing:
                 height = min(-height, reach * tau)
         key = f"landing_{state.side}"
         memory = state.memory.get(key)
-        if memory is None or memory[0] != descent_start:  # [start, last in the air, I]
-            memory = state.memory[key] = [descent_start, descent_start, 0.0]
+        if memory is None or memory[0] != descent_start:  # [start, last in the air, I, touched]
+            memory = state.memory[key] = [descent_start, descent_start, 0.0, False]
+        touched = False
+        if self.landing_sensed_ground:
+            # On the ground from the first contact on (latched: a foot loaded near the
+            # sensor's threshold would otherwise chatter on it).
+            if not memory[3] and not in_air and ground is not None:
+                # Where this foot met the ground, above the estimate: the next profile's zero.
+                state.memory["landing_offset"] = min(
+                    max(min(heights), 0.0), self.landing_contact_offset
+                )
+            memory[3] = touched = memory[3] or not in_air
+            in_air = in_air and not touched
         if in_air:
             memory[1] = state.t  # the last tick in the air
+            if self.landing_contact_offset > 0.0 and height > 0.0:
+                height = max(height - state.memory.get("landing_offset", 0.0), 0.0)
         elapsed = state.t - descent_start
-        reference = descent_speed(height, elapsed, speed, tau, top, self.landing_acceleration)
+        if touched:  # v_td is the speed at the ground: on it, none (the press loads it)
+            reference = 0.0
+        else:
+            reference = descent_speed(height, elapsed, speed, tau, top, self.landing_acceleration)
         if -reference < min(top, self.landing_acceleration * elapsed):
             # In the profile's deceleration only (below v_max tau): not the speed-up's lag.
             memory[2] = clamped_integral(

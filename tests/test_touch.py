@@ -1,0 +1,144 @@
+"""Issue 12's touch (``ROBUST_TOUCH``): the landing profile's ground where the foot touches.
+
+The landing law against its closed form at a foot resting on the ground ~1 mm above the
+ground estimate (the stance corners sunk into the contact): before the first contact the
+profile asks for h / tau more descent; once a corner is loaded the reference is 0 and stays
+0 (latched), the press grows from the last tick in the air, and the next landing aims at
+the height this one met the ground. Then ``forward-hold``'s flat walk: its 30 ms impulse
+above the stiff baseline's (0.157 N s, the README's converged figure) without, below with.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hybrid_walk.ground import GroundEstimate, GroundParams
+from hybrid_walk.mari2 import MARI2
+from hybrid_walk.metrics import walk_figures
+from hybrid_walk.model import RobotModel
+from hybrid_walk.posture import stand_configuration
+from hybrid_walk.references import WalkReference
+from hybrid_walk.scenarios import HOLD, ROBUST_TOUCH, scenario, with_overrides
+from hybrid_walk.swing import HybridSwing, SwingState, descent_speed, landing_gravity
+
+SINK = 0.001  # the stance corners' depth below the surface [m]
+DT = 1e-3  # the controller's period [s]
+STIFF_IMPULSE = 0.157  # forward-stiff's 30 ms impulse, flat, sim (README) [N s]
+
+
+def _law(touch: bool) -> HybridSwing:
+    return HybridSwing(
+        landing="profile",
+        landing_sensed_ground=touch,
+        landing_contact_offset=0.003 if touch else 0.0,
+    )
+
+
+def _state(robot, ground, memory, t, left_force):
+    """The left foot at rest on z = 0, the right's corners (the estimate) SINK below it."""
+    corners = robot.corner_in_world.copy()
+    corners[0:4, 2] -= SINK
+    forces = np.r_[[50.0] * 4, [left_force, 0.0, 0.0, 0.0]]
+    ground.update(t, ("r",), corners, forces, np.zeros(2))
+    return SwingState("l", t, 0.5, True, WalkReference()(t), 1.0, 0.5, DT, memory, ground=ground)
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    robot = RobotModel()
+    robot.update(stand_configuration(robot), np.zeros(robot.model.nv))
+    return robot
+
+
+@pytest.mark.parametrize("touch", [False, True])
+def test_the_landing_law_on_a_foot_touching_above_the_estimate(robot, touch) -> None:
+    """g_z tick by tick against landing_gravity with the reference worked out by hand.
+
+    The foot at rest (z' = 0) SINK above the estimate, 0.5 s into the descent (the
+    profile's field v_td + h / tau is the smallest term), its heel corner unloaded, then
+    loaded (20 N), then at 3 N twice (below the sensor's 5 N).
+    """
+    law = _law(touch)
+    b, r, p = law.landing_damping, law.landing_settle_rate, law.landing_press
+    k_i = law.landing_integral
+    field = -(law.landing_speed + SINK / law.landing_time)  # the profile at h = SINK
+    ground, memory = GroundEstimate(GroundParams(enabled=True)), {}
+    start = 1.0  # the descent's start [s]
+    times = [start + 0.5 + DT * k for k in range(4)]
+    forces = (0.0, 20.0, 3.0, 3.0)
+    if touch:  # in the air, then on the ground for good: reference 0, press from times[0]
+        refs, last_air = (field, 0.0, 0.0, 0.0), (times[0],) * 4
+    else:  # the estimate's height throughout, and the threshold's chatter resets the press
+        refs, last_air = (field,) * 4, (times[0], times[0], times[2], times[3])
+    integral = 0.0
+    for t, force, ref, air in zip(times, forces, refs, last_air, strict=True):
+        state = _state(robot, ground, memory, t, force)
+        assert min(ground.heights_above(robot.corner_in_world[4:8])) == pytest.approx(
+            SINK, abs=1e-6
+        )
+        integral += k_i * ref * DT  # the integral of k_i (ref - z'), z' = 0
+        expected = landing_gravity(MARI2.gravity, 0.0, ref, integral, t - air, b, r, p)
+        assert law.landing_gz(robot, state, start) == pytest.approx(expected, abs=1e-6)
+    if touch:
+        assert memory["landing_offset"] == pytest.approx(SINK, abs=1e-6)
+    else:
+        assert "landing_offset" not in memory
+
+
+def test_the_next_landing_aims_at_the_height_the_last_one_touched(robot) -> None:
+    """With the offset stored, a foot SINK above the estimate is at the profile's ground:
+    the reference is -v_td (not -(v_td + SINK / tau)); the offset is clipped to its bound."""
+    law = _law(True)
+    ground, memory = GroundEstimate(GroundParams(enabled=True)), {"landing_offset": SINK}
+    state = _state(robot, ground, memory, 3.0, 0.0)
+    g = law.landing_gz(robot, state, 2.0)
+    ref = descent_speed(0.0, 1.0, law.landing_speed, law.landing_time, 0.15, 1.0)
+    assert ref == -law.landing_speed
+    i = law.landing_integral * ref * DT
+    assert g == pytest.approx(
+        landing_gravity(MARI2.gravity, 0.0, ref, i, 0.0, law.landing_damping, 10.0, 2.0)
+    )
+    # A contact found 5 cm above the estimate (a step up) stores the bound, 3 mm.
+    memory = {}
+    high = dataclasses.replace(state, memory=memory, t=4.0)
+    corners = robot.corner_in_world.copy()
+    corners[0:4, 2] -= 0.05
+    ground.update(4.0, ("r",), corners, np.r_[[50.0] * 4, [20.0, 0, 0, 0]], np.zeros(2))
+    law.landing_gz(robot, high, 3.5)
+    assert memory["landing_offset"] == law.landing_contact_offset
+
+
+def test_touch_parameters_are_checked() -> None:
+    with pytest.raises(ValueError, match="landing_contact_offset"):
+        HybridSwing(landing_contact_offset=-0.001, landing_sensed_ground=True)
+    with pytest.raises(ValueError, match="needs landing_sensed_ground"):
+        HybridSwing(landing_contact_offset=0.003)
+
+
+def _flat_walk(touch: bool):
+    overrides = {"run.duration": "6", "run.log_every": "2"}  # the log at 1 kHz (impulses)
+    if touch:
+        overrides.update(ROBUST_TOUCH)
+    s = with_overrides(scenario("forward-hold"), overrides)
+    result = s.execute()
+    assert result.ok
+    f = walk_figures(result.log, s.direction)
+    landed = [st for st in f.steps if st.contact is not None and st.touchdown is not None]
+    assert len(landed) == 3 and f.clean_steps == 3
+    return landed
+
+
+def test_forward_hold_lands_with_less_impulse_than_the_stiff_baseline_with_touch() -> None:
+    """Flat, sim: without, each landing's 30 ms impulse is ~0.3 N s (the foot pressed into
+    the ground); with ``ROBUST_TOUCH`` the landings after the first (which has no stored
+    contact height) take less than the stiff baseline's, and land slower."""
+    assert not ROBUST_TOUCH.keys() & HOLD.keys()
+    before = _flat_walk(False)
+    assert all(st.impulse_30ms > 0.25 for st in before)
+    after = _flat_walk(True)
+    assert all(st.impulse_30ms < STIFF_IMPULSE for st in after[1:])
+    assert all(st.landing_speed <= 0.01 for st in after[1:])
+    assert all(st.landing_speed > 0.01 for st in before)
