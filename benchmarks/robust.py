@@ -39,6 +39,7 @@ from hybrid_walk.scenarios import (
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
     ROBUST_SWING,
+    ROBUST_TOUCH,
     scenario,
     with_overrides,
 )
@@ -77,6 +78,7 @@ MODEL_VARIANTS = [
     # undoes the late call's landings with the payload aside, tests/test_late_call.py).
     ("hold-late", "-hold", {key: "none" for key in ROBUST_PAYLOAD}),
     ("hold+ramp", "-hold", ROBUST_RAMP),
+    ("hold+touch", "-hold", ROBUST_TOUCH),  # (experimental: the landing's sensed ground)
 ]
 
 

@@ -751,16 +751,24 @@ STAIRS_TOE = {
 #: ``sim`` are the same cell for cell at 1 and 2 kHz (16 cells each), and the 40 s walk's
 #: figures the same to a digit. Part of ``HOLD``.
 ROBUST_RATE = {"run.control_every": "2"}
-#: Issue 12's touch, experimental, on top of ``HOLD`` (not in it; the lead's call): the
-#: landing profile's ground is where the foot touches, not the ground estimate's plane
+#: Issue 12's touch, experimental, on top of ``HOLD`` (not in it): the landing profile's
+#: ground is where the foot touches, not the ground estimate's plane
 #: (``swing.landing_sensed_ground``, ``swing.landing_contact_offset``). The estimate lies
 #: at the stance feet's loaded corners, sunk ~1 mm into the contact (``sim``), so the
 #: landing foot met the surface with the profile still asking for h / tau ~ 6 mm/s more
 #: descent, and after the first contact its damper pressed the foot into the ground at
-#: ~10 N for the 50 ms to the phase's touchdown: ``forward-hold`` flat's 30 ms impulse
-#: 0.31 N s, twice the stiff baseline's 0.157. With it the first contact latches the
+#: ~10 N for the 50 ms to the phase's touchdown. With it the first contact latches the
 #: foot on the ground (reference 0, the press loads it) and the next landings aim at the
-#: height the last one met the ground (at most 3 mm above the estimate).
+#: height the last one met the ground (at most 3 mm above the estimate). 40 s, log at
+#: 1 kHz, 30 ms impulse mean / max: ``forward-hold`` flat 0.31 / 0.32 -> 0.09 / 0.16 N s
+#: (``sim``), 0.39 / 0.43 -> 0.08 / 0.14 (MuJoCo; the stiff baseline's 0.157 / 0.141),
+#: landing 1.4 -> 0.6 cm/s mean. Costs: its landings come ~0.1 s later, and the
+#: payload-aside walk falls (16.2 / 8.2 s, sim / MuJoCo: a step timing call then comes
+#: above ``ROBUST_PAYLOAD``'s window); downhill (``forward-hold`` -5 deg on MuJoCo,
+#: ``backward-hold`` +5 deg) the phase's touchdown follows the first contact within 30
+#: ms and the stance QP's load transfer lands in the window (13-15 N s; with
+#: ``ROBUST_RAMP`` 0.13-0.19). Push cells unchanged (forward single 0 / 270 deg at 37.5
+#: / 45 N s, double 90 deg at 30; ``sim``).
 ROBUST_TOUCH = {
     "swing.landing_sensed_ground": "true",
     "swing.landing_contact_offset": "0.003",
