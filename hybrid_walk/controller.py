@@ -835,12 +835,14 @@ class WalkingController:
         descent = adjuster.early_since if adjuster.early else None
         if descent is not None and self.phase_logic.requested:  # it lifts first
             descent += self.params.recovery.lift_time
-        cross, xy_gain = self.cross, None
+        cross, xy_gain, xy_axes = self.cross, None, "xy"
         if push.reach_gain is not None and adjuster.early and self._pushed_along():
             xy_gain = push.reach_gain  # the capture swing's x, y in task space (reach_gain)
+            xy_axes = push.reach_axes
         if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
             params = self.params.cross
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain
+            xy_axes = "xy"
             shift = self._cross_shift(nominal[0:2], shift, phase, fields["side"])
             if adjuster.early:  # (the uncrossing's call comes on its swing's second tick)
                 lift = params.travel_time if cross.crossing else params.uncross_time
@@ -853,7 +855,11 @@ class WalkingController:
             foothold = nominal[0:2] + shift
             descent = gate.descent(descent, fields["t"], m.sole_in_world[swing_k, 0:2], foothold)
         return SwingState(
-            **fields, foot_shift=lateral + shift, descent_start=descent, xy_gain=xy_gain
+            **fields,
+            foot_shift=lateral + shift,
+            descent_start=descent,
+            xy_gain=xy_gain,
+            xy_axes=xy_axes,
         )
 
     def _cross_foothold(

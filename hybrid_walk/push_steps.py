@@ -51,6 +51,9 @@ import numpy as np
 
 from hybrid_walk.checks import require_nonnegative
 
+#: The rows of the capture swing ``reach_gain`` takes into task space (``reach_axes``).
+REACH_AXES = ("xy", "x")
+
 
 @dataclass(frozen=True)
 class PushStepParams:
@@ -98,6 +101,10 @@ class PushStepParams:
     #: (``SwingState.xy_gain``, as a crossed step's), instead of (7.8)'s joint-space PD
     #: with x weighed 0.3; None: the swing law's own (off).
     reach_gain: float | None = None
+    #: The rows ``reach_gain`` takes into task space (``SwingState.xy_axes``): "xy" (x and
+    #: y, as before) or "x" (x alone; y keeps (7.8)'s joint-space PD, so the capture step's
+    #: width stays the joint-space law's). Needs ``reach_gain`` when not "xy".
+    reach_axes: str = "xy"
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
@@ -128,6 +135,12 @@ class PushStepParams:
                 raise ValueError(f"push_steps.reach_gain must be > 0, got {self.reach_gain}")
             if self.follow_error is None:
                 raise ValueError("push_steps.reach_gain needs push_steps.follow_error")
+        if self.reach_axes not in REACH_AXES:
+            raise ValueError(
+                f"push_steps.reach_axes must be one of {REACH_AXES}, got {self.reach_axes!r}"
+            )
+        if self.reach_axes != "xy" and self.reach_gain is None:
+            raise ValueError("push_steps.reach_axes needs push_steps.reach_gain")
 
     @property
     def gates_descent(self) -> bool:

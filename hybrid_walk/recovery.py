@@ -92,12 +92,37 @@ class RecoveryParams:
     #: None: no test.
     step_reach: float | None = None
     step_time: float = 0.3
+    #: The box of both feet's corners that ``margin`` counts from, shrunk by this much at
+    #: its front and back (x) and at its sides (y) [m]: a step is started while the
+    #: capture point is still over the feet, before it leaves them. Traced (``sim``,
+    #: ``backward-hold``, 27.5 N s at 180 deg): a capture step that lands short leaves
+    #: both feet on their heel edges, the CoP short of the rear edge, and the capture
+    #: point diverges from 5 cm inside the box; when it leaves it one step no longer
+    #: reaches it (``step_reach``) and no step is taken. 0: the box itself (as before).
+    inset_x: float = 0.0
+    inset_y: float = 0.0
+    #: The stance of a requested step is the foot whose corners' x range holds the
+    #: capture point when the other's does not (:func:`along_stance`; the lateral rule
+    #: otherwise): after a short capture step the capture point lies over the landed rear
+    #: foot along x and still over the front foot laterally, and the lateral rule's
+    #: stance (the front foot) leaves no capturable step (``step_reach``). False: the
+    #: lateral rule alone (as before).
+    stance_along: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(
             self,
             "recovery",
-            ("margin", "min_error", "delay", "lift_time", "lateral_margin", "step_time"),
+            (
+                "margin",
+                "min_error",
+                "delay",
+                "lift_time",
+                "lateral_margin",
+                "step_time",
+                "inset_x",
+                "inset_y",
+            ),
         )
         for name in ("reach", "outward_margin", "leg_reach", "step_reach"):
             if getattr(self, name) is not None:
@@ -119,15 +144,37 @@ def signed_excess(x: float, values: np.ndarray, margin: float = 0.0) -> float:
     return 0.0
 
 
-def box_excess(xi: np.ndarray, corners: np.ndarray) -> tuple[float, float]:
+def box_excess(
+    xi: np.ndarray, corners: np.ndarray, inset: tuple[float, float] = (0.0, 0.0)
+) -> tuple[float, float]:
     """Signed excess (dx, dy) [m] of the point xi (x, y) beyond the box of the corners (M, >= 2).
 
-    Per axis (:func:`signed_excess`): 0 inside [lo, hi]; xi - hi above it; xi - lo below it.
+    Per axis (:func:`signed_excess`): 0 inside [lo, hi]; xi - hi above it; xi - lo below it;
+    the box shrunk by ``inset`` (x, y) [m] on each side first (not past its centre).
     """
-    return (
-        signed_excess(float(xi[0]), corners[:, 0]),
-        signed_excess(float(xi[1]), corners[:, 1]),
-    )
+    excess = []
+    for axis in (0, 1):
+        values = corners[:, axis]
+        if inset[axis] > 0.0:
+            lo, hi = float(values.min()), float(values.max())
+            cut = min(inset[axis], 0.5 * (hi - lo))
+            values = np.array([lo + cut, hi - cut])
+        excess.append(signed_excess(float(xi[axis]), values))
+    return excess[0], excess[1]
+
+
+def along_stance(xi_x: float, corners: np.ndarray) -> str | None:
+    """The foot ('r', 'l') whose corners' x range alone holds xi_x [m], or None.
+
+    ``corners`` (8, >= 1) right then left; None when both feet's ranges hold xi_x or
+    neither does. The CoP can then hold xi along x under that foot alone (the 0-step
+    capture region of its support, Koolen et al. 2012).
+    """
+    right = float(corners[0:4, 0].min()) <= xi_x <= float(corners[0:4, 0].max())
+    left = float(corners[4:8, 0].min()) <= xi_x <= float(corners[4:8, 0].max())
+    if right == left:
+        return None
+    return "r" if right else "l"
 
 
 def lateral_stance(xi_y: float, corners: np.ndarray, margin: float) -> str | None:
@@ -173,7 +220,7 @@ def recovery_swing(
     the swing foot; None until xi is over one (the sway or the push brings it), and
     None while the foot beyond reach would be the stance.
     """
-    dx, dy = box_excess(xi, corners)
+    dx, dy = box_excess(xi, corners, (params.inset_x, params.inset_y))
     outside = (
         math.hypot(dx, dy) > params.margin
         and math.hypot(float(error[0]), float(error[1])) > params.min_error
@@ -187,7 +234,9 @@ def recovery_swing(
         far = overreach_swing(trunk_x, feet, params)
     if not outside and far is None:
         return None
-    stance = lateral_stance(float(xi[1]), corners, params.lateral_margin)
+    stance = along_stance(float(xi[0]), corners) if params.stance_along else None
+    if stance is None:
+        stance = lateral_stance(float(xi[1]), corners, params.lateral_margin)
     if stance is None or stance == far:
         return None
     swing = "r" if stance == "l" else "l"

@@ -69,6 +69,10 @@ class SwingState:
     #: this; the damping rows to its square root, the damping ratio kept), the PD in task
     #: space (``task_space``: z force-free, a stiff x, y then lifts no foot); None: S.
     xy_gain: float | None = None
+    #: The rows ``xy_gain`` puts under task-space control: "xy" (x and y, as a crossed
+    #: step's) or "x" (x alone at the gain; y and the other rows keep (6.8)-(6.9)'s
+    #: joint-space PD with the law's own S; issue 12's ``push_steps.reach_axes``).
+    xy_axes: str = "xy"
 
     def gz_time(self, clock: str) -> float:
         """max(t_r, t_l) of (7.6), (7.10) under the reading ``clock`` (see GZ_CLOCKS) [s]."""
@@ -450,12 +454,19 @@ class HybridSwing:
         if state.xy_gain is None:
             return S * error, S * error_rate, J[:, model.leg_v_indices(state.side)]
         S, S_rate = S.copy(), S.copy()  # S's x, y rows at the gain, their rates at its root
-        S[0:2], S_rate[0:2] = state.xy_gain, math.sqrt(state.xy_gain)
+        rows = slice(0, 1) if state.xy_axes == "x" else slice(0, 2)
+        S[rows], S_rate[rows] = state.xy_gain, math.sqrt(state.xy_gain)
         return S * error, S_rate * error_rate, J[:, model.leg_v_indices(state.side)]
 
     def joint_errors(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """(e_theta, e_theta_dot) of (6.8): the selected foot errors through K_fc^-T."""
         e_S, e_S_dot, J_leg = self.foot_errors(model, state)  # J_leg = K_fc^T's leg block
+        return self._through_jacobian(e_S, e_S_dot, J_leg, state)
+
+    def _through_jacobian(
+        self, e_S: np.ndarray, e_S_dot: np.ndarray, J_leg: np.ndarray, state: SwingState
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(6.8)'s e_theta = K_fc^-T S e and its rate, from the selected foot errors."""
         rhs = np.empty((6, 2))
         rhs[:, 0] = e_S
         rhs[:, 1] = e_S_dot
@@ -638,7 +649,15 @@ class HybridSwing:
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
         """tau_swing = Kp e_theta + Kd e_theta_dot + b-hat_3(g_z) (6.9)-(6.11)."""
         g = self.gravity(model, state)
-        if self.task_space or state.xy_gain is not None:  # (a crossed step's: in task space)
+        if not self.task_space and state.xy_gain is not None and state.xy_axes == "x":
+            # x in task space at the gain, y and the rest through (6.8)'s joint-space PD
+            e_S, e_S_dot, J_leg = self.foot_errors(model, state)
+            f = np.zeros(6)
+            f[0] = self._arrays["Kx"][0] * e_S[0] + self._arrays["Dx"][0] * e_S_dot[0]
+            e_S[0] = e_S_dot[0] = 0.0
+            e, e_dot = self._through_jacobian(e_S, e_S_dot, J_leg, state)
+            tau = J_leg.T @ f + self._arrays["Kp"] * e + self._arrays["Kd"] * e_dot
+        elif self.task_space or state.xy_gain is not None:  # (a crossed step's: task space)
             e_S, e_S_dot, J_leg = self.foot_errors(model, state)
             tau = J_leg.T @ (self._arrays["Kx"] * e_S + self._arrays["Dx"] * e_S_dot)
         else:
