@@ -306,6 +306,8 @@ class WalkingController:
         #: to, and the decision: |e_x| > ``push_steps.follow_error`` at that call.
         self._along_call: float | None = None
         self._along = False
+        #: The last call in single support and its swing's lowest corner then [s, m].
+        self._call_height = (-math.inf, math.inf)
         #: The swing foot's highest lowest corner in this swing, keyed on its start
         #: ([swing start, height] [s, m]), and the step timing's call (``early_since``)
         #: found late, within ``step_adjustment.late_call_height`` of landing.
@@ -377,7 +379,9 @@ class WalkingController:
                 stance = (last != Phase.LEFT, last != Phase.RIGHT)
                 adjuster.follow_slip(m.sole_in_world, normal_forces, stance)
             target, early = self._adjust_step(t, target, R, v)
-            if adjuster.params.late_call_height is not None and logic.phase != Phase.DOUBLE:
+            watch = adjuster.params.late_call_height is not None
+            watch = watch or self.params.push_steps.reach_below is not None
+            if watch and logic.phase != Phase.DOUBLE:
                 self._watch_late_call(t, logic.phase)
             if self.params.recovery.enabled and logic.phase == Phase.DOUBLE:
                 request = self._recovery_request(t)
@@ -675,7 +679,9 @@ class WalkingController:
         peak[1] = max(peak[1], height)
         limit = adjuster.params.late_call_height
         if adjuster.early and adjuster.early_since == t:
-            self._late_call = t if peak[1] > limit > height else None
+            self._call_height = (t, height)  # (push_steps.reach_below)
+            if limit is not None:
+                self._late_call = t if peak[1] > limit > height else None
 
     def _reach_target(
         self, target: TrunkTarget, phase: Phase, q: np.ndarray, R: np.ndarray
@@ -837,8 +843,13 @@ class WalkingController:
             descent += self.params.recovery.lift_time
         cross, xy_gain, xy_axes = self.cross, None, "xy"
         if push.reach_gain is not None and adjuster.early and self._pushed_along():
-            xy_gain = push.reach_gain  # the capture swing's x, y in task space (reach_gain)
-            xy_axes = push.reach_axes
+            call, height = self._call_height  # (a call from double support: not low)
+            low = push.reach_below is None or (
+                call == adjuster.early_since and height < push.reach_below
+            )
+            if low:  # (reach_below: a swing called low, near its touchdown, only)
+                xy_gain = push.reach_gain  # the capture swing's x, y in task space
+                xy_axes = push.reach_axes
         if cross is not None and fields["side"] in (cross.crossing, cross.uncrossing):
             params = self.params.cross
             xy_gain = params.swing_gain if cross.crossing else params.uncross_gain

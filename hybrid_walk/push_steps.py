@@ -105,6 +105,14 @@ class PushStepParams:
     #: y, as before) or "x" (x alone; y keeps (7.8)'s joint-space PD, so the capture step's
     #: width stays the joint-space law's). Needs ``reach_gain`` when not "xy".
     reach_axes: str = "xy"
+    #: ``reach_gain`` holds only a capture swing whose sole's lowest corner is below this
+    #: height above the ground at the step timing's call [m]: a foot already descending
+    #: lands within ~0.15 s, too soon for (7.8)'s x weighed 0.3 to carry it to its
+    #: foothold (traced: ``backward-hold``'s at 7 mm), while a call in mid-swing
+    #: (``forward-hold``'s at 3.7 cm, 0.27 s to touchdown) keeps the joint-space law: a
+    #: gain scheduled on the time left to touchdown. None: every capture swing of a push
+    #: along the walk (as before). Needs ``reach_gain``.
+    reach_below: float | None = None
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
@@ -141,6 +149,10 @@ class PushStepParams:
             )
         if self.reach_axes != "xy" and self.reach_gain is None:
             raise ValueError("push_steps.reach_axes needs push_steps.reach_gain")
+        if self.reach_below is not None:
+            require_nonnegative(self, "push_steps", ("reach_below",))
+            if self.reach_gain is None:
+                raise ValueError("push_steps.reach_below needs push_steps.reach_gain")
 
     @property
     def gates_descent(self) -> bool:

@@ -551,6 +551,32 @@ ROBUST_TOE = {
 #: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call: it trades one
 #: bisection step forward on MuJoCo for 5-7.5 N s backward).
 ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
+#: Issue 12's capture swing in task space scheduled on the call (experimental, in no
+#: preset; on top of ``HOLD``; instead of ``ROBUST_REACH``): ``push_steps.reach_gain`` 2
+#: only for a capture swing whose lowest corner is below 2 cm at the step timing's call
+#: (``push_steps.reach_below``): a foot already descending, which lands ~0.15 s later.
+#: Traced (``sim``, 27.5 N s at 180 deg in ``backward-hold``'s first left support): the
+#: push comes late in the right swing, the call at 3.07 s finds the foot 7 mm up, its
+#: foothold 18-27 cm behind it; under ``HOLD`` it lands at 3.22 s 22 cm short, both feet
+#: roll onto their heels with the capture point 5 cm inside the rear heel and diverging,
+#: and when it leaves the feet at 3.5 s one step no longer reaches it (``step_reach``): no
+#: step is taken. ``forward-hold``'s call on a push along +x comes in mid-swing (3.7 cm up,
+#: 0.27 s to touchdown): it keeps the joint-space law, and its walk is bit-identical to
+#: ``HOLD``'s (the same fall times at 40 / 42.5 N s on ``sim`` / MuJoCo). Measured
+#: (bisection, 2.5 N s, first left support, ``HOLD`` -> this): backward single 180 deg
+#: 22.5 -> 32.5 on both plants (``ROBUST_REACH``: 27.5 / 30); forward single 0 37.5 / 40
+#: unchanged; every other cell checked still holds at ``HOLD``'s figure on both plants
+#: (forward single 180 42.5, 270 45 / 47.5, double 0 40, double 90 30; backward single 0
+#: 50, 270 45 / 50, double 90 27.5, double 180 32.5 / 35). Other gains with the schedule
+#: (backward 180, ``sim`` / MuJoCo): 1: 27.5 / 30; 3: 32.5 / 27.5. The capture swing's x
+#: alone in task space (``push_steps.reach_axes`` "x", y left to the joint-space law, no
+#: schedule), gain 1: backward 27.5 / 30, forward 0 35 / 40 (``sim`` loses a step, the
+#: capture step landing 2.5 cm longer and 1.2 cm narrower and the walk falling sideways
+#: two steps later); gain 3: backward 32.5 / 27.5, forward 37.5 / 37.5.
+ROBUST_REACH2 = {
+    "controller.push_steps.reach_gain": "2",
+    "controller.push_steps.reach_below": "0.02",
+}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
