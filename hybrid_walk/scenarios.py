@@ -568,11 +568,11 @@ ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
 #: unchanged; every other cell checked still holds at ``HOLD``'s figure on both plants
 #: (forward single 180 42.5, 270 45 / 47.5, double 0 40, double 90 30; backward single 0
 #: 50, 270 45 / 50, double 90 27.5, double 180 32.5 / 35). Other gains with the schedule
-#: (backward 180, ``sim`` / MuJoCo): 1: 27.5 / 30; 3: 32.5 / 27.5. The capture swing's x
+#: (backward 180, ``sim`` / MuJoCo): 1: 27.5 / 30; 3: 32.5 / below 30 (30 falls). The x
 #: alone in task space (``push_steps.reach_axes`` "x", y left to the joint-space law, no
 #: schedule), gain 1: backward 27.5 / 30, forward 0 35 / 40 (``sim`` loses a step, the
 #: capture step landing 2.5 cm longer and 1.2 cm narrower and the walk falling sideways
-#: two steps later); gain 3: backward 32.5 / 27.5, forward 37.5 / 37.5.
+#: two steps later); gain 3: backward 32.5 / below 32.5, forward 37.5 / 37.5.
 ROBUST_REACH2 = {
     "controller.push_steps.reach_gain": "2",
     "controller.push_steps.reach_below": "0.02",
