@@ -577,6 +577,23 @@ ROBUST_REACH2 = {
     "controller.push_steps.reach_gain": "2",
     "controller.push_steps.reach_below": "0.02",
 }
+#: Issue 12's capture step from double support started sooner (experimental, in no
+#: preset; on top of ``HOLD``): ``recovery.inset_x`` 3 cm counts the N-step recovery's
+#: box (``recovery.margin`` beyond it) from 3 cm inside the feet's front and back edges.
+#: Traced (``sim``, ``backward-hold``, 35 N s at 180 deg in the first double support,
+#: pushed at 2.01 s): under ``HOLD`` the CoP reaches the left heel (1-2 cm inside it, the
+#: right foot still carrying 100-200 N) within 30 ms, the capture point creeps from
+#: -0.160 to -0.186 m over 0.4 s, the nominal right step starts at 2.48 s and lands 0.55 s
+#: later at -0.349 m with the capture point at -0.31 m; the load stays split (the CoP
+#: 6 cm inside the right heel, the trunk reference 13 cm ahead of the CoM) and the walk
+#: falls at 4.4 s. With this the right foot steps at 2.24 s, lands at 2.62 s 10 cm behind
+#: the left with the capture point over it (-0.179 m), and the walk holds. Measured
+#: (bisection, 2.5 N s, first double support, ``HOLD`` -> this): backward double 180 deg
+#: 32.5 -> 35 (``sim``), 35 -> 35 (MuJoCo; 37.5 falls at 3.69 s with 0.03 and 0.05 alike);
+#: no loss at forward double 0 / 180 (40), backward double 0 (40), backward double 90
+#: (27.5, ``sim``), forward single 0 (37.5 / 40), backward single 180 (22.5) on either
+#: plant; with ``ROBUST_REACH2`` backward single 180 still 32.5 on both.
+ROBUST_INSET = {"controller.recovery.inset_x": "0.03"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is

@@ -21,7 +21,7 @@ from hybrid_walk.push_steps import PushStepParams
 from hybrid_walk.recovery import RecoveryParams, along_stance, box_excess, recovery_swing
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import HOLD, ROBUST_REACH2, scenario, with_overrides
+from hybrid_walk.scenarios import HOLD, ROBUST_INSET, ROBUST_REACH2, scenario, with_overrides
 from hybrid_walk.swing import HybridSwing, SwingState
 
 # Two soles 0.2 m long (5 cm behind the ankle), the right 0.1 m behind the left.
@@ -104,15 +104,16 @@ def test_the_stance_along_x_is_the_foot_whose_x_range_alone_holds_xi() -> None:
     assert recovery_swing(xi, error, CORNERS, along) == "l"  # the right stands
 
 
-def _cell(name: str, impulse: str, direction: str, extra: dict) -> tuple:
+def _cell(name: str, impulse: str, direction: str, extra: dict, phase: str = "single") -> tuple:
     push = {
         "push.impulse": impulse,
         "push.direction": direction,
-        "push.phase": "single",
-        "push.stance": "left",
+        "push.phase": phase,
         "push.step": "1",
         "run.duration": "6",
     }
+    if phase == "single":
+        push["push.stance"] = "left"
     s = with_overrides(scenario(name), {**push, **extra}).resolved()
     controller, plant = s.build()
     return run(controller, plant, s.run, sensor=s.contact_sensor()), s
@@ -145,3 +146,36 @@ def test_robust_reach2_leaves_a_forward_push_bit_identical() -> None:
     assert forward[0].ok
     np.testing.assert_array_equal(forward[0].log["q"], forward[1].log["q"])
     np.testing.assert_array_equal(forward[0].log["tau"], forward[1].log["tau"])
+
+
+def test_robust_inset_catches_a_backward_push_in_double_support_hold_does_not() -> None:
+    """``backward-hold``, 35 N s along -x in its first double support: ``HOLD`` waits for the
+    nominal step (at 2.48 s) and falls; ``ROBUST_INSET`` starts the step 3 cm before the
+    capture point leaves the feet (at 2.24 s) and walks.
+
+    Measured (sim, bisection at 2.5 N s): backward double 180 deg 32.5 under HOLD, 35 with
+    ROBUST_INSET (MuJoCo: 35 both).
+    """
+    held = {
+        label: _cell("backward-hold", "35", "180", extra, phase="double")[0]
+        for label, extra in (("hold", {}), ("inset", ROBUST_INSET))
+    }
+    assert not held["hold"].ok and "fell" in held["hold"].message
+    assert held["inset"].ok, held["inset"].message
+    assert set(HOLD).isdisjoint(ROBUST_INSET)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["forward-hold", "backward-hold"])
+def test_the_nominal_walks_are_bit_identical_with_robust_reach2_and_robust_inset(name) -> None:
+    """Unpushed, the DCM error stays below ``recovery.min_error`` and no call comes: 8 s of
+    each hold walk are HOLD's to the bit with both dicts."""
+    logs = []
+    for extra in ({}, {**ROBUST_REACH2, **ROBUST_INSET}):
+        s = with_overrides(scenario(name), {"run.duration": "8", **extra}).resolved()
+        controller, plant = s.build()
+        result = run(controller, plant, s.run, sensor=s.contact_sensor())
+        assert result.ok, result.message
+        logs.append(result.log)
+    np.testing.assert_array_equal(logs[0]["q"], logs[1]["q"])
+    np.testing.assert_array_equal(logs[0]["tau"], logs[1]["tau"])
