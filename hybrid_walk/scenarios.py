@@ -590,9 +590,9 @@ ROBUST_REACH2 = {
 #: the left with the capture point over it (-0.179 m), and the walk holds. Measured
 #: (bisection, 2.5 N s, first double support, ``HOLD`` -> this): backward double 180 deg
 #: 32.5 -> 35 (``sim``), 35 -> 35 (MuJoCo; 37.5 falls at 3.69 s with 0.03 and 0.05 alike);
-#: no loss at forward double 0 / 180 (40), backward double 0 (40), backward double 90
-#: (27.5, ``sim``), forward single 0 (37.5 / 40), backward single 180 (22.5) on either
-#: plant; with ``ROBUST_REACH2`` backward single 180 still 32.5 on both.
+#: no loss at forward double 0 / 180 (40), backward double 0 (40), double 90 (forward 30,
+#: backward 27.5 / 30), forward single 0 (37.5 / 40), backward single 180 (22.5) on
+#: either plant; with ``ROBUST_REACH2`` backward single 180 still 32.5 on both.
 ROBUST_INSET = {"controller.recovery.inset_x": "0.03"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
