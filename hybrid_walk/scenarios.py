@@ -551,6 +551,49 @@ ROBUST_TOE = {
 #: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call: it trades one
 #: bisection step forward on MuJoCo for 5-7.5 N s backward).
 ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
+#: Issue 12's capture swing in task space scheduled on the call (experimental, in no
+#: preset; on top of ``HOLD``; instead of ``ROBUST_REACH``): ``push_steps.reach_gain`` 2
+#: only for a capture swing whose lowest corner is below 2 cm at the step timing's call
+#: (``push_steps.reach_below``): a foot already descending, which lands ~0.15 s later.
+#: Traced (``sim``, 27.5 N s at 180 deg in ``backward-hold``'s first left support): the
+#: push comes late in the right swing, the call at 3.07 s finds the foot 7 mm up, its
+#: foothold 18-27 cm behind it; under ``HOLD`` it lands at 3.22 s 22 cm short, both feet
+#: roll onto their heels with the capture point 5 cm inside the rear heel and diverging,
+#: and when it leaves the feet at 3.5 s one step no longer reaches it (``step_reach``): no
+#: step is taken. ``forward-hold``'s call on a push along +x comes in mid-swing (3.7 cm up,
+#: 0.27 s to touchdown): it keeps the joint-space law, and its walk is bit-identical to
+#: ``HOLD``'s (the same fall times at 40 / 42.5 N s on ``sim`` / MuJoCo). Measured
+#: (bisection, 2.5 N s, first left support, ``HOLD`` -> this): backward single 180 deg
+#: 22.5 -> 32.5 on both plants (``ROBUST_REACH``: 27.5 / 30); forward single 0 37.5 / 40
+#: unchanged; every other cell checked still holds at ``HOLD``'s figure on both plants
+#: (forward single 180 42.5, 270 45 / 47.5, double 0 40, double 90 30; backward single 0
+#: 50, 270 45 / 50, double 90 27.5, double 180 32.5 / 35). Other gains with the schedule
+#: (backward 180, ``sim`` / MuJoCo): 1: 27.5 / 30; 3: 32.5 / below 30 (30 falls). The x
+#: alone in task space (``push_steps.reach_axes`` "x", y left to the joint-space law, no
+#: schedule), gain 1: backward 27.5 / 30, forward 0 35 / 40 (``sim`` loses a step, the
+#: capture step landing 2.5 cm longer and 1.2 cm narrower and the walk falling sideways
+#: two steps later); gain 3: backward 32.5 / below 32.5, forward 37.5 / 37.5.
+ROBUST_REACH2 = {
+    "controller.push_steps.reach_gain": "2",
+    "controller.push_steps.reach_below": "0.02",
+}
+#: Issue 12's capture step from double support started sooner (experimental, in no
+#: preset; on top of ``HOLD``): ``recovery.inset_x`` 3 cm counts the N-step recovery's
+#: box (``recovery.margin`` beyond it) from 3 cm inside the feet's front and back edges.
+#: Traced (``sim``, ``backward-hold``, 35 N s at 180 deg in the first double support,
+#: pushed at 2.01 s): under ``HOLD`` the CoP reaches the left heel (1-2 cm inside it, the
+#: right foot still carrying 100-200 N) within 30 ms, the capture point creeps from
+#: -0.160 to -0.186 m over 0.4 s, the nominal right step starts at 2.48 s and lands 0.55 s
+#: later at -0.349 m with the capture point at -0.31 m; the load stays split (the CoP
+#: 6 cm inside the right heel, the trunk reference 13 cm ahead of the CoM) and the walk
+#: falls at 4.4 s. With this the right foot steps at 2.24 s, lands at 2.62 s 10 cm behind
+#: the left with the capture point over it (-0.179 m), and the walk holds. Measured
+#: (bisection, 2.5 N s, first double support, ``HOLD`` -> this): backward double 180 deg
+#: 32.5 -> 35 (``sim``), 35 -> 35 (MuJoCo; 37.5 falls at 3.69 s with 0.03 and 0.05 alike);
+#: no loss at forward double 0 / 180 (40), backward double 0 (40), double 90 (forward 30,
+#: backward 27.5 / 30), forward single 0 (37.5 / 40), backward single 180 (22.5) on
+#: either plant; with ``ROBUST_REACH2`` backward single 180 still 32.5 on both.
+ROBUST_INSET = {"controller.recovery.inset_x": "0.03"}
 #: Issue 12's swing clearance against the ground ahead (:mod:`hybrid_walk.ground`,
 #: ``controller.ground.ahead``), part of ``HOLD``: the height bound is taken above the
 #: higher of the ground under the swing foot and at its target, and (7.10)'s lift is
