@@ -551,8 +551,8 @@ ROBUST_TOE = {
 #: bit-identical (nothing fires). Not in ``HOLD`` (the lead's call: it trades one
 #: bisection step forward on MuJoCo for 5-7.5 N s backward).
 ROBUST_REACH = {"controller.push_steps.reach_gain": "1"}
-#: Issue 12's capture swing in task space scheduled on the call (experimental, in no
-#: preset; on top of ``HOLD``; instead of ``ROBUST_REACH``): ``push_steps.reach_gain`` 2
+#: Issue 12's capture swing in task space scheduled on the call (part of ``HOLD``, measured
+#: on ``HOLD`` before it joined; instead of ``ROBUST_REACH``): ``push_steps.reach_gain`` 2
 #: only for a capture swing whose lowest corner is below 2 cm at the step timing's call
 #: (``push_steps.reach_below``): a foot already descending, which lands ~0.15 s later.
 #: Traced (``sim``, 27.5 N s at 180 deg in ``backward-hold``'s first left support): the
@@ -577,9 +577,10 @@ ROBUST_REACH2 = {
     "controller.push_steps.reach_gain": "2",
     "controller.push_steps.reach_below": "0.02",
 }
-#: Issue 12's capture step from double support started sooner (experimental, in no
-#: preset; on top of ``HOLD``): ``recovery.inset_x`` 3 cm counts the N-step recovery's
-#: box (``recovery.margin`` beyond it) from 3 cm inside the feet's front and back edges.
+#: Issue 12's capture step from double support started sooner (part of ``HOLD``; measured
+#: on ``HOLD`` before it and ``ROBUST_REACH2`` joined): ``recovery.inset_x`` 3 cm counts
+#: the N-step recovery's box (``recovery.margin`` beyond it) from 3 cm inside the feet's
+#: front and back edges.
 #: Traced (``sim``, ``backward-hold``, 35 N s at 180 deg in the first double support,
 #: pushed at 2.01 s): under ``HOLD`` the CoP reaches the left heel (1-2 cm inside it, the
 #: right foot still carrying 100-200 N) within 30 ms, the capture point creeps from
@@ -864,10 +865,12 @@ ROBUST_TOUCH = {
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
 #: strategy in roll, the landing on slopes, the late step-timing calls, the steps of a
-#: push along the walk with their descent (``ROBUST_TOE``, which holds ``ROBUST_RUN``) and
-#: the controller at 1 kHz. ``ROBUST_LATENCY`` is not in them: it is for a plant whose
-#: torques arrive late, with its delay; nor ``ROBUST_RAMP`` (it undoes ``ROBUST_PAYLOAD``),
-#: ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the README has their measures).
+#: push along the walk with their descent (``ROBUST_TOE``, which holds ``ROBUST_RUN``), the
+#: controller at 1 kHz, the capture swing's reach on a low call (``ROBUST_REACH2``) and the
+#: sooner capture step from double support (``ROBUST_INSET``). ``ROBUST_LATENCY`` is not in
+#: them: it is for a plant whose torques arrive late, with its delay; nor ``ROBUST_RAMP``
+#: (it undoes ``ROBUST_PAYLOAD``), ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the
+#: README has their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -882,6 +885,8 @@ HOLD = {
     **ROBUST_PAYLOAD,
     **ROBUST_TOE,
     **ROBUST_RATE,
+    **ROBUST_REACH2,
+    **ROBUST_INSET,
 }
 
 
@@ -1020,6 +1025,20 @@ def scenario(name: str) -> Scenario:
     if name not in SCENARIOS:
         raise KeyError(f"no scenario '{name}'; scenarios: {', '.join(SCENARIOS)}")
     return SCENARIOS[name]
+
+
+def hold_without(*parts: dict[str, str]) -> dict[str, str]:
+    """``HOLD`` but the keys of ``parts``, left at the base walk's own (an ablation).
+
+    On ``forward`` / ``backward`` this is ``forward-hold`` / ``backward-hold`` without the
+    changes ``parts``. Raises ``ValueError`` for a part that is not in ``HOLD``.
+    """
+    for part in parts:
+        if not part.items() <= HOLD.items():
+            extra = sorted(k for k, v in part.items() if HOLD.get(k) != v)
+            raise ValueError(f"not in HOLD as given: {', '.join(extra)}")
+    keys = set().union(*(part.keys() for part in parts))
+    return {key: value for key, value in HOLD.items() if key not in keys}
 
 
 def parameter_keys(obj: Any, prefix: str = "") -> list[str]:

@@ -28,11 +28,13 @@ from hybrid_walk.push_steps import (
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
 from hybrid_walk.scenarios import (
-    HOLD,
     NO_LANDING,
+    ROBUST_INSET,
     ROBUST_REACH,
+    ROBUST_REACH2,
     ROBUST_RUN,
     ROBUST_TOE,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -234,13 +236,6 @@ def test_controller_is_bit_identical_with_push_steps_off() -> None:
     assert not np.array_equal(off[-1].tau, reached[-1].tau)
 
 
-def _hold_without(*parts: dict[str, str]) -> dict[str, str]:
-    """``HOLD`` but the keys of ``parts`` (left at the base walk's own, the defaults)."""
-    keys = set().union(*(part.keys() for part in parts))
-    assert all(part.items() <= HOLD.items() for part in parts)
-    return {key: value for key, value in HOLD.items() if key not in keys}
-
-
 def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
     """30 N s forward in the first left support, ``HOLD`` before the landing joined it
     (``NO_LANDING``) and without ``ROBUST_TOE`` (which holds ``ROBUST_RUN``): forward
@@ -259,7 +254,7 @@ def test_a_push_along_the_walk_is_caught_with_robust_run() -> None:
         "run.duration": "5.5",
     }
     results = {}
-    hold = _hold_without(ROBUST_TOE)
+    hold = hold_without(ROBUST_TOE, ROBUST_REACH2, ROBUST_INSET)  # reach_gain needs TOE's
     for name, extra in (("hold", {}), ("run", ROBUST_RUN)):
         s = with_overrides(scenario("forward"), {**hold, **push, **NO_LANDING, **extra})
         s = s.resolved()
@@ -352,13 +347,13 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_toe() -> None:
     and ``ROBUST_RATE`` joined it): it fell at 4.36 s; ROBUST_TOE walked to 22.5 N s
     (fell at 25).
     """
+    before = hold_without(ROBUST_TOE, ROBUST_REACH2, ROBUST_INSET)  # HOLD before them
     results, steps, s = _backward_push_walks(
-        "backward", _hold_without(ROBUST_TOE), "22.5", "5.5", {"hold": {}, "toe": ROBUST_TOE}
+        "backward", before, "22.5", "5.5", {"hold": {}, "toe": ROBUST_TOE}
     )
     assert not results["hold"].ok and "fell" in results["hold"].message
     assert results["toe"].ok, results["toe"].message
     assert steps["toe"] > steps["hold"] + 0.02, steps
-    assert s.controller == scenario("backward-hold").controller  # "toe": HOLD's own
 
 
 def test_reach_gain_puts_only_a_push_along_the_walk_in_task_space() -> None:
@@ -387,10 +382,10 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_reach() -> None:
     ROBUST_REACH the foot travels 12 cm, the step is 18.4 cm long and the walk holds (to
     27.5 N s).
     """
+    before = hold_without(ROBUST_REACH2, ROBUST_INSET)  # HOLD before they joined it
     results, steps, _ = _backward_push_walks(
-        "backward-hold", {}, "25", "6", {"hold": {}, "reach": ROBUST_REACH}
+        "backward", before, "25", "6", {"hold": {}, "reach": ROBUST_REACH}
     )
     assert not results["hold"].ok and "fell" in results["hold"].message
     assert results["reach"].ok, results["reach"].message
     assert steps["reach"] > steps["hold"] + 0.05, steps
-    assert set(HOLD).isdisjoint(ROBUST_REACH)  # a new key only

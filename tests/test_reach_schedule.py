@@ -21,7 +21,13 @@ from hybrid_walk.push_steps import PushStepParams
 from hybrid_walk.recovery import RecoveryParams, along_stance, box_excess, recovery_swing
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import HOLD, ROBUST_INSET, ROBUST_REACH2, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    ROBUST_INSET,
+    ROBUST_REACH2,
+    hold_without,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.swing import HybridSwing, SwingState
 
 # Two soles 0.2 m long (5 cm behind the ankle), the right 0.1 m behind the left.
@@ -127,13 +133,13 @@ def test_robust_reach2_catches_a_backward_push_hold_does_not() -> None:
     Measured (sim, bisection at 2.5 N s): backward single 180 deg holds to 22.5 N s under
     HOLD, to 32.5 with ROBUST_REACH2.
     """
+    before = hold_without(ROBUST_REACH2)
     held = {
-        label: _cell("backward-hold", "30", "180", extra)[0]
+        label: _cell("backward", "30", "180", {**before, **extra})[0]
         for label, extra in (("hold", {}), ("reach2", ROBUST_REACH2))
     }
     assert not held["hold"].ok and "fell" in held["hold"].message
     assert held["reach2"].ok, held["reach2"].message
-    assert set(HOLD).isdisjoint(ROBUST_REACH2)  # new keys only
 
 
 @pytest.mark.slow
@@ -142,7 +148,10 @@ def test_robust_reach2_leaves_a_forward_push_bit_identical() -> None:
     call comes in mid-swing (the foot 3.7 cm up, 0.27 s to touchdown), above
     ``reach_below``, so the walk is ``HOLD``'s to the bit (``ROBUST_REACH`` changes it:
     on MuJoCo it then falls at 40 N s, which HOLD holds)."""
-    forward = [_cell("forward-hold", "37.5", "0", extra)[0] for extra in ({}, ROBUST_REACH2)]
+    before = hold_without(ROBUST_REACH2)
+    forward = [
+        _cell("forward", "37.5", "0", {**before, **extra})[0] for extra in ({}, ROBUST_REACH2)
+    ]
     assert forward[0].ok
     np.testing.assert_array_equal(forward[0].log["q"], forward[1].log["q"])
     np.testing.assert_array_equal(forward[0].log["tau"], forward[1].log["tau"])
@@ -156,13 +165,13 @@ def test_robust_inset_catches_a_backward_push_in_double_support_hold_does_not() 
     Measured (sim, bisection at 2.5 N s): backward double 180 deg 32.5 under HOLD, 35 with
     ROBUST_INSET (MuJoCo: 35 both).
     """
+    before = hold_without(ROBUST_INSET, ROBUST_REACH2)
     held = {
-        label: _cell("backward-hold", "35", "180", extra, phase="double")[0]
+        label: _cell("backward", "35", "180", {**before, **extra}, phase="double")[0]
         for label, extra in (("hold", {}), ("inset", ROBUST_INSET))
     }
     assert not held["hold"].ok and "fell" in held["hold"].message
     assert held["inset"].ok, held["inset"].message
-    assert set(HOLD).isdisjoint(ROBUST_INSET)
 
 
 @pytest.mark.slow
@@ -171,11 +180,27 @@ def test_the_nominal_walks_are_bit_identical_with_robust_reach2_and_robust_inset
     """Unpushed, the DCM error stays below ``recovery.min_error`` and no call comes: 8 s of
     each hold walk are HOLD's to the bit with both dicts."""
     logs = []
+    base = {"forward-hold": "forward", "backward-hold": "backward"}[name]
+    before = hold_without(ROBUST_REACH2, ROBUST_INSET)
     for extra in ({}, {**ROBUST_REACH2, **ROBUST_INSET}):
-        s = with_overrides(scenario(name), {"run.duration": "8", **extra}).resolved()
+        overrides = {**before, "run.duration": "8", **extra}
+        s = with_overrides(scenario(base), overrides).resolved()
         controller, plant = s.build()
         result = run(controller, plant, s.run, sensor=s.contact_sensor())
         assert result.ok, result.message
         logs.append(result.log)
     np.testing.assert_array_equal(logs[0]["q"], logs[1]["q"])
     np.testing.assert_array_equal(logs[0]["tau"], logs[1]["tau"])
+
+
+def test_hold_without_leaves_out_the_parts_and_refuses_what_hold_does_not_hold() -> None:
+    """``hold_without`` is ``HOLD`` minus the parts' keys; on ``backward`` with the parts put
+    back it is ``backward-hold``'s controller; a part not in ``HOLD`` as given raises."""
+    from hybrid_walk.scenarios import HOLD, ROBUST_REACH
+
+    before = hold_without(ROBUST_REACH2, ROBUST_INSET)
+    assert set(before) == set(HOLD) - set(ROBUST_REACH2) - set(ROBUST_INSET)
+    back = with_overrides(scenario("backward"), {**before, **ROBUST_REACH2, **ROBUST_INSET})
+    assert back.controller == scenario("backward-hold").controller
+    with pytest.raises(ValueError, match="reach_gain"):
+        hold_without(ROBUST_REACH)  # reach_gain 1: HOLD holds 2

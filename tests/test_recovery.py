@@ -34,11 +34,13 @@ from hybrid_walk.recovery import (
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
 from hybrid_walk.scenarios import (
-    HOLD,
     NO_LANDING,
+    ROBUST_INSET,
     ROBUST_NSTEP,
+    ROBUST_REACH2,
     ROBUST_TIMING,
     ROBUST_TOE,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -247,8 +249,7 @@ def test_a_forward_push_in_single_support_is_caught_with_the_pushed_landing() ->
         "run.duration": "5.5",
     }
     outcomes = {}
-    assert ROBUST_TOE.items() <= HOLD.items()
-    hold = {k: v for k, v in HOLD.items() if k not in ROBUST_TOE}
+    hold = hold_without(ROBUST_TOE, ROBUST_REACH2, ROBUST_INSET)  # reach_gain needs TOE's
     without = {k: v for k, v in hold.items() if k not in ROBUST_NSTEP}
     assert ROBUST_TIMING.items() <= without.items()
     for name, extra in (("timing", without), ("nstep", hold)):
