@@ -6,9 +6,12 @@ Impacts, per touchdown, from the swing foot's first loaded sample (its first con
   in the 30 ms after contact. Raw penalty-contact peaks: they depend on the step and the
   contact model (they need a log of every step, and do not converge with it);
 - ``landing_speed`` (towards the ground, along its normal) and ``sole_speed`` (|v|): the sole
-  centre's mean velocity over the 10 ms before contact, kinematic (from ``sole_pos``). On a
-  slope the approach speed along the terrain's normal n, -(p(t_c) - p(t_c - 10 ms)) . n / 10 ms,
-  is what the impact sees; the world-vertical speed (``Step.vertical_speed``, the figure before
+  centre's mean velocity over the 10 ms up to the last sample before contact, kinematic
+  (from ``sole_pos``): the approach, not the sole's sinking into the contact under the load
+  after it (which a log coarser than the contact's first milliseconds, e.g. every 5 ms,
+  counted as landing speed: 4.1 cm/s for a 1.2 cm/s landing). On a slope the approach speed
+  along the terrain's normal n, -(p(t_e) - p(t_e - 10 ms)) . n / 10 ms, is what the impact
+  sees; the world-vertical speed (``Step.vertical_speed``, the figure before
   session 6) adds the foot's travel along the slope, |v_x| tan(angle) downhill. On level
   ground the two are the same number;
 - ``impulse_10ms``, ``impulse_30ms``: the integral of the landing foot's normal force over
@@ -229,9 +232,10 @@ def steps(log: RunLog, window: float = 0.03) -> list[Step]:
         if c is not None:
             after = slice(c, int(np.searchsorted(t, t[c] + window, side="right")))
             contact = float(t[c])
-            speed = _landing_speed(t, sole[:, s], c, normal)
-            vertical = _landing_speed(t, sole[:, s], c, _UP)
-            sole_speed = _sole_speed(t, sole[:, s], c)
+            e = max(c - 1, k)  # the last sample before the contact
+            speed = _landing_speed(t, sole[:, s], e, normal)
+            vertical = _landing_speed(t, sole[:, s], e, _UP)
+            sole_speed = _sole_speed(t, sole[:, s], e)
             peak = float(force[swing][after].max())
             peak_rate = float(rate[swing][after].max())
             impulses = [_impulse(t, force[swing], c, w) for w in IMPULSE_WINDOWS]
@@ -285,7 +289,7 @@ _UP = np.array([0.0, 0.0, 1.0])
 def _landing_speed(
     t: np.ndarray, p: np.ndarray, c: int, normal: np.ndarray, before: float = 0.01
 ) -> float:
-    """Mean approach speed of the sole centre along ``normal`` up to contact [m/s].
+    """Mean approach speed of the sole centre along ``normal`` up to sample ``c`` [m/s].
 
     -(p(t_c) - p(t_c - before)) . n / before, over ``before`` seconds.
     """
@@ -314,7 +318,7 @@ def _scuff_impulse(
 
 
 def _sole_speed(t: np.ndarray, p: np.ndarray, c: int, before: float = 0.01) -> float:
-    """|mean velocity| of the sole centre over ``before`` seconds up to contact [m/s]."""
+    """|mean velocity| of the sole centre over ``before`` seconds up to sample ``c`` [m/s]."""
     b = int(np.searchsorted(t, t[c] - before))
     return float(np.linalg.norm(p[c] - p[b]) / (t[c] - t[b])) if c > b else 0.0
 

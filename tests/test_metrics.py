@@ -193,3 +193,20 @@ def test_a_foot_dragged_through_its_swing_is_a_scuff_from_the_start() -> None:
     landing = F0 * (RAMP / 2 + (0.6 - DT - T_CONTACT) - RAMP)
     assert step.scuff_impulse == pytest.approx(drag + landing, rel=1e-6)
     assert dragged.scuffed_steps == 1
+
+
+def test_the_landing_speed_of_a_coarse_log_is_the_approach_not_the_sinking() -> None:
+    """A log every 5 ms: the sole approaches at 1.2 cm/s, touches 3.5 ms before the first
+    loaded sample and sinks 1 mm into the contact in the 2 ms after (the load's spike).
+    The landing speed is the approach's, 1.2 cm/s; the 10 ms up to the loaded sample
+    itself would give (0.0065 w + 0.001) / 0.01 = 10.8 cm/s."""
+    w, touch, sink = 0.012, T_CONTACT - 0.0035, 0.001
+    names = [f"j{i}" for i in range(12)]
+    log = RunLog(names, meta={"outcome": "ok"})
+    for k in range(0, 2001, 10):  # every 5 ms
+        t = k * DT
+        z = -w * (min(max(t, 0.1), touch) - touch) - sink * min(max(t - touch, 0.0) / 0.002, 1)
+        _append_swing_sample(log, k, np.array([[0.1, -0.1, 0.0], [0.0, 0.1, z]]))
+    (step,) = [s for s in walk_figures(log).steps if s.side == "l"]
+    assert step.contact == pytest.approx(T_CONTACT)
+    assert step.landing_speed == pytest.approx(w, rel=1e-9)
