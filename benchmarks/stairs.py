@@ -21,7 +21,9 @@ stepped over in the same swing), ``riser-wait`` those and ``STAIRS_WAIT`` (a sin
 support waits for the capture point past the new stance heel), ``riser-toe`` those and
 ``STAIRS_TOE`` (the reference held inside the stance toe, a front bound on the capture
 point), ``riser-drop`` those of ``riser-wait`` and ``STAIRS_DROP`` (a down edge bounded by
-the stance foot standing across it, later footholds moved beyond it).
+the stance foot standing across it, later footholds moved beyond it), ``riser-up`` those
+of ``riser-drop`` and ``STAIRS_UP`` (the sway waits over the upper foot for the capture
+point, the trunk lowered to the legs' reach).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1] [--set KEY=VALUE ...]
@@ -52,6 +54,7 @@ from hybrid_walk.scenarios import (
     STAIRS_OVER,
     STAIRS_RISER,
     STAIRS_TOE,
+    STAIRS_UP,
     STAIRS_WAIT,
     scenario,
     with_overrides,
@@ -103,6 +106,16 @@ VARIANTS = {
         **STAIRS_OVER,
         **STAIRS_WAIT,
         **STAIRS_DROP,
+    },
+    "riser-up": {
+        **STAIRS_CLOCK,
+        **STAIRS_RISER,
+        **STAIRS_CROSS,
+        **STAIRS_DOWN,
+        **STAIRS_OVER,
+        **STAIRS_WAIT,
+        **STAIRS_DROP,
+        **STAIRS_UP,
     },
     "riser-toe": {
         **STAIRS_CLOCK,

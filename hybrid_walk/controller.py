@@ -320,6 +320,7 @@ class WalkingController:
         self._late_call: float | None = None
         #: Whether the last touchdown ended a swing the step adjustment changed.
         self._adjusted_touchdown = False
+        self._reach_drop = 0.0  # the leg-reach cap's drop below the reference [m]
 
     def compute(
         self, t: float, q: np.ndarray, v: np.ndarray, normal_forces: np.ndarray
@@ -482,7 +483,17 @@ class WalkingController:
             reach = cross.params.leg_reach  # the feet 0.22 m apart along x: the trunk lower
             floor = float(target.position[2]) - cross.params.max_drop
         if reach is not None:
-            target = self._reach_target(target, phase, q, R, reach, floor)
+            capped = self._reach_target(target, phase, q, R, reach, floor)
+            rate = self.params.recovery.leg_reach_rate
+            if rate is not None:  # the drop is given back at most at ``rate``
+                z = float(target.position[2])
+                drop = max(z - float(capped.position[2]), self._reach_drop - rate * dt)
+                self._reach_drop = drop
+                if drop > z - float(capped.position[2]):
+                    position = target.position.copy()
+                    position[2] = z - drop
+                    capped = dataclasses.replace(target, position=position)
+            target = capped
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -650,7 +661,12 @@ class WalkingController:
             else:  # the leading sole's far end
                 sole_x = max(self.direction * float(p[0]) for p in self.model.sole_in_world)
             ahead = self.direction * x - sole_x - reach
-        clock.decide(t, single, load, ahead, self.phase_logic.swing_start)
+        held = self.phase_logic.x_held
+        hold_y = False
+        if held is not None and clock.params.double_wait_x:  # at or past the sway's extreme
+            outward = -1.0 if held == Phase.RIGHT else 1.0
+            hold_y = float((at_x if at_y is None else at_y).velocity[1]) * outward <= 0.0
+        clock.decide(t, single, load, ahead, self.phase_logic.swing_start, hold_y)
         return clock.combined(at_x, at_y)
 
     def _adjust_step(
@@ -745,7 +761,10 @@ class WalkingController:
             k = 0 if side == "r" else 1
             hip = q[0:3] + R @ np.asarray(robot.hip_offset[side])
             sole = m.sole_in_world[k].copy()  # on the ground: a foot rolled on its toe
-            sole[2] = 0.0 if self.ground is None else self.ground.height(sole[0], sole[1])
+            if self.params.recovery.leg_reach_ground == "corners":  # its own tread
+                sole[2] = min(m.corner_in_world[4 * k : 4 * k + 4, 2].tolist())
+            else:
+                sole[2] = 0.0 if self.ground is None else self.ground.height(sole[0], sole[1])
             top = min(top, reach_height(hip, sole, leg, ankle))
         if top >= target.position[2]:
             return target

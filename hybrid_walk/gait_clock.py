@@ -82,6 +82,24 @@ class GaitClockParams:
     #: sway indexed by the gait's event, here the start of the single support. None
     #: (default): the sway runs in double support.
     double_late_after: float | None = None
+    #: The sway's clock in double support waits while the phase logic holds the double
+    #: support for the capture point along the walk (``phase.support_x_margin``: the
+    #: trunk's y past the new stance foot's inner edge, the capture point not yet past its
+    #: heel), from the sway's extreme over that foot on: the trunk is held over the foot
+    #: until the ramp brings the CoM onto it. On 5 x 5 cm stairs up the stride over a
+    #: riser (0.29 m) left the capture point 9 cm behind the upper foot's heel at its
+    #: touchdown; the sway ran on through its extreme over that foot and back, and a step
+    #: was called with the capture point still 1.8 cm behind the heel (forward up on
+    #: MuJoCo fell backward at 14.6 s); held at the inner edge instead, the single support
+    #: began with no sway velocity and the CoM 1.2 cm inside the edge, and the trunk fell
+    #: toward the swing foot. The single support that follows starts with the sway at its
+    #: extreme, where ``late_after`` would hold it: its swing is late at once (else the
+    #: sway resumed as the swing began and carried the trunk back over the inner edge with
+    #: the foot still in the air over the riser). The same phase-variable rule as
+    #: ``late_after`` (Westervelt et al. 2003): the sway indexed by the gait's event (the
+    #: capture point over the stance foot, Pratt et al. 2006), not by time as
+    #: ``double_late_after``. False (default): the sway runs.
+    double_wait_x: bool = False
     #: The reference clocks' rate ds/dt while they wait [-], in [0, 1): 0 holds them.
     rate: float = 0.0
     #: A swing foot whose corners' normal forces have a norm above this has touched [N]
@@ -136,6 +154,8 @@ class GaitClock:
         self._entry = 0.0  # the sway's reference time at the single support's start [s]
         self._double_entry = 0.0  # ... at the double support's start [s]
         self._swing_start: float | None = None
+        self._x_held = False  # the sway waited in this double support (``double_wait_x``)
+        self._late_now = False  # this single support began after it: its swing late at once
         #: The waits of each clock, [start, end] in wall time [s].
         self.waits: dict[str, list[list[float]]] = {"x": [], "y": []}
 
@@ -170,6 +190,7 @@ class GaitClock:
         swing_load: float,
         lead: float,
         swing_start: float | None = None,
+        x_held: bool = False,
     ) -> None:
         """Set the clocks' rates for the interval after t [s].
 
@@ -180,6 +201,9 @@ class GaitClock:
             lead: how far the trunk reference at s_x leads the stance sole's far end in
                 the walking direction [m]; in double support the leading sole's (read
                 only with ``double_max_lead``).
+            x_held: the phase logic holds the double support for the capture point and
+                the sway is at or past its extreme over the held stance foot
+                (:attr:`~hybrid_walk.phase.PhaseLogic.x_held`; read with ``double_wait_x``).
             swing_start: the current single support's start [s] (the phase logic's): a
                 new one restarts the lateness count also without a double support between.
         """
@@ -187,14 +211,17 @@ class GaitClock:
         s_y = t - self.lag_y
         if single and (not self._single or swing_start != self._swing_start):
             self._entry = s_y
+            self._late_now, self._x_held = self._x_held, False
         if not single and self._single:
             self._double_entry = s_y
         self._swing_start = swing_start
         self._single = single
         up = single and swing_load < p.contact_force
-        wait_y = up and s_y - self._entry > p.late_after
+        wait_y = up and (self._late_now or s_y - self._entry > p.late_after)
         if not single and p.double_late_after is not None:
             wait_y = s_y - self._double_entry > p.double_late_after
+        if not single and p.double_wait_x and x_held:
+            wait_y = self._x_held = True  # (the swing after it is late at once)
         wait_x = up and (lead > p.max_lead or (wait_y and p.ramp_waits_with_sway))
         if not single and p.double_max_lead is not None:
             wait_x = lead > p.double_max_lead

@@ -112,6 +112,10 @@ class PhaseLogic:
         #: double support after the crossed step's until the controller clears it; None:
         #: Appendix B's.
         self.keep: Phase | None = None
+        #: The single support the last :meth:`update` kept from starting, in double
+        #: support, for the capture point behind its stance foot (``support_x_margin``:
+        #: the trunk's y would have started it); None: none held.
+        self.x_held: Phase | None = None
 
     def allow(self, phase: Phase) -> None:
         """Let ``phase``, ended early before, be entered again now (a requested crossed step)."""
@@ -176,10 +180,14 @@ class PhaseLogic:
                 self._ended_early = None
         if along is not None and p.support_x_margin is not None:
             xi_x, corner_x, direction = along
+            held = None
             if not self.trigger_1 and not self._ahead_of(xi_x, corner_x[0:4], direction):
+                held = Phase.RIGHT if in_right else None
                 in_right = False  # the CoM still behind the right foot: no lift of the left
             if not self.trigger_2 and not self._ahead_of(xi_x, corner_x[4:8], direction):
+                held = Phase.LEFT if in_left and held is None else held
                 in_left = False
+            self.x_held = held if self.phase == Phase.DOUBLE else None
             if p.support_x_requests and request in (Phase.RIGHT, Phase.LEFT):
                 foot = corner_x[0:4] if request == Phase.RIGHT else corner_x[4:8]
                 if not self._ahead_of(xi_x, foot, direction):

@@ -830,6 +830,33 @@ STAIRS_DROP = {
     "controller.ground.edges.down_edge_at": "middle",
     "controller.ground.edges.down_margin": "0.02",
 }
+#: Stairs up, on top of ``STAIRS_WAIT`` and ``STAIRS_DROP`` (experimental, in no preset;
+#: benchmarks/stairs.py, variant ``riser-up``): the long double support after the stride
+#: over a riser (0.29 m: the capture point 9 cm behind the upper foot's heel at its
+#: touchdown) made whole. The sway waits at its extreme over the upper foot while the
+#: double support is held for the capture point (``gait_clock.double_wait_x``), and
+#: the single support after it begins with its swing late (the sway held to its
+#: touchdown, as ``late_after``); the single support starts with the capture point 5 cm
+#: past the upper heel (``phase.support_x_margin`` 0.05, over the ankle; at 2 cm the CoM
+#: rolled back over the heel as the trunk rose); a recovery step waits for it too
+#: (``phase.support_x_requests``) and a foot 0.3 m, not 0.2 m, from the hips calls one
+#: (``recovery.reach``: the trailing foot stands 0.24-0.26 m behind them over the
+#: riser); the trunk lowered so that each support leg reaches its foot at 0.97 of its
+#: length (``recovery.leg_reach``; Koolen et al. 2012), each foot's ground its own
+#: lowest corner (``leg_reach_ground``: the estimate's plane lay 2.5 cm above the lower
+#: tread), the drop given back at 0.1 m/s (``leg_reach_rate``). MuJoCo, forward up
+#: (the fall traced: the trailing leg, stretched straight 0.25 m behind the trunk 0.5 m
+#: above the lower tread, was lifted by a recovery step called for it, with the CoM 2.6
+#: cm behind the upper heel; the trunk fell backward at 14.6 s).
+STAIRS_UP = {
+    "controller.gait_clock.double_wait_x": "true",
+    "controller.phase.support_x_margin": "0.05",
+    "controller.phase.support_x_requests": "true",
+    "controller.recovery.reach": "0.3",
+    "controller.recovery.leg_reach": "0.97",
+    "controller.recovery.leg_reach_ground": "corners",
+    "controller.recovery.leg_reach_rate": "0.1",
+}
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
 #: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at
