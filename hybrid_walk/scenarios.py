@@ -836,9 +836,12 @@ STAIRS_DROP = {
 #: touchdown) made whole. The sway waits at its extreme over the upper foot while the
 #: double support is held for the capture point (``gait_clock.double_wait_x``), and
 #: the single support after it begins with its swing late (the sway held to its
-#: touchdown, as ``late_after``); the single support starts with the capture point 5 cm
-#: past the upper heel (``phase.support_x_margin`` 0.05, over the ankle; at 2 cm the CoM
-#: rolled back over the heel as the trunk rose); a recovery step waits for it too
+#: touchdown, as ``late_after``); the single support starts with the capture point 3 cm
+#: past the upper heel (``phase.support_x_margin`` 0.03; at 2 cm the CoM rolled back over
+#: the heel as the trunk rose, MuJoCo; at 4-5 cm, sim, the trunk was lowered to 0.40 m
+#: for the trailing leg's reach before the CoM got there); the swing rises to 0.8 of 9
+#: cm before it crosses a riser (``ground.step_clearance``, as ``STAIRS_CLIMB``: at 7 cm
+#: the toe met the first riser's lip, sim); a recovery step waits for it too
 #: (``phase.support_x_requests``) and a foot 0.3 m, not 0.2 m, from the hips calls one
 #: (``recovery.reach``: the trailing foot stands 0.24-0.26 m behind them over the
 #: riser); the trunk lowered so that each support leg reaches its foot at 0.97 of its
@@ -850,7 +853,8 @@ STAIRS_DROP = {
 #: cm behind the upper heel; the trunk fell backward at 14.6 s).
 STAIRS_UP = {
     "controller.gait_clock.double_wait_x": "true",
-    "controller.phase.support_x_margin": "0.05",
+    "controller.phase.support_x_margin": "0.03",
+    "controller.ground.step_clearance": "0.09",
     "controller.phase.support_x_requests": "true",
     "controller.recovery.reach": "0.3",
     "controller.recovery.leg_reach": "0.97",
