@@ -841,10 +841,10 @@ STAIRS_DROP = {
 #: the heel as the trunk rose, MuJoCo; at 4-5 cm, sim, the trunk was lowered to 0.40 m
 #: for the trailing leg's reach before the CoM got there); the swing rises to 0.8 of 9
 #: cm before it crosses a riser (``ground.step_clearance``, as ``STAIRS_CLIMB``: at 7 cm
-#: the toe met the first riser's lip, sim); a recovery step waits for it too
-#: (``phase.support_x_requests``) and a foot 0.3 m, not 0.2 m, from the hips calls one
-#: (``recovery.reach``: the trailing foot stands 0.24-0.26 m behind them over the
-#: riser); the trunk lowered so that each support leg reaches its foot at 0.97 of its
+#: the toe met the first riser's lip, sim); a foot 0.3 m, not 0.2 m, from the hips calls
+#: a recovery step (``recovery.reach``: the trailing foot stands 0.24-0.26 m behind them
+#: over the riser, and the step called for it lifted it with the CoM behind the upper
+#: heel); the trunk lowered so that each support leg reaches its foot at 0.97 of its
 #: length (``recovery.leg_reach``; Koolen et al. 2012), each foot's ground its own
 #: lowest corner (``leg_reach_ground``: the estimate's plane lay 2.5 cm above the lower
 #: tread), the drop given back at 0.1 m/s (``leg_reach_rate``). MuJoCo, forward up
@@ -855,7 +855,6 @@ STAIRS_UP = {
     "controller.gait_clock.double_wait_x": "true",
     "controller.phase.support_x_margin": "0.03",
     "controller.ground.step_clearance": "0.09",
-    "controller.phase.support_x_requests": "true",
     "controller.recovery.reach": "0.3",
     "controller.recovery.leg_reach": "0.97",
     "controller.recovery.leg_reach_ground": "corners",

@@ -90,7 +90,7 @@ def test_stairs_up_reaches_the_parameters_and_leaves_hold_alone() -> None:
     the defaults (the cap on the ground estimate, released at once, no x hold)."""
     c = with_overrides(scenario("forward-hold"), STAIRS_UP).controller
     assert c.gait_clock.double_wait_x
-    assert c.phase.support_x_margin == pytest.approx(0.03) and c.phase.support_x_requests
+    assert c.phase.support_x_margin == pytest.approx(0.03)
     assert c.recovery.reach == pytest.approx(0.3)
     assert c.recovery.leg_reach == pytest.approx(0.97)
     assert c.recovery.leg_reach_ground == "corners"
