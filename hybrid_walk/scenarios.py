@@ -850,7 +850,17 @@ STAIRS_DROP = {
 #: tread), the drop given back at 0.1 m/s (``leg_reach_rate``). MuJoCo, forward up
 #: (the fall traced: the trailing leg, stretched straight 0.25 m behind the trunk 0.5 m
 #: above the lower tread, was lifted by a recovery step called for it, with the CoM 2.6
-#: cm behind the upper heel; the trunk fell backward at 14.6 s).
+#: cm behind the upper heel; the trunk fell backward at 14.6 s). 40 s, forward up: MuJoCo
+#: 14.6 s, 0 of 5 steps -> 40 s, 3 of 5, 11/11 clean; sim 30.8 s, 2 of 5 -> 40 s, 3 of
+#: 5, 9/9 clean. Each part left out (forward up, 40 s, MuJoCo / sim): the sway's hold
+#: 15.8 / 15.8 s, the cap (``leg_reach``) 16.7 / 17.7 s, its ground on the estimate
+#: 25.8 / 16.1 s, the drop given back at once 15.8 / 16.4 s, ``reach`` 0.2 22.6 / 22.5
+#: s, the clearance at 7 cm 40 s (3 of 5) / 14.1 s. Forward and backward down unchanged
+#: (40 s, 3 of 5, 13/13 and 12/12 clean, both plants). It costs backward up: 40 s but
+#: no step on either plant (5 touchdowns; on sim from 18 s the right swing hangs 8 cm
+#: above the first tread, not traced; before: sim 26.2 s, 1 of 5, MuJoCo 40 s, 2 of 5);
+#: with the clearance at 7 cm sim 26.5 s (1 of 5), MuJoCo 30.6 s (1 of 5). A dict for
+#: the forward walk up.
 STAIRS_UP = {
     "controller.gait_clock.double_wait_x": "true",
     "controller.phase.support_x_margin": "0.03",
