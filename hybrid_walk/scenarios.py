@@ -852,7 +852,8 @@ STAIRS_DROP = {
 #: above the lower tread, was lifted by a recovery step called for it, with the CoM 2.6
 #: cm behind the upper heel; the trunk fell backward at 14.6 s). 40 s, forward up: MuJoCo
 #: 14.6 s, 0 of 5 steps -> 40 s, 3 of 5, 11/11 clean; sim 30.8 s, 2 of 5 -> 40 s, 3 of
-#: 5, 9/9 clean. Each part left out (forward up, 40 s, MuJoCo / sim): the sway's hold
+#: 5, 9/9 clean; 70 s: 5 of 5 on both plants, 20/20 (MuJoCo) and 17/17 (sim) clean.
+#: Each part left out (forward up, 40 s, MuJoCo / sim): the sway's hold
 #: 15.8 / 15.8 s, the cap (``leg_reach``) 16.7 / 17.7 s, its ground on the estimate
 #: 25.8 / 16.1 s, the drop given back at once 15.8 / 16.4 s, ``reach`` 0.2 22.6 / 22.5
 #: s, the clearance at 7 cm 40 s (3 of 5) / 14.1 s. Forward and backward down unchanged
