@@ -831,6 +831,47 @@ STAIRS_DROP = {
     "controller.ground.edges.down_edge_at": "middle",
     "controller.ground.edges.down_margin": "0.02",
 }
+#: Stairs up, on top of ``STAIRS_WAIT`` and ``STAIRS_DROP`` (experimental, in no preset;
+#: benchmarks/stairs.py, variant ``riser-up``): the long double support after the stride
+#: over a riser (0.29 m: the capture point 9 cm behind the upper foot's heel at its
+#: touchdown) made whole. The sway waits at its extreme over the upper foot while the
+#: double support is held for the capture point (``gait_clock.double_wait_x``), and
+#: the single support after it begins with its swing late (the sway held to its
+#: touchdown, as ``late_after``); the single support starts with the capture point 3 cm
+#: past the upper heel (``phase.support_x_margin`` 0.03; at 2 cm the CoM rolled back over
+#: the heel as the trunk rose, MuJoCo; at 4-5 cm, sim, the trunk was lowered to 0.40 m
+#: for the trailing leg's reach before the CoM got there); the swing rises to 0.8 of 9
+#: cm before it crosses a riser (``ground.step_clearance``, as ``STAIRS_CLIMB``: at 7 cm
+#: the toe met the first riser's lip, sim); a foot 0.3 m, not 0.2 m, from the hips calls
+#: a recovery step (``recovery.reach``: the trailing foot stands 0.24-0.26 m behind them
+#: over the riser, and the step called for it lifted it with the CoM behind the upper
+#: heel); the trunk lowered so that each support leg reaches its foot at 0.97 of its
+#: length (``recovery.leg_reach``; Koolen et al. 2012), each foot's ground its own
+#: lowest corner (``leg_reach_ground``: the estimate's plane lay 2.5 cm above the lower
+#: tread), the drop given back at 0.1 m/s (``leg_reach_rate``). MuJoCo, forward up
+#: (the fall traced: the trailing leg, stretched straight 0.25 m behind the trunk 0.5 m
+#: above the lower tread, was lifted by a recovery step called for it, with the CoM 2.6
+#: cm behind the upper heel; the trunk fell backward at 14.6 s). 40 s, forward up: MuJoCo
+#: 14.6 s, 0 of 5 steps -> 40 s, 3 of 5, 11/11 clean; sim 30.8 s, 2 of 5 -> 40 s, 3 of
+#: 5, 9/9 clean; 70 s: 5 of 5 on both plants, 20/20 (MuJoCo) and 17/17 (sim) clean.
+#: Each part left out (forward up, 40 s, MuJoCo / sim): the sway's hold
+#: 15.8 / 15.8 s, the cap (``leg_reach``) 16.7 / 17.7 s, its ground on the estimate
+#: 25.8 / 16.1 s, the drop given back at once 15.8 / 16.4 s, ``reach`` 0.2 22.6 / 22.5
+#: s, the clearance at 7 cm 40 s (3 of 5) / 14.1 s. Forward and backward down unchanged
+#: (40 s, 3 of 5, 13/13 and 12/12 clean, both plants). It costs backward up: 40 s but
+#: no step on either plant (5 touchdowns; on sim from 18 s the right swing hangs 8 cm
+#: above the first tread, not traced; before: sim 26.2 s, 1 of 5, MuJoCo 40 s, 2 of 5);
+#: with the clearance at 7 cm sim 26.5 s (1 of 5), MuJoCo 30.6 s (1 of 5). A dict for
+#: the forward walk up.
+STAIRS_UP = {
+    "controller.gait_clock.double_wait_x": "true",
+    "controller.phase.support_x_margin": "0.03",
+    "controller.ground.step_clearance": "0.09",
+    "controller.recovery.reach": "0.3",
+    "controller.recovery.leg_reach": "0.97",
+    "controller.recovery.leg_reach_ground": "corners",
+    "controller.recovery.leg_reach_rate": "0.1",
+}
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
 #: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at
