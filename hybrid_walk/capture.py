@@ -120,6 +120,19 @@ class StepAdjustmentParams:
     #: nominal landing profile decelerates, (v_max - v_td) tau with tau = 0.15 s.
     #: None: every call predicts.
     late_call_height: float | None = None
+    #: A step timing's call is also late, whatever the swing foot's height, when its DCM
+    #: error does not diverge: the error's measured growth rate (:func:`error_growth_rate`
+    #: over ``late_call_window``) below this share of omega [-]. ``capture_duration``'s
+    #: prediction e exp(omega tau) is the error's own divergence from the nominal CoP
+    #: (Englsberger et al. 2011); an error that creeps to the call (a 10 kg payload 20
+    #: cm aside: 0.6-3.8 1/s at the calls, omega 4.1 1/s) is one the stance foot's CoP
+    #: holds, and predicting it jumped the foothold 9.6 cm sideways with the foot landing.
+    #: A push's error grows at 25-33 1/s at its call (the push still acting): it
+    #: predicts. Khadiv et al. 2016 adapt a step's location and timing together from the
+    #: measured state, with bounded changes. None: off.
+    late_call_growth: float | None = None
+    #: The window of ``late_call_growth``'s measured rate [s].
+    late_call_window: float = 0.02
     #: Bound the horizontal trunk acceleration of (4.10) to what the LIPM can get from a
     #: centre of pressure inside the support's corners shrunk by ``cop_margin`` [m]
     #: (:func:`lipm_acceleration_bounds`): a push then leaves a position error for the
@@ -170,6 +183,7 @@ class StepAdjustmentParams:
                 "slip_x",
                 "slip_y",
                 "slip_min_force",
+                "late_call_window",
             ),
         )
         if self.min_width > self.max_width:
@@ -194,7 +208,12 @@ class StepAdjustmentParams:
                 f"step_adjustment.capture_axes must be one of {CAPTURE_AXES}, "
                 f"got {self.capture_axes!r}"
             )
-        for name in ("early_margin", "early_error", "late_call_height"):
+        for name in (
+            "early_margin",
+            "early_error",
+            "late_call_height",
+            "late_call_growth",
+        ):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"step_adjustment.{name} must be finite and >= 0, got {value}")
@@ -235,6 +254,24 @@ def dcm_error(
     vx, vy = com_velocity[0:2].tolist()
     wx, wy = velocity_ref[0:2].tolist()
     return np.array([(px - rx) + (vx - wx) / omega, (py - ry) + (vy - wy) / omega])
+
+
+def error_growth_rate(error: np.ndarray, past_error: np.ndarray, dt: float) -> float:
+    """The DCM error's growth rate along itself, (e_dot . e) / |e|^2 [1/s].
+
+    e_dot = (e - e_past) / dt, a backward difference over dt [s] > 0. For the LIPM's
+    free divergence e(t) = e_0 exp(omega t) it is (1 - exp(-omega dt)) / dt, omega as
+    dt -> 0 (Englsberger et al. 2011); 0 for a held error, negative for one shrinking.
+    An error of zero gives 0.
+    """
+    if not dt > 0.0:
+        raise ValueError(f"error_growth_rate needs dt > 0, got {dt}")
+    e = np.asarray(error, dtype=float)[0:2]
+    norm2 = float(e @ e)
+    if norm2 == 0.0:
+        return 0.0
+    rate = (e - np.asarray(past_error, dtype=float)[0:2]) / dt
+    return float(rate @ e) / norm2
 
 
 def dead_zone(e: np.ndarray, band: float) -> np.ndarray:

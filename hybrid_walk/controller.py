@@ -8,6 +8,7 @@ from a :class:`~hybrid_walk.swing.SwingLaw`.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import time
@@ -17,7 +18,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from hybrid_walk.capture import StepAdjuster, StepAdjustmentParams, lipm_acceleration_bounds
+from hybrid_walk.capture import (
+    StepAdjuster,
+    StepAdjustmentParams,
+    error_growth_rate,
+    lipm_acceleration_bounds,
+)
 from hybrid_walk.cross_step import (
     CrossStep,
     CrossStepParams,
@@ -318,6 +324,9 @@ class WalkingController:
         #: found late, within ``step_adjustment.late_call_height`` of landing.
         self._swing_peak = [-math.inf, 0.0]
         self._late_call: float | None = None
+        #: The DCM errors of the last ``late_call_window`` in single support ([t, e], [s,
+        #: m]), for ``late_call_growth`` (kept only with it set).
+        self._error_history: collections.deque = collections.deque()
         #: Whether the last touchdown ended a swing the step adjustment changed.
         self._adjusted_touchdown = False
 
@@ -385,6 +394,7 @@ class WalkingController:
                 adjuster.follow_slip(m.sole_in_world, normal_forces, stance)
             target, early = self._adjust_step(t, target, R, v)
             watch = adjuster.params.late_call_height is not None
+            watch = watch or adjuster.params.late_call_growth is not None
             watch = watch or self.params.push_steps.reach_below is not None
             if watch and logic.phase != Phase.DOUBLE:
                 self._watch_late_call(t, logic.phase)
@@ -684,6 +694,8 @@ class WalkingController:
                 math.hypot(*adjuster.error.tolist()) > recovery.min_error
             ):  # pushed outward: no step of the swing foot reaches xi; it comes down
                 adjuster.early, adjuster.early_since = True, t
+        if adjuster.params.late_call_growth is not None:
+            self._note_error(t)  # (in single support)
         early = adjuster.wants_early_touchdown(t, self.phase_logic.swing_start, xi, stance)
         if self.cross is not None and SWING_SIDE[phase] in (
             self.cross.crossing,
@@ -700,7 +712,8 @@ class WalkingController:
         the swing; a call (``adjuster.early_since`` = t) with the foot, once above the
         height, back below it is late: :meth:`_adjusted_swing` then places its foothold on
         the current DCM error, without ``capture_duration``'s prediction (it still ends
-        early and lands by ``swing.push_landing_*``).
+        early and lands by ``swing.push_landing_*``). With ``late_call_growth``, a call
+        whose DCM error grows slower than that share of omega is late too, at any height.
         """
         adjuster = self.step_adjuster
         assert adjuster is not None
@@ -713,10 +726,37 @@ class WalkingController:
             peak[0], peak[1] = start, height
         peak[1] = max(peak[1], height)
         limit = adjuster.params.late_call_height
+        growth = adjuster.params.late_call_growth
         if adjuster.early and adjuster.early_since == t:
             self._call_height = (t, height)  # (push_steps.reach_below)
-            if limit is not None:
-                self._late_call = t if peak[1] > limit > height else None
+            late = limit is not None and peak[1] > limit > height
+            if growth is not None and not late:  # (late_call_growth: whatever the height)
+                late = self._error_growth() < growth * adjuster.omega
+            if limit is not None or growth is not None:
+                self._late_call = t if late else None
+
+    def _note_error(self, t: float) -> None:
+        """Keep the DCM error at t [s] and the last one at least ``late_call_window`` old."""
+        adjuster = self.step_adjuster
+        assert adjuster is not None
+        history = self._error_history
+        history.append((t, adjuster.error.copy()))
+        since = t - adjuster.params.late_call_window
+        while len(history) > 2 and history[1][0] <= since:
+            history.popleft()
+
+    def _error_growth(self) -> float:
+        """The DCM error's growth rate over ``late_call_window`` (:func:`error_growth_rate`).
+
+        +inf (a diverging error: the call predicts) without two samples yet.
+        """
+        history = self._error_history
+        if len(history) < 2:
+            return math.inf
+        (t0, e0), (t1, e1) = history[0], history[-1]
+        if not t1 > t0:
+            return math.inf
+        return error_growth_rate(e1, e0, t1 - t0)
 
     def _reach_target(
         self,

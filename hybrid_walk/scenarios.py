@@ -860,6 +860,18 @@ ROBUST_TOUCH = {
     "swing.landing_sensed_ground": "true",
     "swing.landing_contact_offset": "0.003",
 }
+#: Issue 12's soft landing, experimental, on top of ``HOLD`` (not in it): ``ROBUST_TOUCH``
+#: (the landing on the sensed ground), ``ROBUST_RAMP`` (the nominal touchdowns' load
+#: ramp) and the late call by the DCM error's growth
+#: (``step_adjustment.late_call_growth``): with the ramp the payload-aside walk's call
+#: comes above ``ROBUST_PAYLOAD``'s 2.2 cm, its error creeping at 0.7 1/s (omega 4.1 1/s;
+#: a push's at 25-33 1/s), and its predicted foothold jumped 9.6 cm sideways. Measured
+#: figures in the README's landing section.
+ROBUST_SOFT = {
+    **ROBUST_TOUCH,
+    **ROBUST_RAMP,
+    "controller.step_adjustment.late_call_growth": "1.0",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
