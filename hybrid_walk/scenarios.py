@@ -870,6 +870,8 @@ ROBUST_TOUCH = {
 ROBUST_SOFT = {
     **ROBUST_TOUCH,
     **ROBUST_RAMP,
+    "swing.landing_contact_offset": "0.0007",
+    "controller.load_transfer_time": "0.05",
     "controller.step_adjustment.late_call_growth": "1.0",
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the

@@ -148,14 +148,10 @@ def test_with_a_payload_aside_the_growth_rule_keeps_the_soft_landings() -> None:
 
 
 def test_soft_is_touch_ramp_and_the_growth_rule_in_no_preset() -> None:
-    assert ROBUST_TOUCH.items() <= ROBUST_SOFT.items()
-    assert ROBUST_RAMP.items() <= ROBUST_SOFT.items()
-    assert (
-        not ROBUST_SOFT.keys()
-        - ROBUST_TOUCH.keys()
-        - ROBUST_RAMP.keys()
-        - {"controller.step_adjustment.late_call_growth"}
-    )
-    assert "controller.step_adjustment.late_call_growth" not in HOLD
+    """``ROBUST_SOFT`` sets ``ROBUST_TOUCH``'s and ``ROBUST_RAMP``'s keys and the growth
+    rule only; no preset sets the rule."""
+    extra = {"controller.step_adjustment.late_call_growth"}
+    assert ROBUST_SOFT.keys() == ROBUST_TOUCH.keys() | ROBUST_RAMP.keys() | extra
+    assert not ROBUST_SOFT.keys() & HOLD.keys()
     for s in SCENARIOS.values():
         assert s.controller.step_adjustment.late_call_growth is None
