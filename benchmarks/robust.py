@@ -39,6 +39,7 @@ from hybrid_walk.scenarios import (
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
     ROBUST_SWING,
+    ROBUST_SOFT,
     ROBUST_TOUCH,
     scenario,
     with_overrides,
@@ -79,6 +80,7 @@ MODEL_VARIANTS = [
     ("hold-late", "-hold", {key: "none" for key in ROBUST_PAYLOAD}),
     ("hold+ramp", "-hold", ROBUST_RAMP),
     ("hold+touch", "-hold", ROBUST_TOUCH),  # (experimental: the landing's sensed ground)
+    ("hold+soft", "-hold", ROBUST_SOFT),  # (experimental: touch, ramp, the growth rule)
 ]
 
 

@@ -861,12 +861,26 @@ ROBUST_TOUCH = {
     "swing.landing_contact_offset": "0.003",
 }
 #: Issue 12's soft landing, experimental, on top of ``HOLD`` (not in it): ``ROBUST_TOUCH``
-#: (the landing on the sensed ground), ``ROBUST_RAMP`` (the nominal touchdowns' load
-#: ramp) and the late call by the DCM error's growth
-#: (``step_adjustment.late_call_growth``): with the ramp the payload-aside walk's call
-#: comes above ``ROBUST_PAYLOAD``'s 2.2 cm, its error creeping at 0.7 1/s (omega 4.1 1/s;
-#: a push's at 25-33 1/s), and its predicted foothold jumped 9.6 cm sideways. Measured
-#: figures in the README's landing section.
+#: (the landing on the sensed ground, its contact offset at most 0.7 mm), ``ROBUST_RAMP``
+#: over 0.05 s, and the late call by the DCM error's growth
+#: (``step_adjustment.late_call_growth`` 1: a call whose error grows slower than omega
+#: keeps its foothold on the current error, whatever the foot's height). With TOUCH and
+#: the ramp the payload-aside walk's call comes above ``ROBUST_PAYLOAD``'s 2.2 cm (3.3
+#: cm, its error creeping at 0.7 1/s; a push's grows at 25-33 1/s) and its predicted
+#: foothold jumped 9.6 cm sideways (next landing 13 cm/s, 1287 N; fell at 8.2 s on sim).
+#: The offset 3 mm with the ramp loses ``forward-hold`` +5 deg on sim (its landings
+#: ~0.3 s later; falls at 30.7 s with the ramp at 0.05 or 0.1 s; 1 mm: 8.6 s), 0 mm loses
+#: the forward flat impulse on MuJoCo (0.18 N s); the ramp at 0.1 s makes forward flat on
+#: MuJoCo call steps (hard landings, 24.7 N s). 40 s, log at 1 kHz, 30 ms impulse mean /
+#: max [N s] (sim; MuJoCo): forward flat 0.098 / 0.163; 0.135 / 0.146 (stiff baseline
+#: 0.157; 0.141), backward flat 0.084 / 0.121; 0.079 / 0.137, forward +5 deg 0.065 /
+#: 0.129; 0.080 / 0.125, backward +5 deg 0.135 / 0.143; 0.086 / 0.124, landings <= 1.3
+#: cm/s, every walk clean. Push cells (one each): forward single 0 deg 37.5, 270 deg 45,
+#: double 90 deg 30, backward single 180 deg 22.5, 0 deg 50 hold on sim; forward single 0
+#: deg 40 on MuJoCo falls (6.9 s; holds with the 3 mm offset). The payload-aside walk
+#: holds 40 s on sim, falls on MuJoCo at 23.4 s (``HOLD`` holds 40 s): TOUCH's later
+#: landings let the lateral error reach the call in every step, each landing a pushed
+#: one (18-28 N s). Not ready for ``HOLD``.
 ROBUST_SOFT = {
     **ROBUST_TOUCH,
     **ROBUST_RAMP,
