@@ -872,6 +872,37 @@ STAIRS_UP = {
     "controller.recovery.leg_reach_ground": "corners",
     "controller.recovery.leg_reach_rate": "0.1",
 }
+#: The stair fixes that walk, on top of ``STAIRS_EDGES`` (``benchmarks/stairs.py``'s
+#: ``riser-wait``): the clock, the riser felt, a passed edge kept passed, no wait for the
+#: rise going down, the step over a felt riser, the single support waiting for the capture
+#: point past the new stance heel. ``STAIRS_DROP`` (down) and ``STAIRS_UP`` (forward up)
+#: go on top of it.
+STAIRS_RISER_WAIT = {
+    **STAIRS_CLOCK,
+    **STAIRS_RISER,
+    **STAIRS_CROSS,
+    **STAIRS_DOWN,
+    **STAIRS_OVER,
+    **STAIRS_WAIT,
+}
+
+
+def stairs(height: float, count: int = 5, edge: float = 0.5, tread: float = 0.3) -> dict:
+    """Overrides for ``count`` stairs of ``height`` [m] each (negative: down).
+
+    The first edge at x = ``edge`` [m], treads ``tread`` [m] long; falls told by the tilt
+    (the trunk may stand 0.25 m above z = 0 on the top tread).
+    """
+    return {
+        "terrain.kind": "stairs",
+        "terrain.height": repr(float(height)),
+        "terrain.edge": repr(float(edge)),
+        "terrain.tread": repr(float(tread)),
+        "terrain.count": str(count),
+        "run.min_trunk_height": "0.05",
+    }
+
+
 #: Issue 12's controller rate for the walks that hold: the controller every other plant
 #: step of 0.5 ms (1 kHz; the plant stays at the thesis's 2 kHz), as ``ROBUST_LATENCY``
 #: does, so that the real-time factor with Clarabel stays above 2 (the hold controller at

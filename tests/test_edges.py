@@ -31,11 +31,12 @@ from hybrid_walk.scenarios import (
     STAIRS_DOWN,
     STAIRS_DROP,
     STAIRS_EDGES,
-    STAIRS_OVER,
     STAIRS_RISER,
+    STAIRS_RISER_WAIT,
     STAIRS_TOE,
     STAIRS_WAIT,
     scenario,
+    stairs,
     with_overrides,
 )
 from hybrid_walk.swing import HybridSwing, SwingState
@@ -556,20 +557,10 @@ def test_forward_up_steps_onto_the_first_tread_with_the_legs_waiting() -> None:
     them the walk falls sideways at 11.2 s (measured), the reference held at
     the stance toe through the long swing over the riser."""
     overrides = {
-        "terrain.kind": "stairs",
-        "terrain.height": "0.05",
-        "terrain.edge": "0.5",
-        "terrain.tread": "0.3",
-        "terrain.count": "5",
-        "run.min_trunk_height": "0.05",
+        **stairs(0.05),
         "run.duration": "12.5",
         **STAIRS_EDGES,
-        **STAIRS_CLOCK,
-        **STAIRS_RISER,
-        **STAIRS_CROSS,
-        **STAIRS_DOWN,
-        **STAIRS_OVER,
-        **STAIRS_WAIT,
+        **STAIRS_RISER_WAIT,
         **STAIRS_TOE,
     }
     result = with_overrides(scenario("forward-hold"), overrides).execute()
@@ -687,20 +678,10 @@ def test_forward_down_the_foot_after_a_straddle_lands_beyond_the_edge(drop) -> N
     cm beyond at 14.1 s); without it,
     across the edge too (measured: heel 4.3 cm short)."""
     overrides = {
-        "terrain.kind": "stairs",
-        "terrain.height": "-0.05",
-        "terrain.edge": "0.5",
-        "terrain.tread": "0.3",
-        "terrain.count": "5",
-        "run.min_trunk_height": "0.05",
+        **stairs(-0.05),
         "run.duration": "14.5",
         **STAIRS_EDGES,
-        **STAIRS_CLOCK,
-        **STAIRS_RISER,
-        **STAIRS_CROSS,
-        **STAIRS_DOWN,
-        **STAIRS_OVER,
-        **STAIRS_WAIT,
+        **STAIRS_RISER_WAIT,
         **(STAIRS_DROP if drop else {}),
     }
     result = with_overrides(scenario("forward-hold"), overrides).execute()

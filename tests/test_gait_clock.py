@@ -133,15 +133,7 @@ def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
     touchdown clean; with the clock alone (on today's ``HOLD``) it has fallen by 14.5 s."""
     from hybrid_walk.metrics import walk_figures
     from hybrid_walk.perturbations import terrain_height
-    from hybrid_walk.scenarios import (
-        STAIRS_CLOCK,
-        STAIRS_CROSS,
-        STAIRS_DOWN,
-        STAIRS_EDGES,
-        STAIRS_OVER,
-        STAIRS_RISER,
-        STAIRS_WAIT,
-    )
+    from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES, STAIRS_RISER_WAIT
 
     stairs = {
         "terrain.kind": "stairs",
@@ -152,8 +144,7 @@ def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
     }
     clock = with_overrides(scenario("forward-hold"), {**stairs, **STAIRS_EDGES, **STAIRS_CLOCK})
     assert clock.execute().outcome == "fell"
-    riser = {**STAIRS_RISER, **STAIRS_CROSS, **STAIRS_DOWN, **STAIRS_OVER, **STAIRS_WAIT}
-    s = with_overrides(clock, riser)
+    s = with_overrides(clock, STAIRS_RISER_WAIT)
     result = s.execute()
     assert result.outcome == "ok"
     log = result.log

@@ -10,16 +10,12 @@ from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.phase import Phase, PhaseLogic, PhaseParams
 from hybrid_walk.recovery import RecoveryParams
 from hybrid_walk.scenarios import (
-    STAIRS_CLOCK,
-    STAIRS_CROSS,
-    STAIRS_DOWN,
     STAIRS_DROP,
     STAIRS_EDGES,
-    STAIRS_OVER,
-    STAIRS_RISER,
+    STAIRS_RISER_WAIT,
     STAIRS_UP,
-    STAIRS_WAIT,
     scenario,
+    stairs,
     with_overrides,
 )
 
@@ -114,20 +110,10 @@ def test_forward_up_on_mujoco_stands_on_the_first_tread_with_stairs_up() -> None
     pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
     overrides = {
         "plant": "mujoco",
-        "terrain.kind": "stairs",
-        "terrain.height": "0.05",
-        "terrain.edge": "0.5",
-        "terrain.tread": "0.3",
-        "terrain.count": "5",
-        "run.min_trunk_height": "0.05",
+        **stairs(0.05),
         "run.duration": "19",
         **STAIRS_EDGES,
-        **STAIRS_CLOCK,
-        **STAIRS_RISER,
-        **STAIRS_CROSS,
-        **STAIRS_DOWN,
-        **STAIRS_OVER,
-        **STAIRS_WAIT,
+        **STAIRS_RISER_WAIT,
         **STAIRS_DROP,
         **STAIRS_UP,
     }
