@@ -54,6 +54,7 @@ from hybrid_walk.push_steps import (
 )
 from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
 from hybrid_walk.references import TrunkTarget
+from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
 from hybrid_walk.trunk_control import (
     TrunkGains,
@@ -124,6 +125,9 @@ class ControllerParams:
     #: Change (issue 12): the trunk reference's clock waits for a late swing
     #: (:mod:`hybrid_walk.gait_clock`); off by default (the reference at t).
     gait_clock: GaitClockParams = field(default_factory=GaitClockParams)
+    #: Change (issue 12): the sway scaled to the measured stance width
+    #: (:mod:`hybrid_walk.sway_width`); off by default (``gain`` 0).
+    sway_width: SwayWidthParams = field(default_factory=SwayWidthParams)
     #: Change (issue 12): N-step recovery, a capture step started from double support
     #: when the capture point leaves it (:mod:`hybrid_walk.recovery`); off by default.
     recovery: RecoveryParams = field(default_factory=RecoveryParams)
@@ -296,6 +300,10 @@ class WalkingController:
         self.gait_clock = (
             GaitClock(self.params.gait_clock) if self.params.gait_clock.enabled else None
         )
+        #: The sway scaled to the stance width (``params.sway_width``), None when off.
+        self.sway_width = (
+            SwayWidth(self.params.sway_width) if self.params.sway_width.enabled else None
+        )
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
         #: The hip strategy in roll (``params.hip``), None when off.
         self.hip = HipStrategy(self.params.hip) if self.params.hip.enabled else None
@@ -384,6 +392,9 @@ class WalkingController:
             target = self.reference(t + lead)
         else:
             target = self._waiting_reference(t, normal_forces, lead)
+        if self.sway_width is not None:  # about the sway's own centre, before the offset
+            self.sway_width.update(t, m.sole_in_world, logic.phase == Phase.DOUBLE)
+            target = self.sway_width.apply(target, float(getattr(self.reference, "y0", 0.0)))
         adjuster = self.step_adjuster
         early, request = False, None
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds
