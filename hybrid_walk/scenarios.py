@@ -930,6 +930,26 @@ ROBUST_SOFT = {
     "controller.load_transfer_time": "0.05",
     "controller.step_adjustment.late_call_growth": "1.0",
 }
+#: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`),
+#: experimental, on top of ``HOLD`` (not in it): the sway about its centre scaled by
+#: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start
+#: (1.34: the whole excess half-width added to the trunk's reach). Traced (MuJoCo,
+#: ``forward-hold``, 15 N s at 270 deg in the first left single support, 10 s after the
+#: push): the capture step lands 2.4 cm outward and slides 0.7 cm further out after its
+#: touchdown (0.1 cm on ``sim``), the single support starts 0.14 s late, the step timing
+#: moves the next foothold 3.9 cm outward (0.237 m wide, nominal 0.171); the sway, its
+#: centre re-anchored but not its amplitude, brings the trunk to 7.5 cm, 2.2 cm short of
+#: the left foot's inner edge plus Appendix B's 1 cm: no single support for 2.1 s while
+#: the ramp runs on (x error -5.7 cm), and the right foot, on one corner (190 N), pivots
+#: 35 deg and slides 9.5 cm inward; the walk falls at 8.45 s. With it the walk resumes
+#: its 2 s steps at 0.171-0.188 m. MuJoCo, 10 s after the push (``HOLD`` -> this):
+#: single 270 deg 15 / 20 / 40 N s fall at 8.45 / 6.33 / 7.13 s -> walk; double 0 deg
+#: 37.5 falls at 5.98 s -> walks (40 falls at 6.57 s, 6.69 before); single 0 deg 40 falls
+#: (8.58 -> 7.90 s; the narrow capture step then a 0.29 m one, not this mechanism).
+#: ``sim``: the same cells walk or fall as before, except double 0 deg 37.5 (falls at
+#: 6.07 s -> walks). Nominal walks (20 s, both plants, both directions): every figure of
+#: ``walk_figures`` the same to 4 digits.
+ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

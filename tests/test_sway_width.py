@@ -1,0 +1,93 @@
+"""The sway scaled to the measured stance width (hybrid_walk.sway_width): its definition."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hybrid_walk.references import WalkReference
+from hybrid_walk.scenarios import ROBUST_SWAY, scenario, with_overrides
+from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
+
+H = 0.001  # controller tick [s]
+
+
+def _soles(width: float) -> np.ndarray:
+    return np.array([[0.0, -width / 2, 0.0], [0.2, width / 2, 0.0]])
+
+
+def test_the_nominal_width_leaves_the_reference_as_it_is():
+    sway = SwayWidth(SwayWidthParams(gain=1.34))
+    ref = WalkReference()
+    for k in range(3000):
+        t = k * H
+        assert sway.update(t, _soles(0.171), double=k % 2000 < 800) == 1.0
+        target = ref(t)
+        assert sway.apply(target, 0.0) is target
+
+
+@pytest.mark.parametrize("gain", [1.0, 1.34])
+def test_the_scale_ramps_at_its_rate_to_one_plus_gain_times_the_excess(gain):
+    """w0 = 0.17, then 0.24 from t = 0.1 s: s = min(1 + rate (t - 0.1), 1 + k (0.24 / 0.17 - 1))
+    (the first tick after the change already moves by one rate step)."""
+    p = SwayWidthParams(gain=gain, rate=1.0)
+    sway = SwayWidth(p)
+    target = 1.0 + gain * (0.24 / 0.17 - 1.0)
+    for k in range(1500):
+        t = k * H
+        s = sway.update(t, _soles(0.17 if t < 0.1 - H / 2 else 0.24), double=True)
+        expected = min(1.0 + p.rate * max(t - 0.1 + H, 0.0), target) if t >= 0.1 - H / 2 else 1.0
+        assert s == pytest.approx(expected, abs=1e-9), t
+
+
+def test_a_narrower_stance_never_shrinks_the_sway_and_the_cap_holds():
+    sway = SwayWidth(SwayWidthParams(gain=5.0, max_scale=1.5, rate=100.0))
+    sway.update(0.0, _soles(0.2), double=True)
+    assert sway.update(0.1, _soles(0.1), double=True) == 1.0
+    assert sway.update(0.2, _soles(0.4), double=True) == 1.5
+
+
+def test_the_width_is_held_in_single_support():
+    """A swing foot's lateral motion is not the stance width: w is read in double support only."""
+    sway = SwayWidth(SwayWidthParams(gain=1.0, rate=1000.0))
+    sway.update(0.0, _soles(0.2), double=True)
+    sway.update(0.01, _soles(0.3), double=True)
+    assert sway.width == pytest.approx(0.3)
+    sway.update(0.02, _soles(0.1), double=False)
+    assert sway.width == pytest.approx(0.3) and sway.scale == pytest.approx(1.5)
+
+
+def test_the_scaled_sway_is_the_reference_about_its_centre_times_s_with_its_derivatives():
+    """y' - c = s (y - c); the lateral velocity and acceleration are the derivatives of y' for
+    a constant s (central differences of the scaled reference), x and z untouched."""
+    sway = SwayWidth(SwayWidthParams(gain=1.0, rate=1000.0))
+    sway.update(0.0, _soles(0.2), double=True)
+    sway.update(0.01, _soles(0.26), double=True)
+    s, c, ref = sway.scale, 0.02, WalkReference(y0=0.02)
+    assert s == pytest.approx(1.3)
+    h = 1e-5
+    for t in (0.3, 1.1, 2.7):
+        a, b, m = sway.apply(ref(t - h), c), sway.apply(ref(t + h), c), sway.apply(ref(t), c)
+        raw = ref(t)
+        assert m.position[1] - c == pytest.approx(s * (raw.position[1] - c), abs=1e-12)
+        assert np.array_equal(m.position[[0, 2]], raw.position[[0, 2]])
+        assert m.velocity[1] == pytest.approx((b.position[1] - a.position[1]) / (2 * h), abs=1e-6)
+        assert m.acceleration[1] == pytest.approx(
+            (b.velocity[1] - a.velocity[1]) / (2 * h), abs=1e-5
+        )
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("gain", -1.0), ("rate", -0.1), ("max_scale", 0.9), ("gain", float("nan"))]
+)
+def test_bad_parameters_are_named(key, value):
+    with pytest.raises(ValueError, match=f"sway_width.{key}"):
+        SwayWidthParams(**{key: value})
+
+
+def test_off_by_default_and_on_with_its_dict():
+    base = scenario("forward-hold")
+    controller, _ = base.resolved().build()
+    assert controller.sway_width is None
+    controller, _ = with_overrides(base, ROBUST_SWAY).resolved().build()
+    assert controller.sway_width is not None and controller.sway_width.params.gain == 1.34
