@@ -946,9 +946,13 @@ ROBUST_SOFT = {
 #: single 270 deg 15 / 20 / 40 N s fall at 8.45 / 6.33 / 7.13 s -> walk; double 0 deg
 #: 37.5 falls at 5.98 s -> walks (40 falls at 6.57 s, 6.69 before); single 0 deg 40 falls
 #: (8.58 -> 7.90 s; the narrow capture step then a 0.29 m one, not this mechanism).
-#: ``sim``: the same cells walk or fall as before, except double 0 deg 37.5 (falls at
-#: 6.07 s -> walks). Nominal walks (20 s, both plants, both directions): every figure of
-#: ``walk_figures`` the same to 4 digits.
+#: Single 270 deg on MuJoCo with it: 10-45 N s walk 10 s (checked 10, 12.5, 15, 20, 25,
+#: 30, 35, 40, 42.5, 45), 47.5 falls at 8.66 s. ``sim``: single 270 deg 45 (falls at
+#: 8.48 s -> walks) and double 0 deg 37.5 (6.07 s -> walks); 15, 20, 40 at 270 and double
+#: 0 deg 40 walk, single 0 deg 40 falls at 4.77 s, as before. The 4 s cells at ``HOLD``'s
+#: figures all still hold on both plants (forward single 180 42.5, 270 45, double 90 30;
+#: backward single 180 32.5, 0 50, double 90 27.5). Nominal walks (20 s, both plants,
+#: both directions): every figure of ``walk_figures`` the same to 4 digits.
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
