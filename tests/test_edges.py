@@ -61,12 +61,17 @@ def _sole(x: float, y: float, heel_z: float, toe_z: float) -> np.ndarray:
     )
 
 
-def _stand(ground: GroundEstimate, z0: float, slope: float, support=("r",)) -> None:
-    """The right sole on the plane z = z0 + slope x (centred at x = 0), loaded."""
-    right = _sole(0.0, -0.085, z0 - slope * BACK, z0 + slope * FRONT)
+def _load_right(ground: GroundEstimate, right: np.ndarray, support=("r",)) -> None:
+    """``ground`` updated with the right sole's corners ``right`` loaded (50 N each), the
+    left sole far above and unloaded."""
     left = _sole(0.3, 0.085, 1.0, 1.0)  # far above: not loaded
     forces = np.r_[np.full(4, 50.0), np.zeros(4)]
     ground.update(0.0, support, np.vstack((right, left)), forces, np.zeros(2))
+
+
+def _stand(ground: GroundEstimate, z0: float, slope: float, support=("r",)) -> None:
+    """The right sole on the plane z = z0 + slope x (centred at x = 0), loaded."""
+    _load_right(ground, _sole(0.0, -0.085, z0 - slope * BACK, z0 + slope * FRONT), support)
 
 
 def test_height_ahead_is_the_highest_end_of_the_path() -> None:
@@ -441,13 +446,7 @@ def test_a_sole_across_an_edge_tells_where_the_ground_falls(heel, toe, forward, 
     the lower corners; a real slope of 1 cm over the sole is none."""
     ground = GroundEstimate(GroundParams(enabled=True, max_slope=10.0))
     right = _sole(0.0, -0.085, heel, toe)
-    ground.update(
-        0.0,
-        ("r",),
-        np.vstack((right, _sole(0.3, 0.085, 1.0, 1.0))),
-        np.r_[np.full(4, 50.0), np.zeros(4)],
-        np.zeros(2),
-    )
+    _load_right(ground, right)
     assert ground.falls_ahead("r", 1.0) is forward
     assert ground.falls_ahead("r", -1.0) is backward
     assert not ground.falls_ahead("l", 1.0) and not ground.falls_ahead("l", -1.0)
@@ -463,13 +462,7 @@ def test_no_wait_for_the_rise_from_a_foot_across_a_step_down(robot, share_down) 
     ground = GroundEstimate(params)
     z = float(robot.sole_in_world[1, 2])  # the edge plane: level at the highest corner
     right = _sole(0.0, -0.085, z, z - 0.05)
-    ground.update(
-        0.0,
-        ("r",),
-        np.vstack((right, _sole(0.3, 0.085, 1.0, 1.0))),
-        np.r_[np.full(4, 50.0), np.zeros(4)],
-        np.zeros(2),
-    )
+    _load_right(ground, right)
     assert ground.height(lift_x, 0.085) == pytest.approx(z, abs=1e-12)
     state = SwingState("l", 2.0, 2.0, True, target, 1.0, 0.0, 5e-4, {}, ground=ground)
     x = law.foot_reference(robot, state)[0][0]
@@ -579,8 +572,7 @@ def _straddled(
     edges = EdgeParams(enabled=True, down_edges=down_edges)
     ground = GroundEstimate(GroundParams(enabled=True, max_slope=10.0, edges=edges))
     ground.edges.direction = direction
-    feet = np.vstack((_sole(x, -0.085, heel, toe), _sole(0.3, 0.085, 1.0, 1.0)))
-    ground.update(0.0, ("r",), feet, np.r_[np.full(4, 50.0), np.zeros(4)], np.zeros(2))
+    _load_right(ground, _sole(x, -0.085, heel, toe))
     return ground
 
 
