@@ -87,7 +87,7 @@ def report(log: RunLog) -> None:
         both = planted[1:] & planted[:-1]
         slide = np.diff(log["sole_pos"][:, k, 0])[both].sum()
         slopes = [
-            math.degrees(math.atan(fit._fit(corners[j, rows])[0][2][0]))
+            math.degrees(math.atan(fit._fit(corners[j, rows])[0][3]))  # s_x
             for j in np.flatnonzero(planted)[::50]
         ]
         print(

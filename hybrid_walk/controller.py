@@ -508,9 +508,9 @@ class WalkingController:
             rate = self.params.recovery.leg_reach_rate
             if rate is not None:  # the drop is given back at most at ``rate``
                 z = float(target.position[2])
-                drop = max(z - float(capped.position[2]), self._reach_drop - rate * dt)
-                self._reach_drop = drop
-                if drop > z - float(capped.position[2]):
+                cap = z - float(capped.position[2])  # this tick's drop
+                drop = self._reach_drop = max(cap, self._reach_drop - rate * dt)
+                if drop > cap:
                     position = target.position.copy()
                     position[2] = z - drop
                     capped = dataclasses.replace(target, position=position)

@@ -156,7 +156,6 @@ class GroundEstimate:
         #: Per foot: the fitted dz/dx of its last plane if that was an edge plane (the
         #: sole across an edge, ``max_slope``), else 0.0.
         self.straddle: dict[str, float] = {"r": 0.0, "l": 0.0}
-        self._fitted_edge = 0.0  # _fit's: the fitted dz/dx of an edge plane, or 0.0
         self._last_t: float | None = None
         self._support: tuple[str, ...] = ("r", "l")
         self._swing_start = 0.0  # [s] entry into the current single support
@@ -186,9 +185,9 @@ class GroundEstimate:
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
-                self._coefficients[side] = self._fit(corners[rows])
+                self._coefficients[side], edge_slope = self._fit(corners[rows])
                 if self._max_gradient is not None:
-                    self.straddle[side], self._fitted_edge = self._fitted_edge, 0.0
+                    self.straddle[side] = edge_slope
                     if self.edges is not None and self.straddle[side] != 0.0:
                         rest = FOOT_CORNERS["l" if side == "r" else "r"]
                         other = corners[rest] if all(loaded[rest]) else None
@@ -240,8 +239,12 @@ class GroundEstimate:
             planes[side] = (np.array([x_c, y_c]), z_c, np.array([s_x, s_y]))
         return planes
 
-    def _fit(self, points: np.ndarray) -> tuple[float, ...]:
-        """The plane of a foot's loaded corners: its coefficients (x_c, y_c, z_c, s_x, s_y)."""
+    def _fit(self, points: np.ndarray) -> tuple[tuple[float, ...], float]:
+        """The plane of a foot's loaded corners, and its fitted dz/dx if taken for an edge.
+
+        Returns its coefficients (x_c, y_c, z_c, s_x, s_y), and the fitted ramp's dz/dx
+        if that was steeper than ``max_slope`` (:meth:`edge_plane` then), else 0.0.
+        """
         # The centre: numpy's mean (the corners summed in order, then divided) on floats.
         rows = points.tolist()
         cx, cy, cz = rows[0]
@@ -250,7 +253,7 @@ class GroundEstimate:
         n = len(rows)
         cx, cy, cz = cx / n, cy / n, cz / n
         if not self.params.slope:
-            return cx, cy, cz, 0.0, 0.0
+            return (cx, cy, cz, 0.0, 0.0), 0.0
         d = points - np.array([cx, cy, cz])
         # Least squares z = c + s . (x, y) by its 2 x 2 normal equations (Cramer's rule):
         # the same solution as a general solver for the sole's 4 corners, a tenth of its cost.
@@ -264,10 +267,9 @@ class GroundEstimate:
             saz, sbz = float(a.dot(z)), float(b.dot(z))
             sx, sy = (sbb * saz - sab * sbz) / det, (saa * sbz - sab * saz) / det
         if self._max_gradient is not None and math.hypot(sx, sy) > self._max_gradient:
-            self._fitted_edge = sx
             centre, z_edge, gradient = self.edge_plane(points)
-            return (*centre.tolist(), z_edge, *gradient.tolist())
-        return cx, cy, cz, sx, sy
+            return (*centre.tolist(), z_edge, *gradient.tolist()), sx
+        return (cx, cy, cz, sx, sy), 0.0
 
     @staticmethod
     def edge_plane(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
