@@ -862,8 +862,14 @@ STAIRS_DROP = {
 #: no step on either plant (5 touchdowns; on sim from 18 s the right swing hangs 8 cm
 #: above the first tread, not traced; before: sim 26.2 s, 1 of 5, MuJoCo 40 s, 2 of 5);
 #: with the clearance at 7 cm sim 26.5 s (1 of 5), MuJoCo 30.6 s (1 of 5). A dict for
-#: the forward walk up.
+#: the forward walk up. It keeps the thesis's sway amplitude (``sway_width.gain`` 0, off
+#: ``HOLD``'s ``ROBUST_SWAY``): its wait already carries the trunk over the upper foot, and
+#: with the scaled sway on top (the stance widening 0.170 -> 0.183 m over four steps up,
+#: 0.177 without; s 1.10) the trunk, waiting at the sway's extreme, stood 0.8 cm farther out
+#: and the walk fell sideways: forward up 70 s, 5 of 5 -> fell 42.8 s, 3 of 5 (sim) and
+#: 50.9 s, 4 of 5 (MuJoCo).
 STAIRS_UP = {
+    "controller.sway_width.gain": "0",
     "controller.gait_clock.double_wait_x": "true",
     "controller.phase.support_x_margin": "0.03",
     "controller.ground.step_clearance": "0.09",
@@ -961,8 +967,8 @@ ROBUST_SOFT = {
     "controller.load_transfer_time": "0.05",
     "controller.step_adjustment.late_call_growth": "1.0",
 }
-#: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`),
-#: experimental, on top of ``HOLD`` (not in it): the sway about its centre scaled by
+#: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`), in
+#: ``HOLD``: the sway about its centre scaled by
 #: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start
 #: (1.34: the whole excess half-width added to the trunk's reach). Traced (MuJoCo,
 #: ``forward-hold``, 15 N s at 270 deg in the first left single support, 10 s after the
@@ -983,15 +989,19 @@ ROBUST_SOFT = {
 #: 0 deg 40 walk, single 0 deg 40 falls at 4.77 s, as before. The 4 s cells at ``HOLD``'s
 #: figures all still hold on both plants (forward single 180 42.5, 270 45, double 90 30;
 #: backward single 180 32.5, 0 50, double 90 27.5). Nominal walks (20 s, both plants,
-#: both directions): every figure of ``walk_figures`` the same to 4 digits.
+#: both directions): every figure of ``walk_figures`` the same to 4 digits. Before it
+#: joined ``HOLD`` (on ``HOLD`` then, with and without it): the eight 4 s survival maps the
+#: same cell for cell (64 cells), the model-error walks within 0.01 cm / 0.01 deg, the 20
+#: slope walks (-5..+5 deg, 40 s) all clean, the 20 ms delay walks 40 s, the stairs (below).
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
 #: strategy in roll, the landing on slopes, the late step-timing calls, the steps of a
 #: push along the walk with their descent (``ROBUST_TOE``, which holds ``ROBUST_RUN``), the
-#: controller at 1 kHz, the capture swing's reach on a low call (``ROBUST_REACH2``) and the
-#: sooner capture step from double support (``ROBUST_INSET``). ``ROBUST_LATENCY`` is not in
+#: controller at 1 kHz, the capture swing's reach on a low call (``ROBUST_REACH2``), the
+#: sooner capture step from double support (``ROBUST_INSET``) and the sway scaled to the
+#: stance width (``ROBUST_SWAY``). ``ROBUST_LATENCY`` is not in
 #: them: it is for a plant whose torques arrive late, with its delay; nor ``ROBUST_RAMP``
 #: (it undoes ``ROBUST_PAYLOAD``), ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the
 #: README has their measures).
@@ -1011,6 +1021,7 @@ HOLD = {
     **ROBUST_RATE,
     **ROBUST_REACH2,
     **ROBUST_INSET,
+    **ROBUST_SWAY,
 }
 
 

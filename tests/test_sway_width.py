@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import ROBUST_SWAY, scenario, with_overrides
+from hybrid_walk.scenarios import ROBUST_SWAY, hold_without, scenario, with_overrides
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 
 H = 0.001  # controller tick [s]
@@ -85,9 +85,39 @@ def test_bad_parameters_are_named(key, value):
         SwayWidthParams(**{key: value})
 
 
-def test_off_by_default_and_on_with_its_dict():
-    base = scenario("forward-hold")
+def test_off_by_default_and_on_with_its_dict_and_in_hold():
+    base = with_overrides(scenario("forward"), hold_without(ROBUST_SWAY))
     controller, _ = base.resolved().build()
     assert controller.sway_width is None
     controller, _ = with_overrides(base, ROBUST_SWAY).resolved().build()
     assert controller.sway_width is not None and controller.sway_width.params.gain == 1.34
+    controller, _ = scenario("forward-hold").resolved().build()
+    assert controller.sway_width is not None and controller.sway_width.params.gain == 1.34
+
+
+def _inward_push_on_mujoco(overrides: dict[str, str]):
+    """``forward-hold`` on MuJoCo pushed 15 N s inward (270 deg) in its first left single
+    support, walked 10 s after the push."""
+    push = {"push.impulse": "15", "push.direction": "270", "push.phase": "single"}
+    s = with_overrides(scenario("forward-hold"), {**push, "push.stance": "left", **overrides})
+    s = s.resolved()
+    return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}).execute()
+
+
+@pytest.mark.slow
+def test_the_late_fall_after_an_inward_capture_step_on_mujoco_is_gone_with_it() -> None:
+    """Without the scaled sway the capture step's wide stance leaves the trunk short of the
+    far foot's inner edge, no single support starts and the walk falls at 8.45 s (4.4 s
+    after the push, past the survival maps' 4 s horizon); with it the walk resumes its
+    steps: at least three single supports start in the last 8 s, and the last stance width
+    is within 2 cm of nominal (0.171 m)."""
+    pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
+    without = _inward_push_on_mujoco({"plant": "mujoco", "controller.sway_width.gain": "0"})
+    assert not without.ok and 7.5 < without.log["t"][-1] < 9.5, without.message
+    result = _inward_push_on_mujoco({"plant": "mujoco"})
+    assert result.ok, result.message
+    t, phase = result.log["t"], result.log["phase"]
+    starts = (phase[1:] != 0) & (phase[:-1] == 0) & (t[1:] > t[-1] - 8.0)
+    assert starts.sum() >= 3, t[1:][starts]
+    width = abs(result.log["sole_pos"][-1][1, 1] - result.log["sole_pos"][-1][0, 1])
+    assert width == pytest.approx(0.171, abs=0.02)
