@@ -70,7 +70,12 @@ class PhaseParams:
         for name in ("support_x_margin", "support_x_reach"):
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value}")
+                raise ValueError(f"phase.{name} must be finite, got {value}")
+        if self.support_x_margin is None:  # (both read only with it: they would do nothing)
+            if self.support_x_reach is not None:
+                raise ValueError("phase.support_x_reach needs phase.support_x_margin")
+            if self.support_x_requests:
+                raise ValueError("phase.support_x_requests needs phase.support_x_margin")
         if self.after_crossing not in AFTER_CROSSING:
             raise ValueError(
                 f"after_crossing must be one of {AFTER_CROSSING}, got {self.after_crossing!r}"

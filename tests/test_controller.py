@@ -282,3 +282,8 @@ def test_phase_logic_x_condition_bounds_the_front_and_gates_requests() -> None:
     )
     with pytest.raises(ValueError, match="support_x_reach"):
         PhaseParams(support_x_reach=float("inf"))
+    # Without support_x_margin the x condition is never evaluated: both would do nothing.
+    with pytest.raises(ValueError, match="support_x_reach needs phase.support_x_margin"):
+        PhaseParams(support_x_reach=0.05)
+    with pytest.raises(ValueError, match="support_x_requests needs phase.support_x_margin"):
+        PhaseParams(support_x_requests=True)
