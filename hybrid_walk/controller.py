@@ -171,6 +171,22 @@ class ControllerParams:
                 "controller.push_steps.follow_steps > 0 needs controller.push_steps.follow_error"
                 " and controller.recovery.enabled"
             )
+        if self.gait_clock.double_wait_x and self.phase.support_x_margin is None:
+            raise ValueError(  # (the phase logic holds no double support for x without it)
+                "controller.gait_clock.double_wait_x needs controller.phase.support_x_margin"
+            )
+        recovery = self.recovery
+        if recovery.leg_reach is None and self.cross.leg_reach is None:  # no cap to act on
+            if recovery.leg_reach_ground != "estimate":
+                raise ValueError(
+                    "controller.recovery.leg_reach_ground needs controller.recovery.leg_reach"
+                    " (or controller.cross.leg_reach)"
+                )
+            if recovery.leg_reach_rate is not None:
+                raise ValueError(
+                    "controller.recovery.leg_reach_rate needs controller.recovery.leg_reach"
+                    " (or controller.cross.leg_reach)"
+                )
         if self.ground.edges.reanchor > 0.0 and not self.step_adjustment.enabled:
             raise ValueError(
                 "controller.ground.edges.reanchor > 0 needs controller.step_adjustment.enabled"

@@ -78,20 +78,21 @@ class RecoveryParams:
     #: (the leg's reach sqrt(l^2 - z^2) shrinks with the hip's height z; Koolen et al.
     #: 2012 bound the step by it), and the foot then stands on its toe; None: off.
     leg_reach: float | None = None
-    #: With ``leg_reach``: the ground each support sole stands on, from the ground
-    #: estimate at the sole ("estimate") or from the sole's own lowest corner
-    #: ("corners": the foot is on the ground where it is loaded). On stairs the
-    #: estimate's plane through both feet lies 2.5 cm above the lower tread under the
-    #: trailing foot (a riser between them), so the cap let the trunk stay 0.5 m up and
-    #: the trailing leg stretched straight, 0.26 m behind the trunk (forward up on
-    #: MuJoCo); the sole's corners sit on the tread itself.
+    #: With ``leg_reach`` (or ``controller.cross.leg_reach``, the same cap): the ground
+    #: each support sole stands on, from the ground estimate at the sole ("estimate")
+    #: or from the sole's own lowest corner ("corners": the foot is on the ground where
+    #: it is loaded). On stairs the estimate's plane through both feet lies 2.5 cm above
+    #: the lower tread under the trailing foot (a riser between them), so the cap let
+    #: the trunk stay 0.5 m up and the trailing leg stretched straight, 0.26 m behind
+    #: the trunk (forward up on MuJoCo); the sole's corners sit on the tread itself.
     leg_reach_ground: str = "estimate"
-    #: With ``leg_reach``: the cap's drop below the trunk's height reference is given back
-    #: at most at this rate [m/s] (None: at once). When the stretched trailing leg lifts,
-    #: the cap (on the stance leg alone) let go of a 4.5 cm drop in one tick on stairs
-    #: up: the reference rose 4.5 cm at once and the stance leg's 1370 N push unloaded the
-    #: foot (forward up on MuJoCo). The rise then follows as a rate-limited reference
-    #: does (Kajita et al. 2003: the CoM height reference smooth).
+    #: With ``leg_reach`` (or ``controller.cross.leg_reach``): the cap's drop below the
+    #: trunk's height reference is given back at most at this rate [m/s] (None: at
+    #: once). When the stretched trailing leg lifts, the cap (on the stance leg alone)
+    #: let go of a 4.5 cm drop in one tick on stairs up: the reference rose 4.5 cm at
+    #: once and the stance leg's 1370 N push unloaded the foot (forward up on MuJoCo).
+    #: The rise then follows as a rate-limited reference does (Kajita et al. 2003: the
+    #: CoM height reference smooth).
     leg_reach_rate: float | None = None
     #: At a touchdown, the trunk reference is re-anchored by the shift of the foothold
     #: where the foot landed from its nominal (6.1), rather than by the shift it was sent

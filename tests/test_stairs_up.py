@@ -101,6 +101,21 @@ def test_stairs_up_reaches_the_parameters_and_leaves_hold_alone() -> None:
         RecoveryParams(leg_reach_rate=-0.1)
 
 
+@pytest.mark.parametrize(
+    ("key", "value", "needs"),
+    [
+        ("controller.gait_clock.double_wait_x", "true", "phase.support_x_margin"),
+        ("controller.recovery.leg_reach_ground", "corners", "recovery.leg_reach"),
+        ("controller.recovery.leg_reach_rate", "0.1", "recovery.leg_reach"),
+    ],
+)
+def test_stairs_up_parameters_without_what_they_act_on_are_refused(key, value, needs) -> None:
+    """Each of ``STAIRS_UP``'s new keys alone would change nothing (no x hold for the sway
+    to wait on, no leg-reach cap to take its ground or its rate): refused, naming both."""
+    with pytest.raises(ValueError, match=f"{key.split('.', 1)[1]} needs controller.{needs}"):
+        with_overrides(scenario("forward-hold"), {key: value})
+
+
 @pytest.mark.slow
 def test_forward_up_on_mujoco_stands_on_the_first_tread_with_stairs_up() -> None:
     """19 s of forward-hold up 5 x 5 cm stairs on MuJoCo with ``riser-drop``'s dicts and
