@@ -136,6 +136,10 @@ class EdgeParams:
             raise ValueError(
                 f"ground.edges.down_margin must be finite and >= 0 or None, got {self.down_margin}"
             )
+        if not self.down_edges and (self.down_edge_at != "far" or self.down_margin is not None):
+            raise ValueError(  # (read only for a down edge: they would do nothing)
+                "ground.edges.down_edge_at and down_margin need ground.edges.down_edges"
+            )
         require_nonnegative(
             self,
             "ground.edges",

@@ -641,6 +641,9 @@ def test_a_down_edge_taken_midway_between_its_bounds_is_latched() -> None:
         EdgeParams(down_edge_at="near")
     with pytest.raises(ValueError, match="down_margin"):
         EdgeParams(down_margin=-0.01)
+    for alone in ({"down_edge_at": "middle"}, {"down_margin": 0.02}):  # nothing to act on
+        with pytest.raises(ValueError, match="need ground.edges.down_edges"):
+            EdgeParams(enabled=True, **alone)
 
 
 @pytest.mark.parametrize(("down_edges", "expected"), [(False, 0.0), (True, -0.05)])
