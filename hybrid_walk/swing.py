@@ -322,6 +322,10 @@ class HybridSwing:
             )
         if offset > 0.0 and not self.landing_sensed_ground:
             raise ValueError("HybridSwing.landing_contact_offset > 0 needs landing_sensed_ground")
+        if self.landing_sensed_ground and self.landing != "profile":  # (read by landing_gz)
+            raise ValueError(
+                f"HybridSwing.landing_sensed_ground needs landing 'profile', got {self.landing!r}"
+            )
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "

@@ -116,6 +116,8 @@ def test_touch_parameters_are_checked() -> None:
         HybridSwing(landing_contact_offset=-0.001, landing_sensed_ground=True)
     with pytest.raises(ValueError, match="needs landing_sensed_ground"):
         HybridSwing(landing_contact_offset=0.003)
+    with pytest.raises(ValueError, match="landing_sensed_ground needs landing 'profile'"):
+        HybridSwing(landing_sensed_ground=True)  # (the default landing has no profile)
 
 
 def _flat_walk(touch: bool):
