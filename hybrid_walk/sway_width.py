@@ -25,6 +25,7 @@ measured footholds at each step).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,8 +49,10 @@ class SwayWidthParams:
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "sway_width", ("gain", "rate"))
-        if not self.max_scale >= 1.0:
-            raise ValueError(f"sway_width.max_scale must be >= 1, got {self.max_scale}")
+        if not (math.isfinite(self.max_scale) and self.max_scale >= 1.0):
+            raise ValueError(f"sway_width.max_scale must be finite and >= 1, got {self.max_scale}")
+        if self.gain > 0.0 and self.rate == 0.0:  # (s would stay 1: the gain would do nothing)
+            raise ValueError("sway_width.rate must be > 0 with sway_width.gain > 0")
 
     @property
     def enabled(self) -> bool:
@@ -89,7 +92,11 @@ class SwayWidth:
         return self.scale
 
     def apply(self, target: TrunkTarget, centre: float) -> TrunkTarget:
-        """The target with its sway about ``centre`` [m] (world y) scaled by s."""
+        """The target with its sway about ``centre`` [m] (world y) scaled by s.
+
+        y' = c + s (y - c), y'-dot = s y-dot, y'-ddot = s y-ddot: the derivatives for a
+        constant s; while s moves (at most ``rate``), y'-dot leaves out s-dot (y - c).
+        """
         if self.scale == 1.0:
             return target
         s = self.scale

@@ -78,11 +78,19 @@ def test_the_scaled_sway_is_the_reference_about_its_centre_times_s_with_its_deri
 
 
 @pytest.mark.parametrize(
-    ("key", "value"), [("gain", -1.0), ("rate", -0.1), ("max_scale", 0.9), ("gain", float("nan"))]
+    ("key", "value"),
+    [
+        ("gain", -1.0),
+        ("rate", -0.1),
+        ("max_scale", 0.9),
+        ("max_scale", float("inf")),
+        ("gain", float("nan")),
+        ("rate", 0.0),  # with a gain: s would never leave 1
+    ],
 )
 def test_bad_parameters_are_named(key, value):
     with pytest.raises(ValueError, match=f"sway_width.{key}"):
-        SwayWidthParams(**{key: value})
+        SwayWidthParams(**{"gain": 1.0, key: value})
 
 
 def test_off_by_default_and_on_with_its_dict():
