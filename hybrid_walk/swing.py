@@ -78,8 +78,9 @@ class SwingState:
     #: ``descent_start`` (an explicit lift: force-free, the foot dragged); None: S's z.
     lift_height: float | None = None
     #: The rows ``xy_gain`` puts under task-space control: "xy" (x and y, as a crossed
-    #: step's) or "x" (x alone at the gain; y and the other rows keep (6.8)-(6.9)'s
-    #: joint-space PD with the law's own S; issue 12's ``push_steps.reach_axes``).
+    #: step's) or "x" (x alone at the gain; y and the other rows keep the law's own PD
+    #: with its own S: (6.8)-(6.9)'s joint-space one, or the task-space one of a
+    #: ``task_space`` law; issue 12's ``push_steps.reach_axes``).
     xy_axes: str = "xy"
 
     def gz_time(self, clock: str) -> float:
