@@ -521,16 +521,7 @@ class WalkingController:
             floor = float(target.position[2]) - cross.params.max_drop
         if reach is not None:
             capped = self._reach_target(target, phase, q, R, reach, floor)
-            rate = self.params.recovery.leg_reach_rate
-            if rate is not None:  # the drop is given back at most at ``rate``
-                z = float(target.position[2])
-                cap = z - float(capped.position[2])  # this tick's drop
-                drop = self._reach_drop = max(cap, self._reach_drop - rate * dt)
-                if drop > cap:
-                    position = target.position.copy()
-                    position[2] = z - drop
-                    capped = dataclasses.replace(target, position=position)
-            target = capped
+            target = self._reach_released(target, capped, dt)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -838,6 +829,25 @@ class WalkingController:
         position = target.position.copy()
         position[2] = max(top, floor)  # (no lower than ``floor`` [m])
         return dataclasses.replace(target, position=position)
+
+    def _reach_released(self, target: TrunkTarget, capped: TrunkTarget, dt: float) -> TrunkTarget:
+        """``capped`` (:meth:`_reach_target`) with its drop given back at a bounded rate.
+
+        With ``recovery.leg_reach_rate`` r [m/s], the drop below ``target``'s z is
+        d_k = max(cap_k, d_(k-1) - r dt) (dt [s] since the last tick): a new cap acts at
+        once, a released one rises at most at r. None: ``capped`` as it is.
+        """
+        rate = self.params.recovery.leg_reach_rate
+        if rate is None:
+            return capped
+        z = float(target.position[2])
+        cap = z - float(capped.position[2])  # this tick's drop
+        drop = self._reach_drop = max(cap, self._reach_drop - rate * dt)
+        if drop > cap:
+            position = target.position.copy()
+            position[2] = z - drop
+            capped = dataclasses.replace(target, position=position)
+        return capped
 
     def _pushed_along(self) -> bool:
         """Whether the pushed swing is a push along the walk (``push_steps.follow_error``).

@@ -3,12 +3,18 @@ trunk lowered to the legs' reach on their own treads."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from hybrid_walk.capture import StepAdjustmentParams
+from hybrid_walk.controller import ControllerParams, WalkingController
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.phase import Phase, PhaseLogic, PhaseParams
+from hybrid_walk.posture import stand_configuration
 from hybrid_walk.recovery import RecoveryParams
+from hybrid_walk.references import TrunkTarget, WalkReference
 from hybrid_walk.scenarios import (
     STAIRS_DROP,
     STAIRS_EDGES,
@@ -138,3 +144,56 @@ def test_forward_up_on_mujoco_stands_on_the_first_tread_with_stairs_up() -> None
     heel = 0.0503
     assert (soles[:, 0] - heel > 0.5).all(), soles
     np.testing.assert_allclose(soles[:, 2], 0.05, atol=0.005)
+
+
+def _capped_controller(**recovery) -> WalkingController:
+    params = ControllerParams(
+        step_adjustment=StepAdjustmentParams(enabled=True),
+        recovery=RecoveryParams(enabled=True, leg_reach=0.97, **recovery),
+    )
+    return WalkingController(WalkReference(), params=params)
+
+
+def _at_z(target: TrunkTarget, z: float) -> TrunkTarget:
+    position = target.position.copy()
+    position[2] = z
+    return dataclasses.replace(target, position=position)
+
+
+def test_a_released_leg_reach_cap_rises_at_most_at_its_rate() -> None:
+    """``leg_reach_rate`` 0.1 m/s, ticks of 1 ms: a 4.5 cm cap released at once comes back
+    as 4.5 cm - 0.1 m/s t (the rate-limited reference), a deeper cap acts at once, and
+    without the rate the release is immediate."""
+    dt, z = 0.001, 0.5
+    target = _at_z(WalkReference()(0.0), z)
+    limited = _capped_controller(leg_reach_rate=0.1)
+    assert limited._reach_released(target, _at_z(target, z - 0.045), dt).position[2] == z - 0.045
+    for k in range(1, 601):
+        out = limited._reach_released(target, target, dt).position[2]
+        assert out == pytest.approx(z - max(0.045 - 0.1 * k * dt, 0.0), abs=1e-12), k
+    limited._reach_released(target, _at_z(target, z - 0.01), dt)  # a new cap: at once
+    out = limited._reach_released(target, _at_z(target, z - 0.03), dt).position[2]
+    assert out == pytest.approx(z - 0.03, abs=1e-15)
+    plain = _capped_controller()
+    plain._reach_released(target, _at_z(target, z - 0.045), dt)
+    assert plain._reach_released(target, target, dt) is target
+
+
+def test_the_leg_reach_cap_on_corners_stands_the_sole_on_its_tread() -> None:
+    """The robot 5 cm above z = 0 (its left foot on a tread there), left support, no ground
+    estimate: the cap from the sole's corners ("corners") is the cap from z = 0
+    ("estimate") raised by the corners' lowest z (the hip's reach sphere moved up with the
+    ankle, reach_height's z_sole term)."""
+    tops = {}
+    for ground in ("estimate", "corners"):
+        c = _capped_controller(leg_reach_ground=ground)
+        q = stand_configuration(c.model)
+        q[2] += 0.05
+        c.model.update(q, np.zeros(c.model.model.nv))
+        target = _at_z(WalkReference()(0.0), 1.0)  # above both caps
+        R = c.model.data.oMi[1].rotation
+        tops[ground] = c._reach_target(target, Phase.LEFT, q, R, 0.97).position[2]
+        tread = min(c.model.corner_in_world[4:8, 2].tolist())
+    assert tread == pytest.approx(0.05, abs=2e-3)
+    assert tops["estimate"] < 1.0
+    assert tops["corners"] - tops["estimate"] == pytest.approx(tread, abs=1e-12)
