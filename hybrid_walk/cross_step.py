@@ -239,10 +239,17 @@ class CrossStepParams:
             raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
         if self.onto_x is not None and not math.isfinite(self.onto_x):
             raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
-        for name in ("swing_gain", "uncross_gain", "hip_rate", "uncross_height", "leg_reach"):
+        for name in (
+            "swing_gain",
+            "uncross_gain",
+            "hip_rate",
+            "uncross_height",
+            "leg_reach",
+            "uncross_gz",
+        ):
             gain = getattr(self, name)
-            if gain is not None and not gain > 0.0:
-                raise ValueError(f"cross.{name} must be > 0 or None, got {gain}")
+            if gain is not None and not (math.isfinite(gain) and gain > 0.0):
+                raise ValueError(f"cross.{name} must be finite and > 0 or None, got {gain}")
         if self.pass_x > self.gap_x:
             raise ValueError(f"cross.pass_x ({self.pass_x}) must be <= gap_x ({self.gap_x})")
 

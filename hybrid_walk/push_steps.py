@@ -139,8 +139,10 @@ class PushStepParams:
         if self.weight_shift_swing and self.weight_shift is None:
             raise ValueError("push_steps.weight_shift_swing needs push_steps.weight_shift")
         if self.reach_gain is not None:
-            if not self.reach_gain > 0.0:
-                raise ValueError(f"push_steps.reach_gain must be > 0, got {self.reach_gain}")
+            if not (math.isfinite(self.reach_gain) and self.reach_gain > 0.0):
+                raise ValueError(
+                    f"push_steps.reach_gain must be > 0 and finite, got {self.reach_gain}"
+                )
             if self.follow_error is None:
                 raise ValueError("push_steps.reach_gain needs push_steps.follow_error")
         if self.reach_axes not in REACH_AXES:

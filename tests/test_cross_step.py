@@ -252,6 +252,9 @@ def test_parameters_are_checked() -> None:
         CrossStepParams(pass_x=0.3, gap_x=0.2)
     with pytest.raises(ValueError, match="swing_gain"):
         CrossStepParams(swing_gain=0.0)
+    for name in ("uncross_gain", "uncross_gz"):  # (inf: an infinite stiffness or g_high)
+        with pytest.raises(ValueError, match=f"cross.{name} must be finite"):
+            CrossStepParams(**{name: float("inf")})
     with pytest.raises(ValueError, match="controller.cross needs"):
         ControllerParams(cross=CrossStepParams(enabled=True))
 

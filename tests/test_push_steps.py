@@ -104,7 +104,7 @@ def test_push_step_parameters_are_checked_by_name() -> None:
             PushStepParams(descent_along=True, **bad)
     with pytest.raises(ValueError, match="along_from_double needs push_steps.follow_error"):
         PushStepParams(along_from_double=False)
-    for gain in (0.0, -1.0):
+    for gain in (0.0, -1.0, float("inf"), float("nan")):
         with pytest.raises(ValueError, match="reach_gain must be > 0"):
             PushStepParams(follow_error=0.03, reach_gain=gain)
     with pytest.raises(ValueError, match="reach_gain needs push_steps.follow_error"):
