@@ -233,13 +233,15 @@ def recovery_swing(
         omega: the LIPM's omega [rad/s], for ``step_reach`` (:func:`one_step_capturable`).
 
     A step is needed when xi lies more than ``margin`` beyond the box of all 8 corners
-    and |error| > ``min_error`` (N-step capturability: not 0-step capturable), or a foot
-    is beyond ``reach``. Beyond the box sideways: the foot on xi's side steps out at
-    once (no step of the other foot can reach xi without crossing). Otherwise the foot
-    that stands is the one the lateral capture point is over (:func:`lateral_stance`,
-    ``lateral_margin``) and the other steps, so the single support does not fall toward
-    the swing foot; None until xi is over one (the sway or the push brings it), and
-    None while the foot beyond reach would be the stance.
+    (shrunk by ``inset_x``, ``inset_y``: :func:`box_excess`) and |error| > ``min_error``
+    (N-step capturability: not 0-step capturable), or a foot is beyond ``reach``. Beyond
+    the box sideways: the foot on xi's side steps out at once (no step of the other foot
+    can reach xi without crossing). Otherwise the foot that stands is the one whose x
+    range alone holds xi (:func:`along_stance`, with ``stance_along``), else the one the
+    lateral capture point is over (:func:`lateral_stance`, ``lateral_margin``), and the
+    other steps, so the single support does not fall toward the swing foot; None until
+    xi is over one (the sway or the push brings it), and None while the foot beyond
+    reach would be the stance.
     """
     dx, dy = box_excess(xi, corners, (params.inset_x, params.inset_y))
     outside = (
