@@ -110,9 +110,10 @@ class CrossStepParams:
     #: gait's x): the CoM between the feet, the rear foot within its leg's reach (0.21 m
     #: behind the hip, the uncrossing foot could not lift and dragged).
     onto_x: float | None = None
-    #: The crossing and uncrossing swings' x, y under position control at this many times
-    #: the swing law's stiffness (``SwingState.xy_gain``; (7.8)'s S weighs x 0.3: at 1,
-    #: the foot took 0.35 s to pass the stance foot); None: the law's S.
+    #: The crossing and uncrossing swings' x, y under position control with S's x, y
+    #: entries set to this (the stiffness at s = 1 times it, ``SwingState.xy_gain``;
+    #: (7.8)'s S weighs x 0.3: at 1, the foot took 0.35 s to pass the stance foot);
+    #: None: the law's S.
     swing_gain: float | None = 8.0
     #: ... and of the uncrossing swing (the stance foot, crossed, tips under a faster one).
     uncross_gain: float | None = 3.0

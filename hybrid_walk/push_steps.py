@@ -32,9 +32,10 @@ component of motion", IEEE T-RO 31(2), 2015):
   what the foot can travel, as in Khadiv et al.'s step timing), for at most
   ``descent_wait``. Measured: it helps backward, loses forward; not in ``ROBUST_RUN``.
 - ``reach_gain``: the capture swing's x and y under task-space position control
-  (operational-space PD, Khatib, IEEE J. Robot. Autom. 3(1), 1987) at a multiple of the
-  swing law's stiffness. Traced (``backward-hold``, 25 N s at 180 deg in the first left
-  support): the step timing's call sends the foot 19 cm behind where it is, and under
+  (operational-space PD, Khatib, IEEE J. Robot. Autom. 3(1), 1987), S's x, y entries at
+  ``reach_gain`` (a multiple of the stiffness at s = 1). Traced (``backward-hold``, 25 N s
+  at 180 deg in the first left support): the step timing's call sends the foot 19 cm
+  behind where it is, and under
   (7.8)'s joint-space PD (x weighed 0.3) it travels 5 cm in the 0.15 s to touchdown
   (at most 0.47 m/s), landing 19 cm short.
 
@@ -97,9 +98,9 @@ class PushStepParams:
     #: foot has little to travel along x (False: every pushed swing, as before).
     descent_along: bool = False
     #: The capture swing of a push along the walk (``follow_error``) tracks its foothold's
-    #: x and y in task space at this many times the swing law's stiffness
-    #: (``SwingState.xy_gain``, as a crossed step's), instead of (7.8)'s joint-space PD
-    #: with x weighed 0.3; None: the swing law's own (off).
+    #: x and y in task space with S's x, y entries set to this [-] (the stiffness at
+    #: s = 1 times it, ``SwingState.xy_gain``, as a crossed step's), instead of (7.8)'s
+    #: joint-space PD with x weighed 0.3; None: the swing law's own (off).
     reach_gain: float | None = None
     #: The rows ``reach_gain`` takes into task space (``SwingState.xy_axes``): "xy" (x and
     #: y, as before) or "x" (x alone; y keeps (7.8)'s joint-space PD, so the capture step's

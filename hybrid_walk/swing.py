@@ -64,10 +64,12 @@ class SwingState:
     #: Step timing (:mod:`hybrid_walk.capture`): the landing's descent starts at this time
     #: [s] if earlier than (7.10)'s hold; None: the hold's end.
     descent_start: float | None = None
-    #: Crossed steps (:mod:`hybrid_walk.cross_step`): the x and y rows of (6.9)'s S e
-    #: under position control at this many times the law's stiffness (S's x, y set to
-    #: this; the damping rows to its square root, the damping ratio kept), the PD in task
-    #: space (``task_space``: z force-free, a stiff x, y then lifts no foot); None: S.
+    #: Crossed steps (:mod:`hybrid_walk.cross_step`): the x and y rows of (6.7)'s S e
+    #: under position control with S's x, y entries set to this [-] (the stiffness at
+    #: s = 1 times it: beyond (6.6)'s s_i in [0, 1]; (7.8)'s x is 0.3) and, unlike
+    #: (6.7)'s one S, the rate rows' to its square root (the damping ratio kept), the PD
+    #: in task space (``task_space``: z force-free, a stiff x, y then lifts no foot);
+    #: None: S.
     xy_gain: float | None = None
     #: Crossed steps' uncrossing swing: (7.10)'s g_high for this swing [m/s^2] (a
     #: quicker lift under the same height bound), held until ``descent_start`` when
