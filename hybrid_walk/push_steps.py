@@ -35,9 +35,8 @@ component of motion", IEEE T-RO 31(2), 2015):
   (operational-space PD, Khatib, IEEE J. Robot. Autom. 3(1), 1987), S's x, y entries at
   ``reach_gain`` (a multiple of the stiffness at s = 1). Traced (``backward-hold``, 25 N s
   at 180 deg in the first left support): the step timing's call sends the foot 19 cm
-  behind where it is, and under
-  (7.8)'s joint-space PD (x weighed 0.3) it travels 5 cm in the 0.15 s to touchdown
-  (at most 0.47 m/s), landing 19 cm short.
+  behind where it is, and under (7.8)'s joint-space PD (x weighed 0.3) it travels 5 cm
+  in the 0.15 s to touchdown (at most 0.47 m/s), landing 19 cm short.
 
 Off by default (``follow_error = None``, ``descent_reach = None``): the controller is
 bit-identical to the step adjustment and the recovery alone.
