@@ -201,11 +201,11 @@ class GaitClock:
             lead: how far the trunk reference at s_x leads the stance sole's far end in
                 the walking direction [m]; in double support the leading sole's (read
                 only with ``double_max_lead``).
+            swing_start: the current single support's start [s] (the phase logic's): a
+                new one restarts the lateness count also without a double support between.
             x_held: the phase logic holds the double support for the capture point and
                 the sway is at or past its extreme over the held stance foot
                 (:attr:`~hybrid_walk.phase.PhaseLogic.x_held`; read with ``double_wait_x``).
-            swing_start: the current single support's start [s] (the phase logic's): a
-                new one restarts the lateness count also without a double support between.
         """
         p = self.params
         s_y = t - self.lag_y
