@@ -171,6 +171,22 @@ class ControllerParams:
                 "controller.push_steps.follow_steps > 0 needs controller.push_steps.follow_error"
                 " and controller.recovery.enabled"
             )
+        if self.gait_clock.double_wait_x and self.phase.support_x_margin is None:
+            raise ValueError(  # (the phase logic holds no double support for x without it)
+                "controller.gait_clock.double_wait_x needs controller.phase.support_x_margin"
+            )
+        recovery = self.recovery
+        if recovery.leg_reach is None and self.cross.leg_reach is None:  # no cap to act on
+            if recovery.leg_reach_ground != "estimate":
+                raise ValueError(
+                    "controller.recovery.leg_reach_ground needs controller.recovery.leg_reach"
+                    " (or controller.cross.leg_reach)"
+                )
+            if recovery.leg_reach_rate is not None:
+                raise ValueError(
+                    "controller.recovery.leg_reach_rate needs controller.recovery.leg_reach"
+                    " (or controller.cross.leg_reach)"
+                )
         if self.ground.edges.reanchor > 0.0 and not self.step_adjustment.enabled:
             raise ValueError(
                 "controller.ground.edges.reanchor > 0 needs controller.step_adjustment.enabled"
@@ -505,16 +521,7 @@ class WalkingController:
             floor = float(target.position[2]) - cross.params.max_drop
         if reach is not None:
             capped = self._reach_target(target, phase, q, R, reach, floor)
-            rate = self.params.recovery.leg_reach_rate
-            if rate is not None:  # the drop is given back at most at ``rate``
-                z = float(target.position[2])
-                cap = z - float(capped.position[2])  # this tick's drop
-                drop = self._reach_drop = max(cap, self._reach_drop - rate * dt)
-                if drop > cap:
-                    position = target.position.copy()
-                    position[2] = z - drop
-                    capped = dataclasses.replace(target, position=position)
-            target = capped
+            target = self._reach_released(target, capped, dt)
         if logic.holding and self.params.phase.after_crossing == "hold" and self._last:
             # Appendix B between crossing back and touchdown: no new torque, the last held.
             last = self._last
@@ -822,6 +829,25 @@ class WalkingController:
         position = target.position.copy()
         position[2] = max(top, floor)  # (no lower than ``floor`` [m])
         return dataclasses.replace(target, position=position)
+
+    def _reach_released(self, target: TrunkTarget, capped: TrunkTarget, dt: float) -> TrunkTarget:
+        """``capped`` (:meth:`_reach_target`) with its drop given back at a bounded rate.
+
+        With ``recovery.leg_reach_rate`` r [m/s], the drop below ``target``'s z is
+        d_k = max(cap_k, d_(k-1) - r dt) (dt [s] since the last tick): a new cap acts at
+        once, a released one rises at most at r. None: ``capped`` as it is.
+        """
+        rate = self.params.recovery.leg_reach_rate
+        if rate is None:
+            return capped
+        z = float(target.position[2])
+        cap = z - float(capped.position[2])  # this tick's drop
+        drop = self._reach_drop = max(cap, self._reach_drop - rate * dt)
+        if drop > cap:
+            position = target.position.copy()
+            position[2] = z - drop
+            capped = dataclasses.replace(target, position=position)
+        return capped
 
     def _pushed_along(self) -> bool:
         """Whether the pushed swing is a push along the walk (``push_steps.follow_error``).

@@ -110,9 +110,10 @@ class CrossStepParams:
     #: gait's x): the CoM between the feet, the rear foot within its leg's reach (0.21 m
     #: behind the hip, the uncrossing foot could not lift and dragged).
     onto_x: float | None = None
-    #: The crossing and uncrossing swings' x, y under position control at this many times
-    #: the swing law's stiffness (``SwingState.xy_gain``; (7.8)'s S weighs x 0.3: at 1,
-    #: the foot took 0.35 s to pass the stance foot); None: the law's S.
+    #: The crossing and uncrossing swings' x, y under position control with S's x, y
+    #: entries set to this (the stiffness at s = 1 times it, ``SwingState.xy_gain``;
+    #: (7.8)'s S weighs x 0.3: at 1, the foot took 0.35 s to pass the stance foot);
+    #: None: the law's S.
     swing_gain: float | None = 8.0
     #: ... and of the uncrossing swing (the stance foot, crossed, tips under a faster one).
     uncross_gain: float | None = 3.0
@@ -239,10 +240,17 @@ class CrossStepParams:
             raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
         if self.onto_x is not None and not math.isfinite(self.onto_x):
             raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
-        for name in ("swing_gain", "uncross_gain", "hip_rate", "uncross_height", "leg_reach"):
+        for name in (
+            "swing_gain",
+            "uncross_gain",
+            "hip_rate",
+            "uncross_height",
+            "leg_reach",
+            "uncross_gz",
+        ):
             gain = getattr(self, name)
-            if gain is not None and not gain > 0.0:
-                raise ValueError(f"cross.{name} must be > 0 or None, got {gain}")
+            if gain is not None and not (math.isfinite(gain) and gain > 0.0):
+                raise ValueError(f"cross.{name} must be finite and > 0 or None, got {gain}")
         if self.pass_x > self.gap_x:
             raise ValueError(f"cross.pass_x ({self.pass_x}) must be <= gap_x ({self.gap_x})")
 

@@ -64,10 +64,12 @@ class SwingState:
     #: Step timing (:mod:`hybrid_walk.capture`): the landing's descent starts at this time
     #: [s] if earlier than (7.10)'s hold; None: the hold's end.
     descent_start: float | None = None
-    #: Crossed steps (:mod:`hybrid_walk.cross_step`): the x and y rows of (6.9)'s S e
-    #: under position control at this many times the law's stiffness (S's x, y set to
-    #: this; the damping rows to its square root, the damping ratio kept), the PD in task
-    #: space (``task_space``: z force-free, a stiff x, y then lifts no foot); None: S.
+    #: Crossed steps (:mod:`hybrid_walk.cross_step`): the x and y rows of (6.7)'s S e
+    #: under position control with S's x, y entries set to this [-] (the stiffness at
+    #: s = 1 times it: beyond (6.6)'s s_i in [0, 1]; (7.8)'s x is 0.3) and, unlike
+    #: (6.7)'s one S, the rate rows' to its square root (the damping ratio kept), the PD
+    #: in task space (``task_space``: z force-free, a stiff x, y then lifts no foot);
+    #: None: S.
     xy_gain: float | None = None
     #: Crossed steps' uncrossing swing: (7.10)'s g_high for this swing [m/s^2] (a
     #: quicker lift under the same height bound), held until ``descent_start`` when
@@ -78,8 +80,9 @@ class SwingState:
     #: ``descent_start`` (an explicit lift: force-free, the foot dragged); None: S's z.
     lift_height: float | None = None
     #: The rows ``xy_gain`` puts under task-space control: "xy" (x and y, as a crossed
-    #: step's) or "x" (x alone at the gain; y and the other rows keep (6.8)-(6.9)'s
-    #: joint-space PD with the law's own S; issue 12's ``push_steps.reach_axes``).
+    #: step's) or "x" (x alone at the gain; y and the other rows keep the law's own PD
+    #: with its own S: (6.8)-(6.9)'s joint-space one, or the task-space one of a
+    #: ``task_space`` law; issue 12's ``push_steps.reach_axes``).
     xy_axes: str = "xy"
 
     def gz_time(self, clock: str) -> float:
@@ -322,6 +325,10 @@ class HybridSwing:
             )
         if offset > 0.0 and not self.landing_sensed_ground:
             raise ValueError("HybridSwing.landing_contact_offset > 0 needs landing_sensed_ground")
+        if self.landing_sensed_ground and self.landing != "profile":  # (read by landing_gz)
+            raise ValueError(
+                f"HybridSwing.landing_sensed_ground needs landing 'profile', got {self.landing!r}"
+            )
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
