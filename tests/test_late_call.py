@@ -26,7 +26,9 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
+    ROBUST_SWAY,
     SCENARIOS,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -103,12 +105,13 @@ def test_the_call_is_late_once_the_foot_has_risen_and_come_back_below_the_height
     assert controller._late_call is None
 
 
-def _payload_walk(late: bool, ramp: bool = False):
+def _payload_walk(late: bool, ramp: bool = False, sway: bool = False):
     """``forward`` with ``HOLD`` and the payload, the landed steps' figures: without
-    ``ROBUST_PAYLOAD`` unless ``late``, with ``ROBUST_RAMP`` if ``ramp``."""
+    ``ROBUST_PAYLOAD`` unless ``late``, with ``ROBUST_RAMP`` if ``ramp``, without
+    ``ROBUST_SWAY`` (the base the late call was measured on) unless ``sway``."""
     assert ROBUST_PAYLOAD.items() <= HOLD.items() and not ROBUST_RAMP.keys() & HOLD.keys()
-    hold = {key: value for key, value in HOLD.items() if late or key not in ROBUST_PAYLOAD}
-    hold.update(ROBUST_RAMP if ramp else {})
+    parts = ([] if late else [ROBUST_PAYLOAD]) + ([] if sway else [ROBUST_SWAY])
+    hold = hold_without(*parts) | (ROBUST_RAMP if ramp else {})
     s = with_overrides(scenario("forward"), {**hold, **PAYLOAD, "run.duration": "6"})
     result = s.execute()
     assert result.ok
@@ -123,8 +126,8 @@ def _second_left(steps) -> tuple[float, float]:
 
 
 def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None:
-    """``HOLD`` (without ``ROBUST_RAMP``, the base the late call was measured on) with 10 kg
-    20 cm aside (``sim``, 6 s, three landings).
+    """``HOLD`` (without ``ROBUST_RAMP`` and ``ROBUST_SWAY``, the base the late call was
+    measured on) with 10 kg 20 cm aside (``sim``, 6 s, three landings).
 
     Without ``ROBUST_PAYLOAD`` the right foot's late call (its DCM error reaching the
     step timing's 4 cm 1.5 cm above the ground) sends it to the foothold predicted 0.3 s
@@ -139,11 +142,20 @@ def test_with_a_payload_aside_the_late_calls_keep_the_landings_nominal() -> None
     assert speed < 0.02 and force < 50.0
 
 
+def test_with_the_scaled_sway_the_payload_walk_lands_softly_with_or_without_the_ramp() -> None:
+    """On today's ``HOLD`` (with ``ROBUST_SWAY``) the same landing is a soft one without
+    ``ROBUST_PAYLOAD`` (measured 1.46 cm/s) and with ``ROBUST_RAMP`` on top (1.49 cm/s, 19
+    N): the scaled sway reaches the late foothold's wider stance."""
+    for late, ramp in ((False, False), (True, True)):
+        speed, force = _second_left(_payload_walk(late=late, ramp=ramp, sway=True))
+        assert speed < 0.02 and force < 50.0, (late, ramp)
+
+
 def test_with_a_payload_aside_the_ramp_undoes_the_late_calls() -> None:
     """Why ``ROBUST_RAMP`` is not in ``HOLD``: with it (and ``ROBUST_PAYLOAD``) the payload
     walk's second left landing is a hard one again (measured 12.8 cm/s, 1056 N at 5.33 s;
-    the 40 s walk falls at 8.2 s on sim, 8.3 s on MuJoCo; without the ramp it holds 40 s).
-    If this starts failing, the ramp may rejoin ``HOLD`` (re-measure the maps)."""
+    the 40 s walk falls at 8.2 s on sim, 8.3 s on MuJoCo; without the ramp it holds 40 s),
+    on ``HOLD`` without ``ROBUST_SWAY``; with it the landing is soft (the test above)."""
     speed, force = _second_left(_payload_walk(late=True, ramp=True))
     assert speed > 0.05 and force > 500.0
 

@@ -123,7 +123,9 @@ def test_a_call_on_a_creeping_error_is_late_on_a_diverging_one_not() -> None:
 
 
 def _second_left(growth: bool) -> tuple[float, float]:
-    overrides = dict(ROBUST_SOFT)
+    """``forward-hold`` without ``ROBUST_SWAY`` (the base the rule was measured on; with it
+    the walk without the rule lands that step softly too) + ``ROBUST_SOFT``, the payload."""
+    overrides = {**ROBUST_SOFT, "controller.sway_width.gain": "0"}
     if not growth:
         overrides["controller.step_adjustment.late_call_growth"] = "none"
     s = with_overrides(scenario("forward-hold"), {**overrides, **PAYLOAD, "run.duration": "6"})
@@ -135,12 +137,12 @@ def _second_left(growth: bool) -> tuple[float, float]:
 
 
 def test_with_a_payload_aside_the_growth_rule_keeps_the_soft_landings() -> None:
-    """``forward-hold`` + ``ROBUST_SOFT``, 10 kg 20 cm aside (``sim``, 6 s). Without the
-    growth rule the right swing's call (3.11 s, its lowest corner 3.3 cm up, above
-    ``ROBUST_PAYLOAD``'s 2.2 cm; the error growing at 0.7 1/s) predicts: the foothold jumps
-    9.6 cm sideways and the next, left, landing comes down at 13.0 cm/s, 1287 N (the 40 s
-    walk falls at 8.2 s). With it that landing is a nominal one (measured 1.3 cm/s, 10 N;
-    the walk holds 40 s on ``sim``)."""
+    """``forward-hold`` (without ``ROBUST_SWAY``) + ``ROBUST_SOFT``, 10 kg 20 cm aside
+    (``sim``, 6 s). Without the growth rule the right swing's call (3.11 s, its lowest
+    corner 3.3 cm up, above ``ROBUST_PAYLOAD``'s 2.2 cm; the error growing at 0.7 1/s)
+    predicts: the foothold jumps 9.6 cm sideways and the next, left, landing comes down
+    at 13.0 cm/s, 1287 N (the 40 s walk falls at 8.2 s). With it that landing is a
+    nominal one (measured 1.3 cm/s, 10 N; the walk holds 40 s on ``sim``)."""
     speed, force = _second_left(growth=False)
     assert speed > 0.05 and force > 500.0
     speed, force = _second_left(growth=True)
