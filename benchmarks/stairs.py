@@ -23,7 +23,8 @@ support waits for the capture point past the new stance heel), ``riser-toe`` tho
 point), ``riser-drop`` those of ``riser-wait`` and ``STAIRS_DROP`` (a down edge bounded by
 the stance foot standing across it, later footholds moved beyond it), ``riser-up`` those
 of ``riser-drop`` and ``STAIRS_UP`` (the sway waits over the upper foot for the capture
-point, the trunk lowered to the legs' reach).
+point, the trunk lowered to the legs' reach), ``riser-back`` those of ``riser-drop`` and
+``STAIRS_BACK_UP`` (a swing crossing a known edge with its x under position control).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1] [--set KEY=VALUE ...]
@@ -44,6 +45,7 @@ from rows import landing_speeds
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
 from hybrid_walk.scenarios import (
+    STAIRS_BACK_UP,
     STAIRS_BACKWARD,
     STAIRS_CLIMB,
     STAIRS_CLOCK,
@@ -94,6 +96,7 @@ VARIANTS = {
     "riser-drop": {**STAIRS_RISER_WAIT, **STAIRS_DROP},
     "riser-up": {**STAIRS_RISER_WAIT, **STAIRS_DROP, **STAIRS_UP},
     "riser-toe": {**STAIRS_RISER_WAIT, **STAIRS_TOE},
+    "riser-back": {**STAIRS_RISER_WAIT, **STAIRS_DROP, **STAIRS_BACK_UP},
 }
 
 

@@ -1003,6 +1003,9 @@ class WalkingController:
                 descent = adjuster.early_since + lift
                 if cross.uncrossing and params.descent_clear:  # and over its foothold
                     descent = max(descent, cross.direct_since)
+        edge_gain = self.params.ground.edges.crossing_x_gain
+        if edge_gain is not None and xy_gain is None and self._crossing(fields):
+            xy_gain, xy_axes = edge_gain, "x"  # (edges.crossing_x_gain)
         gate = self._descent_gate
         if gate is not None and push.descent_along and not self._pushed_along():
             gate = None  # only a push along the walk's swings wait (descent_along)
@@ -1019,6 +1022,12 @@ class WalkingController:
             lift_height=lift_height,
             xy_axes=xy_axes,
         )
+
+    @staticmethod
+    def _crossing(fields: dict) -> bool:
+        """True if this tick's swing crosses a known edge (the swing law's edge plan)."""
+        plan = fields["memory"].get(f"edge_{fields['side']}")
+        return plan is not None and plan[0] == fields["swing_start"] and bool(plan[1])
 
     def _cross_foothold(
         self, stance_side: str, swing: str, outward: float, nominal_x: float | None = None

@@ -124,8 +124,28 @@ class EdgeParams:
     #: With ``down_edges``: the footholds' clearance from the down edge's estimate [m];
     #: None (default): ``margin``.
     down_margin: float | None = None
+    #: A swing that crosses a known edge (its foothold cleared of it, the swing lifted
+    #: before it, :meth:`EdgeMemory.foothold`) has the x row of its foot error under
+    #: task-space position control at this many times the law's stiffness
+    #: (``SwingState.xy_gain`` with ``xy_axes = "x"``, as the capture swing's reach,
+    #: ``push_steps.reach_gain``): the foothold clear of the edge by ``margin`` is then
+    #: reached, not approached. Without it (None, default) the backward crossing, under
+    #: (7.8)'s x row of 0.3 (120 N/m over the backward swing's task-space law), stopped
+    #: 2 cm short of its foothold 7 cm above the tread and drifted 2 cm more toward the
+    #: stance foot in its descent, so its toe landed on the lip it was to clear by 4 cm
+    #: (5 x 5 cm stairs, backward up, sim). A foothold placed to clear a stair edge needs
+    #: its position tracked (Kajita et al., ICRA 2003: the stair footholds are followed
+    #: as planned); the edge's margin is no slack for a tracking error.
+    crossing_x_gain: float | None = None
 
     def __post_init__(self) -> None:
+        if self.crossing_x_gain is not None and not (
+            math.isfinite(self.crossing_x_gain) and self.crossing_x_gain > 0.0
+        ):
+            raise ValueError(
+                "ground.edges.crossing_x_gain must be finite and > 0 or None, "
+                f"got {self.crossing_x_gain}"
+            )
         if self.down_edge_at not in ("far", "middle"):
             raise ValueError(
                 f"ground.edges.down_edge_at must be 'far' or 'middle', got {self.down_edge_at!r}"

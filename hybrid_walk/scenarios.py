@@ -878,6 +878,18 @@ STAIRS_UP = {
     "controller.recovery.leg_reach_ground": "corners",
     "controller.recovery.leg_reach_rate": "0.1",
 }
+#: Stairs walking backward up, on top of ``STAIRS_WAIT`` and ``STAIRS_DROP`` (experimental,
+#: in no preset; benchmarks/stairs.py, variant ``riser-back``): a swing crossing a known
+#: edge has its x under task-space position control at the law's stiffness
+#: (``edges.crossing_x_gain`` 1: S's x row 1 instead of 0.3). Walking backward the sole
+#: leads with its heel, so the crossing foothold lies 0.19 m beyond the edge, about 0.3 m
+#: from the stance ankle; under the x row of 0.3 the first crossing stopped 2 cm short and
+#: drifted 2 cm back in its descent, its toe landed on the lip it was to clear by 4 cm,
+#: slid onto the lower tread, and the foot, straddling, could not lift again (sim, fell at
+#: 26.2 s). With it both feet land wholly on the first tread; the second crossing is then
+#: bounded by the swing leg's reach (0.47 of its 0.49 m with the trunk held 4 cm behind
+#: the stance ankle; see the README's stairs section).
+STAIRS_BACK_UP = {"controller.ground.edges.crossing_x_gain": "1"}
 #: The stair fixes that walk, on top of ``STAIRS_EDGES`` (``benchmarks/stairs.py``'s
 #: ``riser-wait``): the clock, the riser felt, a passed edge kept passed, no wait for the
 #: rise going down, the step over a felt riser, the single support waiting for the capture
