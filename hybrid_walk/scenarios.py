@@ -882,13 +882,21 @@ STAIRS_UP = {
 #: in no preset; benchmarks/stairs.py, variant ``riser-back``): a swing crossing a known
 #: edge has its x under task-space position control at the law's stiffness
 #: (``edges.crossing_x_gain`` 1: S's x row 1 instead of 0.3). Walking backward the sole
-#: leads with its heel, so the crossing foothold lies 0.19 m beyond the edge, about 0.3 m
-#: from the stance ankle; under the x row of 0.3 the first crossing stopped 2 cm short and
-#: drifted 2 cm back in its descent, its toe landed on the lip it was to clear by 4 cm,
-#: slid onto the lower tread, and the foot, straddling, could not lift again (sim, fell at
-#: 26.2 s). With it both feet land wholly on the first tread; the second crossing is then
-#: bounded by the swing leg's reach (0.47 of its 0.49 m with the trunk held 4 cm behind
-#: the stance ankle; see the README's stairs section).
+#: leads with its heel, so the crossing foothold lies 0.19 m beyond the edge (0.09 m
+#: forward). Traced (``riser-drop``, sim): the first crossing stopped 2 cm short of it 7 cm
+#: up and drifted 2 cm back in its descent, its toe landed on the lip it was to clear by
+#: 4 cm and slid onto the lower tread; that foot stood across the edge with its toe
+#: corners wedged under the lip and could not lift (its next swing dragged 1.3 s), the
+#: reference ran past both heels and the walk fell at 26.2 s. With it both feet land
+#: wholly on the first tread on both plants. The second crossing is then bounded by the
+#: swing leg's reach: from a foot at the tread's near end the stride is 0.30 m, the trunk
+#: stays 4 cm behind the stance ankle (the CoM over the foot, the swing leg's mass ahead),
+#: and the leg reaches 0.47 of its 0.49 m 4.5 cm above the tread, is pulled 3.4 cm back as
+#: it comes down and lands across the edge (sim 29.1 s, MuJoCo 28.3 s, 1 of 5). MuJoCo
+#: without it walked to 45.0 s (2 of 5): its straddling foot could still lift and stepped
+#: up to the second riser, from where that crossing was 0.24 m; the third, from the
+#: tread's near end again, landed across. Backward down unchanged (70 s, 5 of 5, 21 (21)
+#: on both plants). Not a walk that climbs: the measures of a direction still open.
 STAIRS_BACK_UP = {"controller.ground.edges.crossing_x_gain": "1"}
 #: The stair fixes that walk, on top of ``STAIRS_EDGES`` (``benchmarks/stairs.py``'s
 #: ``riser-wait``): the clock, the riser felt, a passed edge kept passed, no wait for the
