@@ -100,6 +100,25 @@ class GaitClockParams:
     #: capture point over the stance foot, Pratt et al. 2006), not by time as
     #: ``double_late_after``. False (default): the sway runs.
     double_wait_x: bool = False
+    #: The ramp's clock in a long double support: wall time into a double support that
+    #: follows a single support (not the walk's first, which stands ~2.4 s before the
+    #: first step) after which the ramp waits until the next single support begins [s].
+    #: Traced (``forward-hold`` on MuJoCo, pushed +x: single support 40 N s, double
+    #: 37.5 N s): a capture step widened the stance to 0.22-0.29 m, the sway no longer
+    #: carried the trunk past the far foot's inner edge, and the walk stood 2.3-3.3 s in
+    #: double support while the ramp ran on 17-27 cm: the CoM went 5-9 cm past the
+    #: leading ankle, the trailing foot was unloaded, pivoted on a corner and slid 6-13 cm
+    #: inward, and the single support that began then fell forward (5.98 / 8.58 s). The
+    #: reference of a double support is kept over the support polygon, as ZMP/CoM
+    #: references are (Kajita et al., ICRA 2003), and the ramp indexed by the gait's event
+    #: (the single support's start) once the double support outlasts its nominal 0.8 s,
+    #: the phase-variable rule of ``late_after`` (Westervelt et al. 2003). None (default):
+    #: the ramp runs in double support.
+    double_ramp_after: float | None = None
+    #: The waits in single support (``late_after``, ``max_lead``); False: the clocks wait
+    #: only by the double-support rules (``double_*``), and a walk whose double supports
+    #: stay short of them is the wall clock's, bit for bit.
+    single_waits: bool = True
     #: The reference clocks' rate ds/dt while they wait [-], in [0, 1): 0 holds them.
     rate: float = 0.0
     #: A swing foot whose corners' normal forces have a norm above this has touched [N]
@@ -119,6 +138,13 @@ class GaitClockParams:
             raise ValueError(
                 "gait_clock.double_late_after must be finite and >= 0 or None, "
                 f"got {self.double_late_after}"
+            )
+        if self.double_ramp_after is not None and not (
+            math.isfinite(self.double_ramp_after) and self.double_ramp_after >= 0.0
+        ):
+            raise ValueError(
+                "gait_clock.double_ramp_after must be finite and >= 0 or None, "
+                f"got {self.double_ramp_after}"
             )
         if not math.isfinite(self.max_lead):
             raise ValueError(f"gait_clock.max_lead must be finite, got {self.max_lead}")
@@ -153,6 +179,7 @@ class GaitClock:
         self._single = False
         self._entry = 0.0  # the sway's reference time at the single support's start [s]
         self._double_entry = 0.0  # ... at the double support's start [s]
+        self._double_start: float | None = None  # wall time a double support began [s]
         self._swing_start: float | None = None
         self._x_held = False  # the sway waited in this double support (``double_wait_x``)
         self._late_now = False  # this single support began after it: its swing late at once
@@ -214,9 +241,10 @@ class GaitClock:
             self._late_now, self._x_held = self._x_held, False
         if not single and self._single:
             self._double_entry = s_y
+            self._double_start = t
         self._swing_start = swing_start
         self._single = single
-        up = single and swing_load < p.contact_force
+        up = single and swing_load < p.contact_force and p.single_waits
         wait_y = up and (self._late_now or s_y - self._entry > p.late_after)
         if not single and p.double_late_after is not None:
             wait_y = s_y - self._double_entry > p.double_late_after
@@ -225,6 +253,8 @@ class GaitClock:
         wait_x = up and (lead > p.max_lead or (wait_y and p.ramp_waits_with_sway))
         if not single and p.double_max_lead is not None:
             wait_x = lead > p.double_max_lead
+        if not single and p.double_ramp_after is not None and self._double_start is not None:
+            wait_x = wait_x or t - self._double_start > p.double_ramp_after
         for axis, wait, rate in (("x", wait_x, self.rate_x), ("y", wait_y, self.rate_y)):
             waits = self.waits[axis]
             if wait and rate == 1.0:

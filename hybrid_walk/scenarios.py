@@ -985,6 +985,21 @@ ROBUST_SOFT = {
 #: backward single 180 32.5, 0 50, double 90 27.5). Nominal walks (20 s, both plants,
 #: both directions): every figure of ``walk_figures`` the same to 4 digits.
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
+#: Issue 12's ramp held in a long double support (:mod:`hybrid_walk.gait_clock`,
+#: ``gait_clock.double_ramp_after``; experimental, in no preset): once a double support
+#: after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk reference's x
+#: (the ramp) waits until the next single support begins; the clock's single-support
+#: waits stay off (``single_waits`` false), so a walk whose double supports stay short
+#: is the wall clock's, bit for bit. Traced on ``forward-hold`` (MuJoCo, pushed +x): the
+#: walk stood 2.3-3.3 s in double support after a wide capture step while the ramp ran
+#: on 17-27 cm, the CoM passed the leading ankle, the unloaded trailing foot pivoted and
+#: slid, and the next single support fell forward. The README's dwell section has its
+#: measures.
+ROBUST_DWELL = {
+    "controller.gait_clock.enabled": "true",
+    "controller.gait_clock.single_waits": "false",
+    "controller.gait_clock.double_ramp_after": "1.0",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip

@@ -197,3 +197,39 @@ def test_sway_clock_waits_in_a_long_double_support(double_late_after):
     for bad in (float("nan"), -0.1):
         with pytest.raises(ValueError, match="double_late_after"):
             GaitClockParams(double_late_after=bad)
+
+
+@pytest.mark.parametrize("double_ramp_after", [None, 0.8])
+def test_ramp_clock_waits_in_a_long_double_support_after_a_step(double_ramp_after):
+    """Closed form. Double support to 1 s (the walk's first: never held, though longer
+    than 0.8 s), single support 1-1.5 s (its swing foot up: the single-support waits
+    off), double support 1.5-3.5 s, then single. With ``double_ramp_after`` = 0.8 s the
+    ramp's s_x is t up to 2.3 s, held to 3.5 s, then t - 1.2 s; the sway's s_y never
+    waits. None (default): both are t."""
+    p = GaitClockParams(enabled=True, single_waits=False, double_ramp_after=double_ramp_after)
+    times = np.arange(int(4.0 / H) + 1) * H
+    n = len(times)
+    single = [1.0 <= t < 1.5 or t >= 3.5 for t in times]
+    s = _drive(GaitClock(p), times, single, [0.0] * n, [1.0] * n)
+    np.testing.assert_array_equal(s[:, 1], times)
+    if double_ramp_after is None:
+        np.testing.assert_array_equal(s[:, 0], times)
+        return
+    expected = np.clip(times, None, 2.3)
+    expected[times >= 3.5] = times[times >= 3.5] - 1.2
+    np.testing.assert_allclose(s[:, 0], expected, atol=2 * H)
+    assert np.array_equal(s[times <= 2.3, 0], times[times <= 2.3])  # bit for bit before
+    for bad in (float("nan"), -0.1, float("inf")):
+        with pytest.raises(ValueError, match="double_ramp_after"):
+            GaitClockParams(double_ramp_after=bad)
+
+
+def test_single_waits_off_leaves_a_late_swing_on_the_wall_clock():
+    """A swing foot up 2.5 s in single support (late by ``late_after`` and leading the
+    stance sole by ``max_lead``): with ``single_waits`` false neither clock waits."""
+    p = GaitClockParams(enabled=True, single_waits=False)
+    times = np.arange(int(3.0 / H) + 1) * H
+    n = len(times)
+    s = _drive(GaitClock(p), times, [t >= 0.5 for t in times], [0.0] * n, [1.0] * n)
+    np.testing.assert_array_equal(s[:, 0], times)
+    np.testing.assert_array_equal(s[:, 1], times)
