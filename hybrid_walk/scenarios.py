@@ -985,16 +985,21 @@ ROBUST_SOFT = {
 #: backward single 180 32.5, 0 50, double 90 27.5). Nominal walks (20 s, both plants,
 #: both directions): every figure of ``walk_figures`` the same to 4 digits.
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
-#: Issue 12's ramp held in a long double support (:mod:`hybrid_walk.gait_clock`,
-#: ``gait_clock.double_ramp_after``; experimental, in no preset): once a double support
-#: after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk reference's x
-#: (the ramp) waits until the next single support begins; the clock's single-support
-#: waits stay off (``single_waits`` false), so a walk whose double supports stay short
-#: is the wall clock's, bit for bit. Traced on ``forward-hold`` (MuJoCo, pushed +x): the
-#: walk stood 2.3-3.3 s in double support after a wide capture step while the ramp ran
-#: on 17-27 cm, the CoM passed the leading ankle, the unloaded trailing foot pivoted and
-#: slid, and the next single support fell forward. The README's dwell section has its
-#: measures.
+#: Issue 12's ramp held in a long double support after a step (experimental, in no
+#: preset; :mod:`hybrid_walk.gait_clock`, ``gait_clock.double_ramp_after``): once a double
+#: support after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk
+#: reference's x (the ramp) waits until the next single support begins; the clock's
+#: single-support waits stay off (``single_waits`` false), so it cannot fire in the flat
+#: walks (bit-identical). Traced on ``forward-hold`` (MuJoCo, pushed +x in single support
+#: at 40 N s, in double support at 37.5 and 40 N s): a capture step widened the stance
+#: to 0.22-0.29 m, the sway no longer carried the trunk past the far foot's inner edge,
+#: and the walk stood 2.4-3.3 s in double support while the ramp ran on 17-27 cm; the
+#: CoM passed the leading ankle, the unloaded trailing foot pivoted and slid 6-13 cm
+#: inward under the trunk, the phase logic started a single support on it (the same foot
+#: as the last one, behind the CoM: the capture point 1 cm behind its toe), and the walk
+#: fell forward 4-6 s after the push. With ``ROBUST_SWAY`` (the sway wide enough to end
+#: the double support) all three walk on 10 s after the push; without it the ramp's wait
+#: alone saves double 40 N s and delays the other two falls (README, dwell section).
 ROBUST_DWELL = {
     "controller.gait_clock.enabled": "true",
     "controller.gait_clock.single_waits": "false",

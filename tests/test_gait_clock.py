@@ -233,3 +233,60 @@ def test_single_waits_off_leaves_a_late_swing_on_the_wall_clock():
     s = _drive(GaitClock(p), times, [t >= 0.5 for t in times], [0.0] * n, [1.0] * n)
     np.testing.assert_array_equal(s[:, 0], times)
     np.testing.assert_array_equal(s[:, 1], times)
+
+
+def test_dwell_cannot_fire_in_the_flat_walk():
+    """``ROBUST_DWELL`` on ``forward-hold``, 3.6 s flat on sim (the first step and double
+    support, 0.8 s): the same log, bit for bit, as without (its rule waits for a double
+    support after a step of 1 s)."""
+    from hybrid_walk.scenarios import ROBUST_DWELL
+
+    base = with_overrides(scenario("forward-hold"), {"run.duration": "3.6"})
+    a = base.execute().log
+    b = with_overrides(base, ROBUST_DWELL).execute().log
+    for key in ("q", "tau", "trunk_ref", "phase"):
+        np.testing.assert_array_equal(a[key], b[key])
+
+
+def _pushed_forward(extra: dict[str, str]):
+    """``forward-hold`` on MuJoCo with ``ROBUST_SWAY``, 40 N s at 0 deg in the first left
+    single support, 10 s after the push."""
+    from hybrid_walk.scenarios import ROBUST_SWAY
+
+    o = {
+        "plant": "mujoco",
+        **ROBUST_SWAY,
+        **extra,
+        "push.impulse": "40",
+        "push.direction": "0",
+        "push.phase": "single",
+        "push.step": "1",
+        "push.stance": "left",
+        "run.duration": "40",
+    }
+    s = with_overrides(scenario("forward-hold"), o).resolved()
+    return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}), s.push.time
+
+
+@pytest.mark.slow
+def test_dwell_walks_on_after_a_forward_push_that_fells_the_walk_late():
+    """MuJoCo, ``ROBUST_SWAY``, 40 N s along +x in single support: without ``ROBUST_DWELL``
+    the walk stands 4 s after the push and falls before 10 s (7.99 s); with it, it walks
+    10 s, at least 4 touchdowns after the push, no double support after the push over 2.5 s
+    (the one that fell lasted 2.4 s with the ramp running)."""
+    pytest.importorskip("mujoco")
+    from hybrid_walk.scenarios import ROBUST_DWELL
+
+    s, t_push = _pushed_forward({})
+    r = s.execute()
+    assert r.outcome == "fell" and t_push + 4.0 < r.log["t"][-1] < t_push + 10.0
+    s, t_push = _pushed_forward(ROBUST_DWELL)
+    r = s.execute()
+    assert r.outcome == "ok"
+    t, phase = r.log["t"], r.log["phase"]
+    changes = np.flatnonzero(np.diff(phase)) + 1
+    events = [(t[i], int(phase[i])) for i in changes if t[i] > t_push]
+    ends = [*events[1:], (t[-1], -1)]  # (the last phase runs to the end)
+    doubles = [b - a for (a, p), (b, _) in zip(events, ends, strict=True) if p == 0]
+    assert sum(1 for _, p in events if p == 0) >= 4
+    assert max(doubles) < 2.5
