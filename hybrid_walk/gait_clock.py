@@ -23,6 +23,12 @@ TAC 48(1), 2003 (a monotonic function of the state in place of time indexes the
 reference); here the phase variable is time, stopped by the event "swing foot not yet
 down" (our rule, measured in benchmarks/stairs.py).
 
+In double support the rules ``double_*`` make the clocks wait by the gait's events there:
+the ramp past the leading toe (``double_max_lead``) or once a double support after a
+step outlasts its nominal length (``double_ramp_after``: the reference kept over the
+feet while a wide capture step keeps the sway from starting the next single support),
+the sway after a time or while the capture point is held behind the new stance foot.
+
 Off by default (``controller.gait_clock.enabled = False``): s = t, bit for bit; and with
 it on, s stays t exactly (the lag is 0.0) until the first late swing.
 """
