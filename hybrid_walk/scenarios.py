@@ -1014,6 +1014,26 @@ ROBUST_SOFT = {
 #: same cell for cell (64 cells), the model-error walks within 0.01 cm / 0.01 deg, the 20
 #: slope walks (-5..+5 deg, 40 s) all clean, the 20 ms delay walks 40 s, the stairs (below).
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
+#: Issue 12's ramp held in a long double support after a step (experimental, in no
+#: preset; :mod:`hybrid_walk.gait_clock`, ``gait_clock.double_ramp_after``): once a double
+#: support after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk
+#: reference's x (the ramp) waits until the next single support begins; the clock's
+#: single-support waits stay off (``single_waits`` false), so it cannot fire in the flat
+#: walks (bit-identical). Traced on ``forward-hold`` (MuJoCo, pushed +x in single support
+#: at 40 N s, in double support at 37.5 and 40 N s): a capture step widened the stance
+#: to 0.22-0.29 m, the sway no longer carried the trunk past the far foot's inner edge,
+#: and the walk stood 2.4-3.3 s in double support while the ramp ran on 17-27 cm; the
+#: CoM passed the leading ankle, the unloaded trailing foot pivoted and slid 6-13 cm
+#: inward under the trunk, the phase logic started a single support on it (the same foot
+#: as the last one, behind the CoM: the capture point 1 cm behind its toe), and the walk
+#: fell forward 4-6 s after the push. With ``ROBUST_SWAY`` (the sway wide enough to end
+#: the double support) all three walk on 10 s after the push; without it the ramp's wait
+#: alone saves double 40 N s and delays the other two falls (README, dwell section).
+ROBUST_DWELL = {
+    "controller.gait_clock.enabled": "true",
+    "controller.gait_clock.single_waits": "false",
+    "controller.gait_clock.double_ramp_after": "1.0",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
