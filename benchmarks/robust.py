@@ -36,10 +36,10 @@ from rows import walk_row
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.scenarios import (
     ROBUST_CONTROLLER,
+    ROBUST_DWELL,
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
     ROBUST_SOFT,
-    ROBUST_SWAY,
     ROBUST_SWING,
     ROBUST_TOUCH,
     scenario,
@@ -82,7 +82,7 @@ MODEL_VARIANTS = [
     ("hold+ramp", "-hold", ROBUST_RAMP),
     ("hold+touch", "-hold", ROBUST_TOUCH),  # (experimental: the landing's sensed ground)
     ("hold+soft", "-hold", ROBUST_SOFT),  # (experimental: touch, ramp, the growth rule)
-    ("hold+sway", "-hold", ROBUST_SWAY),  # (experimental: the sway scaled to the stance width)
+    ("hold+dwell", "-hold", ROBUST_DWELL),  # (experimental: the ramp held in a long double support)
 ]
 
 
