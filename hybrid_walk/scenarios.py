@@ -961,6 +961,28 @@ ROBUST_SOFT = {
     "controller.load_transfer_time": "0.05",
     "controller.step_adjustment.late_call_growth": "1.0",
 }
+#: Issue 12's soft landing in time, experimental, on top of ``HOLD`` (not in it):
+#: ``ROBUST_SOFT`` with the landing's deceleration back to tau 0.12 s
+#: (``swing.landing_time``; ``HOLD``'s 0.15), the press on the ground rising as
+#: (t_g / 0.08 s)^2 (``swing.landing_settle_time``) and the speed error's integral
+#: restarted at the sensed contact (``swing.landing_touch_reset_integral``). Traced on
+#: MuJoCo: ``ROBUST_SOFT``'s nominal landings come ~60 ms later (the 0.7 mm offset's
+#: slower last millimetre) and its foot, resting on the ground under the press alone,
+#: reaches the phase's 10 N touchdown ~0.13 s after the contact (r 10 m/s^3): every
+#: single support ends ~0.14 s later. The payload-aside walk's second left landing came
+#: 0.12 s later, its left swings then called by the step timing too (pushed landings,
+#: 18-28 N s), and it fell at 23.4 s; the push cell forward single 0 deg 40 N s, pushed
+#: at the middle of the first left single support, was pushed 82 ms later (3.1025 s;
+#: ``HOLD`` 3.02 s), where ``HOLD`` falls too (pushed at 3.09-3.115 s: falls at
+#: 4.65-4.85 s; ``ROBUST_SOFT`` pushed at 3.075 or 3.09 s walks). With these three the
+#: first contact and the phase's touchdown come back to ``HOLD``'s times. The README's
+#: landing section has the figures.
+ROBUST_SOFT2 = {
+    **ROBUST_SOFT,
+    "swing.landing_time": "0.12",
+    "swing.landing_settle_time": "0.08",
+    "swing.landing_touch_reset_integral": "true",
+}
 #: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`),
 #: experimental, on top of ``HOLD`` (not in it): the sway about its centre scaled by
 #: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start

@@ -140,6 +140,7 @@ def landing_gravity(
     damping: float,
     settle_rate: float,
     max_press: float,
+    settle_time: float | None = None,
 ) -> float:
     """The landing law's g_z [m/s^2], thesis sign: a virtual damper to a speed reference.
 
@@ -151,11 +152,15 @@ def landing_gravity(
     of k_i (z_dot_des - z_dot) (:func:`clamped_integral`), which takes out the steady
     pull of the other directions' PD on the leg, and after t_g [s] on the ground the
     foot presses, the press growing at r [m/s^3] to p_max [m/s^2], so that it loads
-    gradually until the phase logic's touchdown.
+    gradually until the phase logic's touchdown. With ``settle_time`` T [s] the press is
+    p_max min(1, (t_g / T)^2) instead: the same virtual model with its press set point
+    rising quadratically, at zero rate at the contact, to p_max at T.
     """
-    return (
-        gravity + damping * (reference - rate) + integral - min(max_press, settle_rate * on_ground)
-    )
+    if settle_time is None:
+        press = min(max_press, settle_rate * on_ground)
+    else:
+        press = max_press * min(1.0, (on_ground / settle_time) ** 2)
+    return gravity + damping * (reference - rate) + integral - press
 
 
 def clamped_integral(value: float, rate: float, dt: float, bound: float) -> float:
@@ -255,6 +260,13 @@ class HybridSwing:
     landing_integral: float = 200.0
     landing_settle_rate: float = 10.0  # r, growth of the press on the ground [m/s^3]
     landing_press: float = 2.0  # p_max, largest press [m/s^2]
+    #: Change (issue 12, ``ROBUST_SOFT2``): the press on the ground p_max (t_g / T)^2 up
+    #: to p_max at this T [s] (:func:`landing_gravity`), a load onset at zero rate; None:
+    #: the linear r t_g. With the touch the foot rests on the ground under the press
+    #: alone and the phase's touchdown waits for its 10 N: r 10 m/s^3 reaches them
+    #: ~0.15 s after the contact; (t / 0.08)^2 at ~70 ms, with the same ~0.3 m/s^2 at 30
+    #: ms (the 30 ms impulse window) as r t.
+    landing_settle_time: float | None = None  # [s]
     landing_contact_height: float = 1e-4  # corner height that counts as on the ground [m]
     #: Change (issue 12): a pushed swing's landing (one the step timing or a recovery
     #: step ends early, ``SwingState.descent_start`` set) comes down faster than the soft
@@ -282,6 +294,13 @@ class HybridSwing:
     #: corners give the estimate's: Bledt et al., "Contact model fusion for event-based
     #: locomotion in unstructured terrains", ICRA 2018, fuse such contact evidence).
     landing_contact_offset: float = 0.0  # [m]
+    #: Change (issue 12, ``ROBUST_SOFT2``, with ``landing_sensed_ground``): at the sensed
+    #: contact the speed error's integral I restarts from zero. I winds up in the
+    #: deceleration to press the foot down the profile; on the ground the profile's
+    #: reference is 0 and that stored press loads the foot at once (6-8 N on MuJoCo,
+    #: the 30 ms impulse), before the press ramp r t_g of :func:`landing_gravity`.
+    #: False: I kept.
+    landing_touch_reset_integral: bool = False
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -322,6 +341,13 @@ class HybridSwing:
             )
         if offset > 0.0 and not self.landing_sensed_ground:
             raise ValueError("HybridSwing.landing_contact_offset > 0 needs landing_sensed_ground")
+        settle = self.landing_settle_time
+        if settle is not None and not (math.isfinite(settle) and settle > 0.0):
+            raise ValueError(
+                f"HybridSwing.landing_settle_time must be finite and > 0, got {settle}"
+            )
+        if self.landing_touch_reset_integral and not self.landing_sensed_ground:
+            raise ValueError("HybridSwing.landing_touch_reset_integral needs landing_sensed_ground")
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
@@ -676,6 +702,8 @@ class HybridSwing:
                 state.memory["landing_offset"] = min(
                     max(min(heights), 0.0), self.landing_contact_offset
                 )
+            if not memory[3] and not in_air and self.landing_touch_reset_integral:
+                memory[2] = 0.0  # the descent's integral ends at the contact
             memory[3] = touched = memory[3] or not in_air
             in_air = in_air and not touched
         if in_air:
@@ -701,6 +729,7 @@ class HybridSwing:
             self.landing_damping,
             self.landing_settle_rate,
             self.landing_press,
+            self.landing_settle_time,
         )
 
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:
