@@ -975,8 +975,19 @@ ROBUST_SOFT = {
 #: at the middle of the first left single support, was pushed 82 ms later (3.1025 s;
 #: ``HOLD`` 3.02 s), where ``HOLD`` falls too (pushed at 3.09-3.115 s: falls at
 #: 4.65-4.85 s; ``ROBUST_SOFT`` pushed at 3.075 or 3.09 s walks). With these three the
-#: first contact and the phase's touchdown come back to ``HOLD``'s times. The README's
-#: landing section has the figures.
+#: first contact and the phase's touchdown come back to ``HOLD``'s times (within 30-40
+#: ms on sim, tests/test_soft2.py). Each part alone does not: tau 0.12 alone holds the
+#: payload walk but its impulse is 0.157 N s (MuJoCo, 12 s); the quadratic press alone
+#: keeps the impulse (0.121) and the cell, the payload walk falls (23.4 s); the descent
+#: started sooner (``gz_hold`` 0.33) with it holds the payload walk and loses the cell
+#: (4.65 s; on ``HOLD`` too). 40 s, log at 1 kHz, 30 ms impulse mean / max [N s], sim;
+#: MuJoCo: forward flat 0.101 / 0.162; 0.127 / 0.154 (stiff 0.157; 0.141), backward flat
+#: 0.056 / 0.089; 0.017 / 0.056, forward +5 deg 0.066 / 0.140; 0.093 / 0.146, forward -5
+#: deg 0.141 / 0.180; 0.176 / 0.192 (``ROBUST_SOFT`` 0.197, ``HOLD`` 0.51), landings <= 1.5
+#: cm/s. MuJoCo: forward single 0 deg 40 N s walks (4 s), 270 deg 45 walks, the payload
+#: walks 10 kg 20 cm aside and ahead hold 40 s (aside on sim too); sim: single 0 deg 37.5
+#: and 270 deg 45 walk. With ``ROBUST_SWAY`` the MuJoCo cell single 0 deg 40 falls (5.65
+#: s; ``HOLD`` with the sway walks it). The README's landing section has the figures.
 ROBUST_SOFT2 = {
     **ROBUST_SOFT,
     "swing.landing_time": "0.12",

@@ -297,9 +297,9 @@ class HybridSwing:
     #: Change (issue 12, ``ROBUST_SOFT2``, with ``landing_sensed_ground``): at the sensed
     #: contact the speed error's integral I restarts from zero. I winds up in the
     #: deceleration to press the foot down the profile; on the ground the profile's
-    #: reference is 0 and that stored press loads the foot at once (6-8 N on MuJoCo,
-    #: the 30 ms impulse), before the press ramp r t_g of :func:`landing_gravity`.
-    #: False: I kept.
+    #: reference is 0 and that stored press loads the foot at once, inside the 30 ms
+    #: impulse window, before the press of :func:`landing_gravity` (MuJoCo, forward flat,
+    #: 12 s, tau 0.12 s and T 0.1 s: 30 ms impulse mean 0.147 -> 0.124 N s). False: I kept.
     landing_touch_reset_integral: bool = False
 
     def __post_init__(self) -> None:
