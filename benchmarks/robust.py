@@ -39,6 +39,7 @@ from hybrid_walk.scenarios import (
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
     ROBUST_SOFT,
+    ROBUST_SOFT2,
     ROBUST_SWAY,
     ROBUST_SWING,
     ROBUST_TOUCH,
@@ -82,6 +83,7 @@ MODEL_VARIANTS = [
     ("hold+ramp", "-hold", ROBUST_RAMP),
     ("hold+touch", "-hold", ROBUST_TOUCH),  # (experimental: the landing's sensed ground)
     ("hold+soft", "-hold", ROBUST_SOFT),  # (experimental: touch, ramp, the growth rule)
+    ("hold+soft2", "-hold", ROBUST_SOFT2),  # (experimental: soft, landing back in time)
     ("hold+sway", "-hold", ROBUST_SWAY),  # (experimental: the sway scaled to the stance width)
 ]
 
