@@ -987,7 +987,8 @@ ROBUST_SOFT = {
     "controller.load_transfer_time": "0.05",
     "controller.step_adjustment.late_call_growth": "1.0",
 }
-#: Issue 12's soft landing in time, experimental, on top of ``HOLD`` (not in it):
+#: Issue 12's soft landing in time, experimental, on top of ``HOLD`` (not in it; measured
+#: on ``HOLD`` before ``ROBUST_SWAY`` joined it):
 #: ``ROBUST_SOFT`` with the landing's deceleration back to tau 0.12 s
 #: (``swing.landing_time``; ``HOLD``'s 0.15), the press on the ground rising as
 #: (t_g / 0.08 s)^2 (``swing.landing_settle_time``) and the speed error's integral
@@ -1012,8 +1013,9 @@ ROBUST_SOFT = {
 #: deg 0.141 / 0.180; 0.176 / 0.192 (``ROBUST_SOFT`` 0.197, ``HOLD`` 0.51), landings <= 1.5
 #: cm/s. MuJoCo: forward single 0 deg 40 N s walks (4 s), 270 deg 45 walks, the payload
 #: walks 10 kg 20 cm aside and ahead hold 40 s (aside on sim too); sim: single 0 deg 37.5
-#: and 270 deg 45 walk. With ``ROBUST_SWAY`` the MuJoCo cell single 0 deg 40 falls (5.65
-#: s; ``HOLD`` with the sway walks it). The README's landing section has the figures.
+#: and 270 deg 45 walk. With ``ROBUST_SWAY`` (today's ``HOLD``) the MuJoCo cell single 0
+#: deg 40 falls (5.65 s, with ``ROBUST_DWELL`` too; ``HOLD`` walks it), the payload walks
+#: hold and forward flat is 0.104 / 0.126 N s. The README's landing section has the figures.
 ROBUST_SOFT2 = {
     **ROBUST_SOFT,
     "swing.landing_time": "0.12",
