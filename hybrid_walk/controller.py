@@ -770,10 +770,16 @@ class WalkingController:
                 self._late_call = t if late else None
 
     def _note_error(self, t: float) -> None:
-        """Keep the DCM error at t [s] and the last one at least ``late_call_window`` old."""
+        """Keep the DCM error at t [s] and the last one ``late_call_window`` old or more.
+
+        Both of this single support: an older support's error is no growth of this one's.
+        """
         adjuster = self.step_adjuster
         assert adjuster is not None
         history = self._error_history
+        start = self.phase_logic.swing_start
+        while history and history[0][0] < start:
+            history.popleft()
         history.append((t, adjuster.error.copy()))
         since = t - adjuster.params.late_call_window
         while len(history) > 2 and history[1][0] <= since:

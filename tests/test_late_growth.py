@@ -122,6 +122,28 @@ def test_a_call_on_a_creeping_error_is_late_on_a_diverging_one_not() -> None:
     assert plain._late_call is None
 
 
+def test_the_growth_is_this_single_supports_own() -> None:
+    """A support's error creeping at 0.7 1/s, then 0.8 s later the next single support's
+    growing at 25 1/s, called at its third tick: over the two supports the growth would be
+    about 1 1/s, under omega (late); of this support alone there are three samples 4 ms
+    apart, the growth 25 1/s (the call predicts)."""
+    dt = 0.002
+    controller = _controller(1.0)
+    controller.step_adjuster.omega = math.sqrt(9.81 / 0.586)
+    _call_after(controller, [np.array([0.0, -0.005])] * 250, dt)
+    controller.phase_logic.ls_time = 3.0  # the next left support
+    adjuster, t = controller.step_adjuster, 3.0
+    for k in range(3):
+        t += dt
+        adjuster.error = np.array([0.0, -0.04 * math.exp(-25.0 * dt * (2 - k))])
+        controller._note_error(t)
+    assert controller._error_history[0][0] >= 3.0
+    assert controller._error_growth() == pytest.approx(
+        error_growth_rate(adjuster.error, adjuster.error * math.exp(-25.0 * 2 * dt), 2 * dt)
+    )
+    assert controller._error_growth() > controller.step_adjuster.omega
+
+
 def _second_left(growth: bool) -> tuple[float, float]:
     """``forward-hold`` without ``ROBUST_SWAY`` (the base the rule was measured on; with it
     the walk without the rule lands that step softly too) + ``ROBUST_SOFT``, the payload."""
