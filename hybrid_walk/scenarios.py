@@ -674,11 +674,18 @@ NO_LANDING = {
 #: Stairs without a map (:mod:`hybrid_walk.edges`), on top of ``HOLD``: the toe clearance,
 #: edge planes (a sole across an edge is not read as a 14 deg ramp), and stair edges felt
 #: by the swing foot, with footholds clear of them. Experimental: it does not climb the
-#: 5 x 5 cm stairs (see the README's terrain section); not part of any preset.
+#: 5 x 5 cm stairs (see the README's terrain section); not part of any preset. It sets
+#: the gait clock back to its defaults (off, with its single-support waits, no ramp hold
+#: in a long double support: ``ROBUST_DWELL``'s keys): the stair dicts on top run the
+#: clock with their own waits, and their double supports are long by design (with
+#: ``ROBUST_DWELL`` on ``HOLD`` every stair case fell, forward up at 8.6 s on both plants).
 STAIRS_EDGES = {
     "controller.ground.step_clearance": "0.07",
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
+    "controller.gait_clock.enabled": "false",
+    "controller.gait_clock.single_waits": "true",
+    "controller.gait_clock.double_ramp_after": "none",
 }
 #: Stairs, on top of ``STAIRS_EDGES`` (experimental, in no preset; benchmarks/stairs.py):
 #: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`: the

@@ -290,3 +290,17 @@ def test_dwell_walks_on_after_a_forward_push_that_fells_the_walk_late():
     doubles = [b - a for (a, p), (b, _) in zip(events, ends, strict=True) if p == 0]
     assert sum(1 for _, p in events if p == 0) >= 4
     assert max(doubles) < 2.5
+
+
+def test_the_stair_dicts_run_the_clock_without_the_dwell():
+    """``STAIRS_EDGES`` sets the clock back to its defaults, so ``ROBUST_DWELL`` on the walk
+    (which felled every stair case: forward up at 8.6 s on both plants) leaves the stair
+    walks' controller as it is without it."""
+    from hybrid_walk.scenarios import ROBUST_DWELL, STAIRS_EDGES, STAIRS_RISER_WAIT
+
+    for stairs in ({}, STAIRS_RISER_WAIT):
+        base = with_overrides(scenario("forward-hold"), {**STAIRS_EDGES, **stairs})
+        dwell = with_overrides(scenario("forward-hold"), {**ROBUST_DWELL, **STAIRS_EDGES, **stairs})
+        assert dwell.controller == base.controller
+    clock = with_overrides(scenario("forward-hold"), {**ROBUST_DWELL, **STAIRS_EDGES}).controller
+    assert not clock.gait_clock.enabled and clock.gait_clock.double_ramp_after is None
