@@ -679,10 +679,19 @@ NO_LANDING = {
 #: in a long double support: ``ROBUST_DWELL``'s keys): the stair dicts on top run the
 #: clock with their own waits, and their double supports are long by design (with
 #: ``ROBUST_DWELL`` on ``HOLD`` every stair case fell, forward up at 8.6 s on both plants).
+#: And it keeps the thesis's sway amplitude (``sway_width.gain`` 0, off ``HOLD``'s
+#: ``ROBUST_SWAY``): the stair dicts' waits carry the trunk over the upper foot, and with
+#: the scaled sway on top (the stance widening 0.170 -> 0.183 m over four steps up, 0.177
+#: without; s 1.10) the trunk, waiting at the sway's extreme, stood 0.8 cm farther out:
+#: forward up (``STAIRS_UP``) fell sideways at 42.8 s (sim, 3 of 5; 70 s and 5 of 5
+#: without) and 50.9 s (MuJoCo, 4 of 5), and the walk onto the first tread with
+#: ``STAIRS_RISER_WAIT`` fell (tests/test_gait_clock.py). The down walks and backward up
+#: were the same with it (70 s).
 STAIRS_EDGES = {
     "controller.ground.step_clearance": "0.07",
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
+    "controller.sway_width.gain": "0",
     "controller.gait_clock.enabled": "false",
     "controller.gait_clock.single_waits": "true",
     "controller.gait_clock.double_ramp_after": "none",
@@ -869,14 +878,8 @@ STAIRS_DROP = {
 #: no step on either plant (5 touchdowns; on sim from 18 s the right swing hangs 8 cm
 #: above the first tread, not traced; before: sim 26.2 s, 1 of 5, MuJoCo 40 s, 2 of 5);
 #: with the clearance at 7 cm sim 26.5 s (1 of 5), MuJoCo 30.6 s (1 of 5). A dict for
-#: the forward walk up. It keeps the thesis's sway amplitude (``sway_width.gain`` 0, off
-#: ``HOLD``'s ``ROBUST_SWAY``): its wait already carries the trunk over the upper foot, and
-#: with the scaled sway on top (the stance widening 0.170 -> 0.183 m over four steps up,
-#: 0.177 without; s 1.10) the trunk, waiting at the sway's extreme, stood 0.8 cm farther out
-#: and the walk fell sideways: forward up 70 s, 5 of 5 -> fell 42.8 s, 3 of 5 (sim) and
-#: 50.9 s, 4 of 5 (MuJoCo).
+#: the forward walk up.
 STAIRS_UP = {
-    "controller.sway_width.gain": "0",
     "controller.gait_clock.double_wait_x": "true",
     "controller.phase.support_x_margin": "0.03",
     "controller.ground.step_clearance": "0.09",
@@ -1054,7 +1057,11 @@ ROBUST_SOFT2 = {
 #: both directions): every figure of ``walk_figures`` the same to 4 digits. Before it
 #: joined ``HOLD`` (on ``HOLD`` then, with and without it): the eight 4 s survival maps the
 #: same cell for cell (64 cells), the model-error walks within 0.01 cm / 0.01 deg, the 20
-#: slope walks (-5..+5 deg, 40 s) all clean, the 20 ms delay walks 40 s, the stairs (below).
+#: slope walks (-5..+5 deg, 40 s) all clean, the 20 ms delay walks 40 s, the stairs the
+#: same but forward up, which fell (the stair dicts take the thesis's sway: ``STAIRS_EDGES``).
+#: A review found the velocity leaves out s-dot (y - c) while s ramps; with the term
+#: MuJoCo forward double 0 deg 37.5 N s falls at 4.58 s (it walks 10 s without), so the
+#: reference stays as measured.
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
 #: Issue 12's ramp held in a long double support after a step (experimental, in no
 #: preset; :mod:`hybrid_walk.gait_clock`, ``gait_clock.double_ramp_after``): once a double

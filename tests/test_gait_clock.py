@@ -295,7 +295,7 @@ def test_dwell_walks_on_after_a_forward_push_that_fells_the_walk_late():
 def test_the_stair_dicts_run_the_clock_without_the_dwell():
     """``STAIRS_EDGES`` sets the clock back to its defaults, so ``ROBUST_DWELL`` on the walk
     (which felled every stair case: forward up at 8.6 s on both plants) leaves the stair
-    walks' controller as it is without it."""
+    walks' controller as it is without it; and the sway to the thesis's amplitude."""
     from hybrid_walk.scenarios import ROBUST_DWELL, STAIRS_EDGES, STAIRS_RISER_WAIT
 
     for stairs in ({}, STAIRS_RISER_WAIT):
@@ -304,3 +304,4 @@ def test_the_stair_dicts_run_the_clock_without_the_dwell():
         assert dwell.controller == base.controller
     clock = with_overrides(scenario("forward-hold"), {**ROBUST_DWELL, **STAIRS_EDGES}).controller
     assert not clock.gait_clock.enabled and clock.gait_clock.double_ramp_after is None
+    assert clock.sway_width.gain == 0.0  # (the thesis's sway amplitude on stairs)
