@@ -1078,6 +1078,17 @@ ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
 #: fell forward 4-6 s after the push. With ``ROBUST_SWAY`` (the sway wide enough to end
 #: the double support) all three walk on 10 s after the push; without it the ramp's wait
 #: alone saves double 40 N s and delays the other two falls (README, dwell section).
+#: Not in ``HOLD``: it loses ``sim`` single 270 deg 45 N s (falls at 9.33 s, walks 10 s
+#: without; with ``sway_width.gain`` 0 too: 8.23 s against a walk). Traced: the left foot
+#: stepped 11.7 cm inward (stance 0.11 m), the double support 4.02-6.10 s was held from
+#: 5.02 s (lag 1.08 s), the left single support then began with the capture point 1.6
+#: cm (not 7.6) ahead of that ankle, and the sway (centre moved 7 cm) carried the
+#: capture point to 3.75 cm outward of the sole's centre (3.60 without; half-width 3.8
+#: cm): the DCM error reached the step timing's 4 cm, the single support ended at the
+#: right foot's first touch (7.42 s), that foot bounced off (0-7 N for 1.5 s) and the
+#: trunk tipped outward over the left sole's outer edge. The same hold on MuJoCo (47.5
+#: N s, a gain) peaks at 3.49 cm; neither a capture-point condition on the hold nor a
+#: stance-width one separates the two (measured, README).
 ROBUST_DWELL = {
     "controller.gait_clock.enabled": "true",
     "controller.gait_clock.single_waits": "false",
