@@ -1013,7 +1013,7 @@ ROBUST_SOFT = {
 #: ``HOLD`` 3.02 s), where ``HOLD`` falls too (pushed at 3.09-3.115 s: falls at
 #: 4.65-4.85 s; ``ROBUST_SOFT`` pushed at 3.075 or 3.09 s walks). With these three the
 #: first contact and the phase's touchdown come back to ``HOLD``'s times (within 30-40
-#: ms on sim, tests/test_soft2.py). Each part alone does not: tau 0.12 alone holds the
+#: ms on sim, tests/test_touch.py). Each part alone does not: tau 0.12 alone holds the
 #: payload walk but its impulse is 0.157 N s (MuJoCo, 12 s); the quadratic press alone
 #: keeps the impulse (0.121) and the cell, the payload walk falls (23.4 s); the descent
 #: started sooner (``gz_hold`` 0.33) with it holds the payload walk and loses the cell

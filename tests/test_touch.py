@@ -6,6 +6,9 @@ profile asks for h / tau more descent; once a corner is loaded the reference is 
 0 (latched), the press grows from the last tick in the air, and the next landing aims at
 the height this one met the ground. Then ``forward-hold``'s flat walk: its 30 ms impulse
 above the stiff baseline's (0.157 N s, the README's converged figure) without, below with.
+``ROBUST_SOFT2``'s timing: the press against its closed form p_max min(1, (t_g / T)^2), the
+speed error's integral restarted at the sensed contact tick by tick, and the flat walk's
+touchdowns (``ROBUST_SOFT``'s ~0.15 s after ``HOLD``'s, ``ROBUST_SOFT2``'s within 50 ms).
 """
 
 from __future__ import annotations
@@ -21,7 +24,14 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.model import RobotModel
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import HOLD, ROBUST_TOUCH, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    ROBUST_SOFT,
+    ROBUST_SOFT2,
+    ROBUST_TOUCH,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.swing import HybridSwing, SwingState, descent_speed, landing_gravity
 
 SINK = 0.001  # the stance corners' depth below the surface [m]
@@ -120,10 +130,10 @@ def test_touch_parameters_are_checked() -> None:
         HybridSwing(landing_sensed_ground=True)  # (the default landing has no profile)
 
 
-def _flat_walk(touch: bool):
-    overrides = {"run.duration": "6", "run.log_every": "2"}  # the log at 1 kHz (impulses)
-    if touch:
-        overrides.update(ROBUST_TOUCH)
+def _flat_walk(changes: dict[str, str]):
+    """``forward-hold`` 6 s flat on sim with ``changes``, the log at 1 kHz (impulses): the
+    three landed steps, all clean."""
+    overrides = {**changes, "run.duration": "6", "run.log_every": "2"}
     s = with_overrides(scenario("forward-hold"), overrides)
     result = s.execute()
     assert result.ok
@@ -138,9 +148,86 @@ def test_forward_hold_lands_with_less_impulse_than_the_stiff_baseline_with_touch
     the ground); with ``ROBUST_TOUCH`` the landings after the first (which has no stored
     contact height) take less than the stiff baseline's, and land slower."""
     assert not ROBUST_TOUCH.keys() & HOLD.keys()
-    before = _flat_walk(False)
+    before = _flat_walk({})
     assert all(st.impulse_30ms > 0.25 for st in before)
-    after = _flat_walk(True)
+    after = _flat_walk(ROBUST_TOUCH)
     assert all(st.impulse_30ms < STIFF_IMPULSE for st in after[1:])
     assert all(st.landing_speed <= 0.01 for st in after[1:])
     assert all(st.landing_speed > 0.01 for st in before)
+
+
+@pytest.mark.parametrize("reset", [False, True])
+def test_the_integral_restarts_at_the_sensed_contact(robot, reset) -> None:
+    """Three ticks in the air (the integral winds up at k_i v_ref, z' = 0), then loaded
+    (20 N): with the reset the integral restarts from 0 there (reference 0, z' = 0: it
+    stays 0), without it keeps what it wound; the press counts from the last tick in the
+    air, quadratic at T = 0.08 s."""
+    law = HybridSwing(
+        landing="profile",
+        landing_sensed_ground=True,
+        landing_settle_time=0.08,
+        landing_touch_reset_integral=reset,
+    )
+    b, r, p, k_i = law.landing_damping, law.landing_settle_rate, law.landing_press, 200.0
+    field = -(law.landing_speed + SINK / law.landing_time)  # the profile at h = SINK
+    ground, memory = GroundEstimate(GroundParams(enabled=True)), {}
+    start = 1.0
+    times = [start + 0.5 + DT * k for k in range(6)]
+    forces = (0.0, 0.0, 0.0, 20.0, 20.0, 20.0)
+    integral, air = 0.0, times[0]
+    for t, force in zip(times, forces, strict=True):
+        state = _state(robot, ground, memory, t, force)
+        if force == 0.0:
+            ref, air = field, t
+            integral += k_i * ref * DT
+        else:
+            ref = 0.0
+            if reset and t == times[3]:
+                integral = 0.0
+        expected = landing_gravity(MARI2.gravity, 0.0, ref, integral, t - air, b, r, p, 0.08)
+        assert law.landing_gz(robot, state, start) == pytest.approx(expected, abs=1e-9)
+    wound = 3 * k_i * field * DT
+    assert memory["landing_l"][2] == pytest.approx(0.0 if reset else wound, abs=1e-12)
+
+
+# ROBUST_SOFT2: the press's onset, the integral's restart (above), the touchdowns' timing.
+
+
+def test_the_press_rises_quadratically_to_its_bound() -> None:
+    """g + b (ref - z') + I - p_max min(1, (t / T)^2); its secant slope from the contact
+    p_max dt / T^2 (zero rate at t = 0), where the linear press's is r."""
+    g, rate, ref, integral, b, r, p_max, T = 9.81, -0.004, -0.002, -0.3, 160.0, 10.0, 2.0, 0.08
+    base = g + b * (ref - rate) + integral
+    for t in (0.0, 0.01, 0.03, 0.05, 0.08, 0.2):
+        press = p_max * min(1.0, (t / T) ** 2)
+        value = landing_gravity(g, rate, ref, integral, t, b, r, p_max, T)
+        assert value == pytest.approx(base - press, abs=1e-12)
+        linear = landing_gravity(g, rate, ref, integral, t, b, r, p_max)
+        assert linear == pytest.approx(base - min(p_max, r * t), abs=1e-12)
+    dt = 1e-3
+    slope = (base - landing_gravity(g, rate, ref, integral, dt, b, r, p_max, T)) / dt
+    assert slope == pytest.approx(p_max * dt / T**2, rel=1e-9)  # 0.3 m/s^3, the linear 10
+    # At 30 ms (the impulse window) both presses are ~0.3 m/s^2; the quadratic one
+    # reaches the linear one's 1.5 m/s^2 at T sqrt(0.75) = 69 ms instead of 150 ms.
+    assert p_max * (0.03 / T) ** 2 == pytest.approx(r * 0.03, rel=0.1)
+
+
+def test_soft2_parameters_are_checked() -> None:
+    with pytest.raises(ValueError, match="landing_settle_time"):
+        HybridSwing(landing_settle_time=0.0)
+    with pytest.raises(ValueError, match="needs landing_sensed_ground"):
+        HybridSwing(landing_touch_reset_integral=True)
+
+
+def test_soft2_ends_the_single_supports_when_hold_does() -> None:
+    """Flat, sim, 6 s: ``ROBUST_SOFT``'s second and third touchdowns come > 0.1 s after
+    ``HOLD``'s (its foot rests under the slow press); ``ROBUST_SOFT2``'s within 50 ms, its
+    impulse below the stiff baseline's."""
+    assert not {"swing.landing_settle_time", "swing.landing_touch_reset_integral"} & HOLD.keys()
+    hold = _flat_walk({})
+    soft = _flat_walk(ROBUST_SOFT)
+    soft2 = _flat_walk(ROBUST_SOFT2)
+    for h, s, s2 in zip(hold[1:], soft[1:], soft2[1:], strict=True):
+        assert s.touchdown - h.touchdown > 0.1
+        assert abs(s2.touchdown - h.touchdown) < 0.05  # (29, 38 ms; SOFT 166, 150 ms)
+        assert s2.impulse_30ms < STIFF_IMPULSE
