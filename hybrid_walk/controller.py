@@ -50,10 +50,9 @@ from hybrid_walk.push_steps import (
     DescentGate,
     PushStepParams,
     follow_up_swing,
-    weight_shift_y,
 )
 from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
-from hybrid_walk.references import TrunkTarget
+from hybrid_walk.references import TrunkTarget, scaled_lateral
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
 from hybrid_walk.trunk_control import (
@@ -877,7 +876,7 @@ class WalkingController:
     def _weight_shift(self, target: TrunkTarget, phase: Phase) -> TrunkTarget:
         """The trunk reference's y on the next support (``push_steps.weight_shift``).
 
-        y = y_n + share (y_ref - y_n) (:func:`~hybrid_walk.push_steps.weight_shift_y`),
+        y = y_n + share (y_ref - y_n) (:func:`~hybrid_walk.references.scaled_lateral`),
         for a push along the walk (:meth:`_pushed_along`, decided at the step timing's
         call). In single support (``weight_shift_swing``), while the swing ends early:
         y_n is the pushed swing's foothold (its nominal foothold plus the adjuster's
@@ -901,16 +900,7 @@ class WalkingController:
             return target
         if not self._pushed_along():
             return target
-        share = params.weight_shift
-        position = target.position.copy()
-        velocity = target.velocity.copy()
-        acceleration = target.acceleration.copy()
-        position[1] = weight_shift_y(float(position[1]), onto, share)
-        velocity[1] *= share
-        acceleration[1] *= share
-        return dataclasses.replace(
-            target, position=position, velocity=velocity, acceleration=acceleration
-        )
+        return scaled_lateral(target, onto, params.weight_shift)
 
     def _recovery_request(self, t: float) -> Phase | None:
         """In double support, the single support a capture step needs, or None.

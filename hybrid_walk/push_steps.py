@@ -20,7 +20,8 @@ component of motion", IEEE T-RO 31(2), 2015):
 - ``capture_width``: the capture step lands that far beside the stance foot's centre,
   narrower than the gait, nearer the lateral capture point (the push left it over the
   stance foot), so the CoM stays inside the two feet's support;
-- ``weight_shift`` (:func:`weight_shift_y`), ``weight_shift_swing``: the trunk reference's
+- ``weight_shift`` (:func:`~hybrid_walk.references.scaled_lateral` about the next
+  support, by the share), ``weight_shift_swing``: the trunk reference's
   y moves onto the next support, the capture step's foothold from the call and the
   landed foot in the double support after it, so the weight reaches the foot that is to
   stand next;
@@ -165,11 +166,6 @@ class PushStepParams:
     def follows(self) -> bool:
         """Whether a step follows a capture step (``follow_error`` set)."""
         return self.follow_error is not None
-
-
-def weight_shift_y(reference_y: float, landed_y: float, share: float) -> float:
-    """The trunk reference's y [m] on the landed foot: landed + share (reference - landed)."""
-    return landed_y + share * (reference_y - landed_y)
 
 
 def follow_up_swing(

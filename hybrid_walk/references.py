@@ -7,7 +7,7 @@ the thesis; step references may add a roll-pitch-yaw offset (section 7.1).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -25,6 +25,20 @@ class TrunkTarget:
     rotation: np.ndarray  # 3x3, body to world
     angular_velocity: np.ndarray  # [rad/s]
     angular_acceleration: np.ndarray  # [rad/s^2]
+
+
+def scaled_lateral(target: TrunkTarget, centre: float, scale: float) -> TrunkTarget:
+    """``target`` with its world y scaled by ``scale`` [-] about ``centre`` [m].
+
+    y' = c + s (y - c), its velocity and acceleration along y times s: the derivatives for
+    a constant c and s. x, z and the attitude as they are.
+    """
+    position, velocity = target.position.copy(), target.velocity.copy()
+    acceleration = target.acceleration.copy()
+    position[1] = centre + scale * (position[1] - centre)
+    velocity[1] *= scale
+    acceleration[1] *= scale
+    return replace(target, position=position, velocity=velocity, acceleration=acceleration)
 
 
 def _constant(x: np.ndarray) -> np.ndarray:

@@ -24,14 +24,13 @@ measured footholds at each step).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from hybrid_walk.checks import require_nonnegative
-from hybrid_walk.references import TrunkTarget
+from hybrid_walk.references import TrunkTarget, scaled_lateral
 
 
 @dataclass(frozen=True)
@@ -99,12 +98,4 @@ class SwayWidth:
         """
         if self.scale == 1.0:
             return target
-        s = self.scale
-        position, velocity = target.position.copy(), target.velocity.copy()
-        acceleration = target.acceleration.copy()
-        position[1] = centre + s * (position[1] - centre)
-        velocity[1] *= s
-        acceleration[1] *= s
-        return dataclasses.replace(
-            target, position=position, velocity=velocity, acceleration=acceleration
-        )
+        return scaled_lateral(target, centre, self.scale)

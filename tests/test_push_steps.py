@@ -23,9 +23,8 @@ from hybrid_walk.push_steps import (
     PushStepParams,
     descent_ready,
     follow_up_swing,
-    weight_shift_y,
 )
-from hybrid_walk.references import WalkReference
+from hybrid_walk.references import WalkReference, scaled_lateral
 from hybrid_walk.runner import run
 from hybrid_walk.scenarios import (
     NO_LANDING,
@@ -70,6 +69,12 @@ def test_the_foot_that_did_not_land_follows_a_pushed_touchdown() -> None:
 
 
 def test_weight_shift_moves_the_share_back_from_the_foot() -> None:
+    """y' = y_n + share (y - y_n) about the foot's y_n = -0.08 (a reference at y = 0.09)."""
+
+    def weight_shift_y(reference_y: float, landed_y: float, share: float) -> float:
+        target = WalkReference(y0=reference_y, sway=0.0)(0.0)
+        return float(scaled_lateral(target, landed_y, share).position[1])
+
     assert weight_shift_y(0.09, -0.08, 0.0) == -0.08
     assert weight_shift_y(0.09, -0.08, 1.0) == pytest.approx(0.09, abs=1e-15)
     assert weight_shift_y(0.09, -0.08, 0.5) == pytest.approx(0.005, abs=1e-15)
