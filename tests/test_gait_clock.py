@@ -9,7 +9,15 @@ import pytest
 
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import scenario, with_overrides
+from hybrid_walk.scenarios import (
+    ROBUST_DWELL,
+    ROBUST_SWAY,
+    STAIRS_CLOCK,
+    STAIRS_EDGES,
+    STAIRS_RISER_WAIT,
+    scenario,
+    with_overrides,
+)
 
 H = 0.0005  # tick [s]
 CLOCK = {"controller.gait_clock.enabled": "true"}
@@ -133,7 +141,6 @@ def test_forward_hold_crosses_the_first_stair_edge_with_the_clock():
     touchdown clean; with the clock alone (on today's ``HOLD``) it has fallen by 14.5 s."""
     from hybrid_walk.metrics import walk_figures
     from hybrid_walk.perturbations import terrain_height
-    from hybrid_walk.scenarios import STAIRS_CLOCK, STAIRS_EDGES, STAIRS_RISER_WAIT
 
     stairs = {
         "terrain.kind": "stairs",
@@ -239,8 +246,6 @@ def test_dwell_cannot_fire_in_the_flat_walk():
     """``ROBUST_DWELL`` on ``forward-hold``, 3.6 s flat on sim (the first step and double
     support, 0.8 s): the same log, bit for bit, as without (its rule waits for a double
     support after a step of 1 s)."""
-    from hybrid_walk.scenarios import ROBUST_DWELL
-
     base = with_overrides(scenario("forward-hold"), {"run.duration": "3.6"})
     a = base.execute().log
     b = with_overrides(base, ROBUST_DWELL).execute().log
@@ -251,8 +256,6 @@ def test_dwell_cannot_fire_in_the_flat_walk():
 def _pushed_forward(extra: dict[str, str]):
     """``forward-hold`` on MuJoCo with ``ROBUST_SWAY``, 40 N s at 0 deg in the first left
     single support, 10 s after the push."""
-    from hybrid_walk.scenarios import ROBUST_SWAY
-
     o = {
         "plant": "mujoco",
         **ROBUST_SWAY,
@@ -275,7 +278,6 @@ def test_dwell_walks_on_after_a_forward_push_that_fells_the_walk_late():
     10 s, at least 4 touchdowns after the push, no double support after the push over 2.5 s
     (the one that fell lasted 2.4 s with the ramp running)."""
     pytest.importorskip("mujoco")
-    from hybrid_walk.scenarios import ROBUST_DWELL
 
     s, t_push = _pushed_forward({})
     r = s.execute()
@@ -296,8 +298,6 @@ def test_the_stair_dicts_run_the_clock_without_the_dwell():
     """``STAIRS_EDGES`` sets the clock back to its defaults, so ``ROBUST_DWELL`` on the walk
     (which felled every stair case: forward up at 8.6 s on both plants) leaves the stair
     walks' controller as it is without it; and the sway to the thesis's amplitude."""
-    from hybrid_walk.scenarios import ROBUST_DWELL, STAIRS_EDGES, STAIRS_RISER_WAIT
-
     for stairs in ({}, STAIRS_RISER_WAIT):
         base = with_overrides(scenario("forward-hold"), {**STAIRS_EDGES, **stairs})
         dwell = with_overrides(scenario("forward-hold"), {**ROBUST_DWELL, **STAIRS_EDGES, **stairs})
