@@ -409,7 +409,9 @@ class WalkingController:
             target = self._waiting_reference(t, normal_forces, lead)
         if self.sway_width is not None:  # about the sway's own centre, before the offset
             self.sway_width.update(t, m.sole_in_world, logic.phase == Phase.DOUBLE)
-            target = self.sway_width.apply(target, float(getattr(self.reference, "y0", 0.0)))
+            offset_y = 0.0 if self.step_adjuster is None else float(self.step_adjuster.offset[1])
+            centre = float(getattr(self.reference, "y0", 0.0))
+            target = self.sway_width.apply(target, centre, offset_y)
         adjuster = self.step_adjuster
         early, request = False, None
         if adjuster is not None:  # (x, y): the reference re-anchored to the footholds

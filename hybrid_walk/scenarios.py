@@ -1063,6 +1063,19 @@ ROBUST_SOFT2 = {
 #: MuJoCo forward double 0 deg 37.5 N s falls at 4.58 s (it walks 10 s without), so the
 #: reference stays as measured.
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
+#: Issue 12's sway centred on the measured footholds (experimental, in no preset;
+#: :mod:`hybrid_walk.sway_width`, ``sway_width.centre_rate``): the sway's centre moves at
+#: most 0.1 m/s toward the soles' lateral midpoint read in double support, instead of the
+#: reference's own centre re-anchored by half of each adjusted step's shift. Traced
+#: (MuJoCo, ``forward-hold`` + ``ROBUST_SOFT2``, 40 N s at 0 deg in the first left single
+#: support): the double support after the capture step lasts ~1 s, the left foot, on one
+#: corner, steps 0.10 m outward in it (a step the adjuster does not re-anchor: the midpoint
+#: 0.085 m, the centre 0.0), the sway scaled to the 0.224 m stance carries the reference
+#: to y = -0.089, 2.4 cm beyond the right stance foot's outer edge; the foot rolls over it
+#: (17 deg) and the walk falls at 5.65 s. With it the walk holds (also with
+#: ``ROBUST_DWELL``: its lost cell, ``sim`` single 270 deg 45 N s 10 s after the push,
+#: walks).
+ROBUST_CENTRE = {"controller.sway_width.centre_rate": "0.1"}
 #: Issue 12's ramp held in a long double support after a step (experimental, in no
 #: preset; :mod:`hybrid_walk.gait_clock`, ``gait_clock.double_ramp_after``): once a double
 #: support after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk

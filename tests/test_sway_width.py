@@ -93,6 +93,48 @@ def test_bad_parameters_are_named(key, value):
         SwayWidthParams(**{"gain": 1.0, key: value})
 
 
+def _soles_about(midpoint: float, width: float) -> np.ndarray:
+    return _soles(width) + np.array([0.0, midpoint, 0.0])
+
+
+def test_the_centre_moves_to_the_soles_midpoint_at_its_rate_and_holds_in_single_support():
+    """Midpoint 0 until t = 0.1 s, then 0.05 m: the centre is min(rate (t - 0.1 + h), 0.05)
+    (one rate step on the first tick after the change), and a single support's midpoint
+    (a swing foot's y) does not move it."""
+    sway = SwayWidth(SwayWidthParams(centre_rate=0.1))
+    for k in range(1000):
+        t = k * H
+        midpoint = 0.0 if t < 0.1 - H / 2 else 0.05
+        sway.update(t, _soles_about(midpoint, 0.17), double=True)
+        expected = min(0.1 * max(t - 0.1 + H, 0.0), 0.05) if t >= 0.1 - H / 2 else 0.0
+        assert sway.centre == pytest.approx(expected, abs=1e-12), t
+    assert sway.scale == 1.0  # (no gain: the width does not scale the sway)
+    sway.update(1.0 + H, _soles_about(0.3, 0.17), double=False)
+    assert sway.midpoint == pytest.approx(0.05) and sway.centre == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize("offset_y", [0.0, 0.03, -0.02])
+def test_the_scaled_sway_is_about_the_soles_midpoint_after_the_step_adjusters_offset(offset_y):
+    """With the adjuster's offset added after, the target is m + s (y - c): the reference's
+    sway about its own centre c, scaled, moved onto the soles' midpoint m."""
+    sway = SwayWidth(SwayWidthParams(gain=1.0, rate=1000.0, centre_rate=1000.0))
+    sway.update(0.0, _soles_about(0.04, 0.2), double=True)
+    sway.update(0.01, _soles_about(0.04, 0.26), double=True)
+    s, c, ref = sway.scale, 0.02, WalkReference(y0=0.02)
+    assert s == pytest.approx(1.3) and sway.centre == pytest.approx(0.04)
+    for t in (0.3, 1.1, 2.7):
+        raw, out = ref(t), sway.apply(ref(t), c, offset_y)
+        y = out.position[1] + offset_y
+        assert y - 0.04 == pytest.approx(s * (raw.position[1] - c), abs=1e-12)
+        assert out.velocity[1] == pytest.approx(s * raw.velocity[1], abs=1e-12)
+
+
+@pytest.mark.parametrize("value", [0.0, -0.1, float("nan"), float("inf")])
+def test_a_bad_centre_rate_is_named(value):
+    with pytest.raises(ValueError, match="sway_width.centre_rate"):
+        SwayWidthParams(centre_rate=value)
+
+
 def test_off_by_default_and_on_with_its_dict_and_in_hold():
     base = with_overrides(scenario("forward"), hold_without(ROBUST_SWAY))
     controller, _ = base.resolved().build()
