@@ -19,7 +19,10 @@ without and with the integral action, and with both changes; the figure of issue
 height error after the first 5 s.
 
     python benchmarks/robust.py [--duration 40] [--workers 2] [--only walks|model]
-                                [--plant sim|mujoco] [--json PATH]
+                                [--plant sim|mujoco] [--json PATH] [--set KEY=VALUE ...]
+
+``--set`` overrides, on top of every variant's, a scenario parameter of the model-error
+walks (as ``hybrid-walk run --set``), e.g. ``--set controller.sway_width.centre_rate=0.1``.
 """
 
 from __future__ import annotations
@@ -162,7 +165,12 @@ def main() -> None:
         default="baseline,+ integral,robust",
         help="model-error controllers, of: " + ", ".join(v[0] for v in MODEL_VARIANTS),
     )
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
+    bad = [item for item in args.set if "=" not in item]
+    if bad:
+        parser.error(f"--set takes KEY=VALUE, got {', '.join(bad)}")
+    extra = dict(item.split("=", 1) for item in args.set)
     variants = [v for v in MODEL_VARIANTS if v[0] in args.variants.split(",")]
     out: dict = {"duration": args.duration, "plant": args.plant}
     if args.only in ("walks", "all"):
@@ -176,7 +184,8 @@ def main() -> None:
         for plant, mismatch in PLANTS:
             for d in ("forward", "backward"):
                 for label, suffix, ov in variants:
-                    jobs.append((label, d + suffix, ov, args.duration, mismatch, args.plant))
+                    overrides = {**ov, **extra}
+                    jobs.append((label, d + suffix, overrides, args.duration, mismatch, args.plant))
                     keys.append((plant, d, label))
         rows = _run(jobs, args.workers)
         for r, (plant, _, _) in zip(rows, keys, strict=True):
