@@ -46,6 +46,7 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.perturbations import terrain_height
 from hybrid_walk.scenarios import (
     STAIRS_BACK_UP,
+    STAIRS_BACK_UP2,
     STAIRS_BACKWARD,
     STAIRS_CLIMB,
     STAIRS_CLOCK,
@@ -97,6 +98,7 @@ VARIANTS = {
     "riser-up": {**STAIRS_RISER_WAIT, **STAIRS_DROP, **STAIRS_UP},
     "riser-toe": {**STAIRS_RISER_WAIT, **STAIRS_TOE},
     "riser-back": {**STAIRS_RISER_WAIT, **STAIRS_DROP, **STAIRS_BACK_UP},
+    "riser-back2": {**STAIRS_RISER_WAIT, **STAIRS_DROP, **STAIRS_BACK_UP2},
 }
 
 

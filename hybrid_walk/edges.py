@@ -137,8 +137,30 @@ class EdgeParams:
     #: its position tracked (Kajita et al., ICRA 2003: the stair footholds are followed
     #: as planned); the edge's margin is no slack for a tracking error.
     crossing_x_gain: float | None = None
+    #: With ``step_over``: a riser felt in a swing is stepped over in that swing only if
+    #: the foothold beyond it lies within this distance of the stance sole's centre
+    #: along the walk [m]; farther, the swing ends short of the riser (its far end
+    #: ``margin`` / 2 from it, as without ``step_over``): a step along the tread, from
+    #: where the other foot's crossing, the edge now known, is shorter. Walking backward
+    #: up 5 x 5 cm stairs (0.3 m treads, a foothold clear of an edge lying 0.19 m beyond
+    #: it) the feet on a tread stand with their centres 0.19-0.21 m past its near edge,
+    #: so the step over the next riser felt from there is 0.30 m: the swing leg reached
+    #: 0.47 of its 0.49 m 4 cm above the upper tread and landed across the edge (sim);
+    #: ended short of the riser, the foot stands 0.23 m past the near edge and the
+    #: other foot's crossing is 0.26 m. A step's length bounded by the legs' reach, as
+    #: in the capturability steps (Koolen et al., IJRR 2012: the step within
+    #: ``l_max`` of the stance foot). None (default): every riser felt is stepped over.
+    over_reach: float | None = None
 
     def __post_init__(self) -> None:
+        if self.over_reach is not None and not (
+            math.isfinite(self.over_reach) and self.over_reach > 0.0
+        ):
+            raise ValueError(
+                f"ground.edges.over_reach must be finite and > 0 or None, got {self.over_reach}"
+            )
+        if self.over_reach is not None and not self.step_over:
+            raise ValueError("ground.edges.over_reach needs ground.edges.step_over")
         if self.crossing_x_gain is not None and not (
             math.isfinite(self.crossing_x_gain) and self.crossing_x_gain > 0.0
         ):
@@ -311,14 +333,18 @@ class EdgeMemory:
         direction: float,
         back: float,
         front: float,
+        stance_x: float | None = None,
     ) -> tuple[float, bool]:
         """The swing target x [m] and whether the swing crosses the edge.
 
         ``x`` is the nominal target, ``lift_x`` the sole's x at lift-off, ``swing`` the
         current swing, ``back``/``front`` the sole's contact span behind/ahead of its
-        centre [m]. An edge felt in this very swing ends it before the riser (the toe
-        ``margin`` / 2 short of it: the foot is low and near; the next swing crosses it
-        knowing where it is). Otherwise a target across the edge is moved clear of it
+        centre [m], ``stance_x`` the stance sole's centre x [m] (read with
+        ``over_reach``). An edge felt in this very swing ends it before the riser (the
+        toe ``margin`` / 2 short of it: the foot is low and near; the next swing crosses
+        it knowing where it is), or with ``step_over`` crosses it (unless, with
+        ``over_reach``, the foothold beyond lies farther than that from ``stance_x``
+        along the walk). Otherwise a target across the edge is moved clear of it
         (:func:`clear_of_edge`), and the swing crosses if the foot lifted before it.
         With ``down_edges``, a target across the bound of a down edge ahead
         (:meth:`observe_drop`) is first moved beyond it.
@@ -331,7 +357,10 @@ class EdgeMemory:
             return x, False
         if self.swing == swing:
             if self.params.step_over:  # over the riser felt, in this same swing
-                return clear_of_edge(x, edge, back, front, margin, direction), True
+                over = clear_of_edge(x, edge, back, front, margin, direction)
+                reach = self.params.over_reach
+                if reach is None or stance_x is None or direction * (over - stance_x) <= reach:
+                    return over, True
             return self.short_of(back, front), False
         x = clear_of_edge(x, edge, back, front, margin, direction)
         lift_end = lift_x + (front if side > 0 else -back)  # the lifted sole's far end

@@ -908,6 +908,18 @@ STAIRS_UP = {
 #: tread's near end again, landed across. Backward down unchanged (70 s, 5 of 5, 21 (21)
 #: on both plants). Not a walk that climbs: the measures of a direction still open.
 STAIRS_BACK_UP = {"controller.ground.edges.crossing_x_gain": "1"}
+#: Stairs walking backward up past the second riser, on top of ``STAIRS_BACK_UP``
+#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-back2``): a riser felt
+#: in a swing is stepped over only if the foothold beyond it lies within 0.28 m of the
+#: stance foot along the walk (``edges.over_reach``); farther, the swing ends short of it,
+#: a step along the tread (see :class:`hybrid_walk.edges.EdgeParams`).
+STAIRS_BACK_UP2 = {
+    **STAIRS_BACK_UP,
+    "controller.ground.edges.over_reach": "0.28",
+    "controller.ground.edges.tread_band": "0.045",
+    "controller.gait_clock.max_lead": "-0.07",
+    "controller.gait_clock.double_max_lead": "-0.07",
+}
 #: The stair fixes that walk, on top of ``STAIRS_EDGES`` (``benchmarks/stairs.py``'s
 #: ``riser-wait``): the clock, the riser felt, a passed edge kept passed, no wait for the
 #: rise going down, the step over a felt riser, the single support waiting for the capture

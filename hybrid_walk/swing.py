@@ -431,8 +431,9 @@ class HybridSwing:
         """
         edges = state.ground.edges
         back, front = sole_span(model)
+        stance_x = float(model.sole_in_world[1 - SIDE_INDEX[state.side], 0])
         target, crossing = edges.foothold(
-            x, lift_x, state.swing_start, state.direction, back, front
+            x, lift_x, state.swing_start, state.direction, back, front, stance_x
         )
         plan = state.memory.get(f"edge_{state.side}")
         if plan is None or plan[0] != state.swing_start:
