@@ -138,18 +138,22 @@ class EdgeParams:
     #: as planned); the edge's margin is no slack for a tracking error.
     crossing_x_gain: float | None = None
     #: With ``step_over``: a riser felt in a swing is stepped over in that swing only if
-    #: the foothold beyond it lies within this distance of the stance sole's centre
-    #: along the walk [m]; farther, the swing ends short of the riser (its far end
-    #: ``margin`` / 2 from it, as without ``step_over``): a step along the tread, from
-    #: where the other foot's crossing, the edge now known, is shorter. Walking backward
-    #: up 5 x 5 cm stairs (0.3 m treads, a foothold clear of an edge lying 0.19 m beyond
-    #: it) the feet on a tread stand with their centres 0.19-0.21 m past its near edge,
-    #: so the step over the next riser felt from there is 0.30 m: the swing leg reached
-    #: 0.47 of its 0.49 m 4 cm above the upper tread and landed across the edge (sim);
-    #: ended short of the riser, the foot stands 0.23 m past the near edge and the
-    #: other foot's crossing is 0.26 m. A step's length bounded by the legs' reach, as
-    #: in the capturability steps (Koolen et al., IJRR 2012: the step within
-    #: ``l_max`` of the stance foot). None (default): every riser felt is stepped over.
+    #: the foothold beyond it lies within this share of the leg's hip-to-ankle length
+    #: from the swing leg's hip (:func:`within_reach`: the foothold's ankle taken at the
+    #: height the riser was touched, a lower bound of the tread's, so the reach asked is
+    #: the larger; decided once, when the riser is felt); farther, the swing ends short
+    #: of the riser (its far end ``margin`` / 2 from it, as without ``step_over``): a
+    #: step along the tread, from where the other foot's crossing, the edge now known,
+    #: is shorter. Walking backward up 5 x 5 cm stairs (0.3 m treads) a foothold clear of
+    #: an edge lies 0.19 m beyond it, so the feet on a tread stand 0.19-0.21 m past its
+    #: near edge and the step over the next riser felt from there is 0.27-0.30 m: the
+    #: swing leg reached 0.47 of its 0.49 m 4 cm above the upper tread and landed across
+    #: the edge (sim, 1.08 of the leg by this measure; MuJoCo 1.05). The first riser,
+    #: felt from the floor near it, is 0.97. Ended short of the riser, the foot stands
+    #: 0.23 m past the near edge, and the other foot's crossing is 0.26 m. A step bounded
+    #: by the leg's reach, as the capturability steps are (Koolen et al., IJRR 2012: the
+    #: step within ``l_max`` of the stance leg). None (default): every riser felt is
+    #: stepped over.
     over_reach: float | None = None
 
     def __post_init__(self) -> None:
@@ -212,6 +216,11 @@ def clear_of_edge(
     return edge + margin + back if direction >= 0.0 else edge - margin - front
 
 
+def within_reach(hip: np.ndarray, ankle: np.ndarray, leg: float) -> bool:
+    """True if an ankle at ``ankle`` (3,) [m] lies within ``leg`` [m] of the hip ``hip`` (3,)."""
+    return float(np.linalg.norm(np.asarray(ankle, dtype=float) - hip)) <= leg
+
+
 class EdgeMemory:
     """The last edge the swing foot felt: its x [m] and the rise there [m], or None."""
 
@@ -222,6 +231,8 @@ class EdgeMemory:
         self.top = 0.0  # its world height [m]: the ground beyond the edge is at least this
         self.side = 1.0  # +1: the surface lies at x > edge (a toe touched), -1: at x < edge
         self.swing: object = None  # the swing in which it was felt
+        #: ``over_reach``: whether the swing that felt it steps over it (None: undecided).
+        self.over: bool | None = None
         #: Every edge felt, (t, x, rise), for the log and tests.
         self.felt: list[tuple[float, float, float]] = []
         #: ``down_edges``: the far bound x [m] of the last down edge a stance foot stood
@@ -318,6 +329,7 @@ class EdgeMemory:
                 self.top = max(self.top, top)  # the tread's height, better known
                 return False  # a landing on the tread beyond the known edge, not a riser
         self.swing = swing
+        self.over = None
         self.edge = float(corners[touching, 0].mean())
         self.rise = float((corners[touching, 2] - ground[touching]).max())
         self.top = float(corners[touching, 2].max())
@@ -333,18 +345,19 @@ class EdgeMemory:
         direction: float,
         back: float,
         front: float,
-        stance_x: float | None = None,
+        reach: tuple[np.ndarray, float, float, float] | None = None,
     ) -> tuple[float, bool]:
         """The swing target x [m] and whether the swing crosses the edge.
 
         ``x`` is the nominal target, ``lift_x`` the sole's x at lift-off, ``swing`` the
         current swing, ``back``/``front`` the sole's contact span behind/ahead of its
-        centre [m], ``stance_x`` the stance sole's centre x [m] (read with
-        ``over_reach``). An edge felt in this very swing ends it before the riser (the
-        toe ``margin`` / 2 short of it: the foot is low and near; the next swing crosses
-        it knowing where it is), or with ``step_over`` crosses it (unless, with
-        ``over_reach``, the foothold beyond lies farther than that from ``stance_x``
-        along the walk). Otherwise a target across the edge is moved clear of it
+        centre [m]; ``reach`` (read with ``over_reach``): the swing leg's hip (3,), the
+        sole's y, the ankle's height above the sole and the leg's hip-to-ankle length [m].
+        An edge felt in this very swing ends it before the riser (the toe ``margin`` / 2
+        short of it: the foot is low and near; the next swing crosses it knowing where
+        it is), or with ``step_over`` crosses it (unless, with ``over_reach``, the
+        foothold beyond is out of the leg's reach when first asked:
+        :func:`within_reach`). Otherwise a target across the edge is moved clear of it
         (:func:`clear_of_edge`), and the swing crosses if the foot lifted before it.
         With ``down_edges``, a target across the bound of a down edge ahead
         (:meth:`observe_drop`) is first moved beyond it.
@@ -358,8 +371,14 @@ class EdgeMemory:
         if self.swing == swing:
             if self.params.step_over:  # over the riser felt, in this same swing
                 over = clear_of_edge(x, edge, back, front, margin, direction)
-                reach = self.params.over_reach
-                if reach is None or stance_x is None or direction * (over - stance_x) <= reach:
+                share = self.params.over_reach
+                if self.over is None:  # decided once, at the first ask after the touch
+                    self.over = share is None or reach is None
+                    if not self.over:
+                        hip, y, ankle, leg = reach
+                        foot = np.array([over, y, self.top + ankle])
+                        self.over = within_reach(hip, foot, share * leg)
+                if self.over:
                     return over, True
             return self.short_of(back, front), False
         x = clear_of_edge(x, edge, back, front, margin, direction)

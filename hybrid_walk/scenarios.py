@@ -915,7 +915,7 @@ STAIRS_BACK_UP = {"controller.ground.edges.crossing_x_gain": "1"}
 #: a step along the tread (see :class:`hybrid_walk.edges.EdgeParams`).
 STAIRS_BACK_UP2 = {
     **STAIRS_BACK_UP,
-    "controller.ground.edges.over_reach": "0.28",
+    "controller.ground.edges.over_reach": "1.035",
     "controller.ground.edges.tread_band": "0.045",
     "controller.gait_clock.max_lead": "-0.07",
     "controller.gait_clock.double_max_lead": "-0.07",

@@ -431,9 +431,17 @@ class HybridSwing:
         """
         edges = state.ground.edges
         back, front = sole_span(model)
-        stance_x = float(model.sole_in_world[1 - SIDE_INDEX[state.side], 0])
+        reach = None
+        if edges.params.over_reach is not None:  # the swing leg's hip, the sole's y, L6, L3 + L4
+            robot = model.robot
+            hip = model.q[0:3] + model.data.oMi[1].rotation @ np.asarray(
+                robot.hip_offset[state.side]
+            )
+            sole_y = float(model.sole_in_world[SIDE_INDEX[state.side], 1])
+            ankle = robot.leg[-1].a
+            reach = (hip, sole_y, ankle, robot.leg_length - ankle)
         target, crossing = edges.foothold(
-            x, lift_x, state.swing_start, state.direction, back, front, stance_x
+            x, lift_x, state.swing_start, state.direction, back, front, reach
         )
         plan = state.memory.get(f"edge_{state.side}")
         if plan is None or plan[0] != state.swing_start:
