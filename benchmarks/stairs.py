@@ -24,7 +24,10 @@ point), ``riser-drop`` those of ``riser-wait`` and ``STAIRS_DROP`` (a down edge 
 the stance foot standing across it, later footholds moved beyond it), ``riser-up`` those
 of ``riser-drop`` and ``STAIRS_UP`` (the sway waits over the upper foot for the capture
 point, the trunk lowered to the legs' reach), ``riser-back`` those of ``riser-drop`` and
-``STAIRS_BACK_UP`` (a swing crossing a known edge with its x under position control).
+``STAIRS_BACK_UP`` (a swing crossing a known edge with its x under position control),
+``riser-back2`` those of ``riser-drop`` and ``STAIRS_BACK_UP2`` (``STAIRS_BACK_UP``, a
+riser felt beyond the leg's reach not stepped over but a step along the tread, the
+reference kept 7 cm inside the stance heel).
 
     python benchmarks/stairs.py [--cases fwd-up,fwd-down,bwd-up,bwd-down] [--plant sim]
         [--variants base,clock] [--duration 40] [--workers 1] [--set KEY=VALUE ...]

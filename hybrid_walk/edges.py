@@ -148,8 +148,9 @@ class EdgeParams:
     #: an edge lies 0.19 m beyond it, so the feet on a tread stand 0.19-0.21 m past its
     #: near edge and the step over the next riser felt from there is 0.27-0.30 m: the
     #: swing leg reached 0.47 of its 0.49 m 4 cm above the upper tread and landed across
-    #: the edge (sim, 1.08 of the leg by this measure; MuJoCo 1.05). The first riser,
-    #: felt from the floor near it, is 0.97. Ended short of the riser, the foot stands
+    #: the edge (by this measure 1.07-1.09 of the leg on sim, 1.06 on MuJoCo; the first
+    #: riser, felt from the floor near it and reached, 1.015 and 0.99: ``STAIRS_BACK_UP2``
+    #: takes 1.035). Ended short of the riser, the foot stands
     #: 0.23 m past the near edge, and the other foot's crossing is 0.26 m. A step bounded
     #: by the leg's reach, as the capturability steps are (Koolen et al., IJRR 2012: the
     #: step within ``l_max`` of the stance leg). None (default): every riser felt is

@@ -908,11 +908,38 @@ STAIRS_UP = {
 #: tread's near end again, landed across. Backward down unchanged (70 s, 5 of 5, 21 (21)
 #: on both plants). Not a walk that climbs: the measures of a direction still open.
 STAIRS_BACK_UP = {"controller.ground.edges.crossing_x_gain": "1"}
-#: Stairs walking backward up past the second riser, on top of ``STAIRS_BACK_UP``
-#: (experimental, in no preset; benchmarks/stairs.py, variant ``riser-back2``): a riser felt
-#: in a swing is stepped over only if the foothold beyond it lies within 0.28 m of the
-#: stance foot along the walk (``edges.over_reach``); farther, the swing ends short of it,
-#: a step along the tread (see :class:`hybrid_walk.edges.EdgeParams`).
+#: Stairs walking backward up past the second riser, on top of ``STAIRS_WAIT``,
+#: ``STAIRS_DROP`` and ``STAIRS_BACK_UP`` (experimental, in no preset; benchmarks/stairs.py,
+#: variant ``riser-back2``). Traced (``riser-back``, sim): both feet stood on the first
+#: tread with their centres 0.19 m past its near edge (a foothold clear of an edge by
+#: the margin, walking backward), the second riser was felt there by the left heel, and
+#: its step over was 0.30 m from the stance foot with the trunk reference waiting 4.4 cm
+#: behind the stance ankle: the swing leg stretched to 0.47 of its 0.49 m 4 cm above the
+#: second tread, was pulled back 3.4 cm as it came down and landed across the edge (fell
+#: 29.1 s). Three parts:
+#: - a riser felt beyond the swing leg's reach is not stepped over in that swing
+#:   (``edges.over_reach`` 1.035: the foothold's ankle at the touched height, a lower
+#:   bound of the tread, within 1.035 of the leg from the hip; measured at the touch:
+#:   the first riser 1.015 / 0.99 (sim / MuJoCo, reached), the later ones 1.07-1.09 /
+#:   1.06 (not)): the foot ends short of the riser, a step along the tread, and the
+#:   other foot crosses from there, 0.26 m from the stance foot;
+#: - the trunk reference kept 7 cm inside the stance heel in single support and inside
+#:   the leading heel in double support (``gait_clock.max_lead`` and
+#:   ``double_max_lead`` -0.07; Kajita et al. 2003: the reference kept over the support):
+#:   with the stance foot at the tread's far end the reference ran to 1-4 cm inside its
+#:   heel, and the CoM, 3-4 cm ahead of the trunk with the swing leg reaching out along
+#:   the walk, passed the heel before the crossing foot came down (sim 24.5 s, 37.6 s);
+#: - a touch beyond the known edge up to 4.5 cm above the riser's touched height is the
+#:   landing on its tread (``edges.tread_band`` 0.045, 0.03 in ``STAIRS_CLOCK``): the heel
+#:   meets a 5 cm riser 1.2-2.6 cm above the lower tread, and the crossing foot, landing
+#:   3.8 cm above that, was read as a new edge at its own heel (before, the riser had
+#:   been felt in the crossing swing itself, whose later touches do not count).
+#: 70 s, bwd-up: 5 of 5 steps, 18 (18) clean touchdowns on both plants (``riser-back``
+#: fell at 29.1 s / 28.3 s, 1 of 5). Each part left out (sim / MuJoCo): ``over_reach``
+#: 29.4 / 27.4 s, 1 of 5; the single-support lead at 0.01 25.8 / 25.8 s; the
+#: double-support lead at 0 38.7 s (2 of 5) / 26.0 s; ``tread_band`` at 0.03 30.5 s / 70 s
+#: (5 of 5). Backward down with it: sim 70 s, 5 of 5, 21 (21); MuJoCo falls at 60.6 s
+#: (``riser-drop`` walks it): a dict for the walk up.
 STAIRS_BACK_UP2 = {
     **STAIRS_BACK_UP,
     "controller.ground.edges.over_reach": "1.035",

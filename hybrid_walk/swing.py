@@ -427,7 +427,9 @@ class HybridSwing:
         that crosses it keeps its sole short of the edge until the sole is 0.8 of
         ``ground.step_clearance`` above the support (the height bound's spring settles
         near the clearance), so the toe passes over the riser instead of into it.
-        Records the crossing for :meth:`_over_edge`.
+        With ``edges.over_reach`` the memory is given the swing leg's hip and length, so
+        that a riser felt beyond the leg's reach is not stepped over. Records the crossing
+        for :meth:`_over_edge`.
         """
         edges = state.ground.edges
         back, front = sole_span(model)
