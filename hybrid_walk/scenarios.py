@@ -935,8 +935,10 @@ STAIRS_BACK_UP = {"controller.ground.edges.crossing_x_gain": "1"}
 #:   3.8 cm above that, was read as a new edge at its own heel (before, the riser had
 #:   been felt in the crossing swing itself, whose later touches do not count).
 #: 70 s, bwd-up: 5 of 5 steps, 18 (18) clean touchdowns on both plants (``riser-back``
-#: fell at 29.1 s / 28.3 s, 1 of 5). Each part left out (sim / MuJoCo): ``over_reach``
-#: 29.4 / 27.4 s, 1 of 5; the single-support lead at 0.01 25.8 / 25.8 s; the
+#: fell at 29.1 s / 28.3 s, 1 of 5); 85 s: 23 (23), walking on over the top tread; each
+#: tread takes three steps (along, over, over), about 12.3 s. Any ``over_reach`` in
+#: (1.015, 1.057) makes the same decisions, so the same walks. Each part left out (sim /
+#: MuJoCo): ``over_reach`` 29.4 / 27.4 s, 1 of 5; the single-support lead at 0.01 25.8 / 25.8 s; the
 #: double-support lead at 0 38.7 s (2 of 5) / 26.0 s; ``tread_band`` at 0.03 30.5 s / 70 s
 #: (5 of 5). Backward down with it: sim 70 s, 5 of 5, 21 (21); MuJoCo falls at 60.6 s
 #: (``riser-drop`` walks it): a dict for the walk up.
