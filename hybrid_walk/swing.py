@@ -427,12 +427,23 @@ class HybridSwing:
         that crosses it keeps its sole short of the edge until the sole is 0.8 of
         ``ground.step_clearance`` above the support (the height bound's spring settles
         near the clearance), so the toe passes over the riser instead of into it.
-        Records the crossing for :meth:`_over_edge`.
+        With ``edges.over_reach`` the memory is given the swing leg's hip and length, so
+        that a riser felt beyond the leg's reach is not stepped over. Records the crossing
+        for :meth:`_over_edge`.
         """
         edges = state.ground.edges
         back, front = sole_span(model)
+        reach = None
+        if edges.params.over_reach is not None:  # the swing leg's hip, the sole's y, L6, L3 + L4
+            robot = model.robot
+            hip = model.q[0:3] + model.data.oMi[1].rotation @ np.asarray(
+                robot.hip_offset[state.side]
+            )
+            sole_y = float(model.sole_in_world[SIDE_INDEX[state.side], 1])
+            ankle = robot.leg[-1].a
+            reach = (hip, sole_y, ankle, robot.leg_length - ankle)
         target, crossing = edges.foothold(
-            x, lift_x, state.swing_start, state.direction, back, front
+            x, lift_x, state.swing_start, state.direction, back, front, reach
         )
         plan = state.memory.get(f"edge_{state.side}")
         if plan is None or plan[0] != state.swing_start:
