@@ -93,6 +93,15 @@ class StepAdjustmentParams:
     #: |e| stays below 2.2 cm in single support). With ``early_margin`` None, the error
     #: alone; both None: the thesis's timing.
     early_error: float | None = None
+    #: ``early_error``'s test leaves out the DCM error's outward lateral part (away from
+    #: the swing foot) while the capture point lies at least this far inside the stance
+    #: foot's outer edge [m] (:func:`catchable_error`): no step of the swing foot, which
+    #: lands on the inner side, reaches an outward error, and an early end moves the CoP
+    #: inward, away from it, while the stance foot's CoP outward of xi is the support that
+    #: carries it back (0-step capturable along y, Koolen et al. 2012; Khadiv et al. 2016
+    #: adapt the timing only within what keeps the gait viable). Beyond that edge
+    #: ``recovery.outward_margin`` ends the swing. None (default): the whole error.
+    early_outward_inside: float | None = None
     #: Earliest end of a swing after its start under ``early_margin`` / ``early_error`` [s].
     early_min_swing: float = 0.2
     #: The capture step's expected duration from the step timing's call to touchdown [s]:
@@ -213,6 +222,7 @@ class StepAdjustmentParams:
             "early_error",
             "late_call_height",
             "late_call_growth",
+            "early_outward_inside",
         ):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
@@ -334,6 +344,29 @@ def beyond_support(xi: np.ndarray, corners: np.ndarray) -> float:
     hi = corners[:, 0:2].max(axis=0)
     d = np.maximum(np.maximum(lo - xi[0:2], xi[0:2] - hi), 0.0)
     return float(math.hypot(d[0], d[1]))
+
+
+def catchable_error(
+    error: np.ndarray, xi: np.ndarray, corners: np.ndarray, swing: str, inside: float
+) -> np.ndarray:
+    """The DCM error (x, y) [m] a step of the swing foot catches: without its outward y part.
+
+    The outward direction is away from the swing foot (``swing`` 'r': +y, 'l': -y). While
+    the capture point xi lies at least ``inside`` [m] inside the stance foot's outer edge
+    (its corners (4, >= 2): the largest y when the right foot swings, the smallest when
+    the left does), an outward e_y is set to 0: the stance foot's CoP between xi and that
+    edge moves xi back inward (xi_dot = omega (xi - p), Englsberger et al. 2011), and the
+    swing foot lands on the other side. Otherwise the error as it is.
+    """
+    ex, ey = np.asarray(error, dtype=float)[0:2].tolist()
+    if swing not in ("r", "l"):
+        raise ValueError(f"catchable_error: swing must be 'r' or 'l', got {swing!r}")
+    outward = 1.0 if swing == "r" else -1.0
+    edges = corners[:, 1].tolist()
+    edge = max(edges) if swing == "r" else min(edges)
+    if ey * outward > 0.0 and outward * (edge - float(xi[1])) >= inside:
+        ey = 0.0
+    return np.array([ex, ey])
 
 
 def lipm_acceleration_bounds(
@@ -486,7 +519,12 @@ class StepAdjuster:
         return np.where(outside, grown, self.error)
 
     def wants_early_touchdown(
-        self, t: float, swing_start: float, xi: np.ndarray, corners: np.ndarray
+        self,
+        t: float,
+        swing_start: float,
+        xi: np.ndarray,
+        corners: np.ndarray,
+        swing: str | None = None,
     ) -> bool:
         """Step timing: the capture point xi (x, y) beyond the stance foot's corners.
 
@@ -494,7 +532,9 @@ class StepAdjuster:
         foot's corners (4, 3) and the DCM error of :meth:`measure` exceeds
         ``early_error`` [m] in norm (each test only if set), no sooner than
         ``early_min_swing`` after the swing's start; latched for the rest of the swing
-        (:attr:`early`, since :attr:`early_since`).
+        (:attr:`early`, since :attr:`early_since`). With ``early_outward_inside`` set,
+        the error's test takes :func:`catchable_error` of the swing foot ``swing``
+        ('r' or 'l'; required then).
         """
         p = self.params
         if not p.step_timing:
@@ -505,7 +545,12 @@ class StepAdjuster:
             self.support_hi = corners[:, 0:2].max(axis=0)
         if not self.early and t - swing_start >= p.early_min_swing:
             out = p.early_margin is None or beyond_support(xi, corners) > p.early_margin
-            pushed = p.early_error is None or math.hypot(*self.error.tolist()) > p.early_error
+            error = self.error
+            if p.early_outward_inside is not None and p.early_error is not None:
+                if swing is None:
+                    raise ValueError("step_adjustment.early_outward_inside needs the swing side")
+                error = catchable_error(error, xi, corners, swing, p.early_outward_inside)
+            pushed = p.early_error is None or math.hypot(*error.tolist()) > p.early_error
             if out and pushed:
                 self.early, self.early_since = True, t
         return self.early

@@ -729,7 +729,9 @@ class WalkingController:
                 adjuster.early, adjuster.early_since = True, t
         if adjuster.params.late_call_growth is not None:
             self._note_error(t)  # (in single support)
-        early = adjuster.wants_early_touchdown(t, self.phase_logic.swing_start, xi, stance)
+        early = adjuster.wants_early_touchdown(
+            t, self.phase_logic.swing_start, xi, stance, SWING_SIDE[phase]
+        )
         if self.cross is not None and SWING_SIDE[phase] in (
             self.cross.crossing,
             self.cross.uncrossing,

@@ -1094,6 +1094,20 @@ ROBUST_DWELL = {
     "controller.gait_clock.single_waits": "false",
     "controller.gait_clock.double_ramp_after": "1.0",
 }
+#: ``ROBUST_DWELL`` with the step timing kept off an outward error the stance foot holds
+#: (experimental, in no preset; ``step_adjustment.early_outward_inside``,
+#: :func:`hybrid_walk.capture.catchable_error`): the DCM error's outward lateral part
+#: (away from the swing foot) does not count toward ``early_error`` while the capture
+#: point is inside the stance foot's outer edge. Traced on the cell ``ROBUST_DWELL``
+#: loses (``sim`` single 270 deg 45 N s): at the call (7.42 s) xi stood still 5 mm inside
+#: the left sole's outer edge (y velocity -1.2 cm/s, inward), while the sway's reference
+#: moved inward and the error grew to 4 cm along +y; the early end put the load on the
+#: inner foot, which bounced off. With the rule that call and the first right support's
+#: (3.65 s, xi 8 mm inside its outer edge, e_y -16.7 cm outward) do not come; it walks.
+ROBUST_DWELL2 = {
+    **ROBUST_DWELL,
+    "controller.step_adjustment.early_outward_inside": "0",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
