@@ -19,6 +19,7 @@ from hybrid_walk.capture import (
     StepAdjuster,
     StepAdjustmentParams,
     beyond_support,
+    catchable_error,
     dcm,
     dcm_error,
     dead_zone,
@@ -211,6 +212,61 @@ def test_predicted_error_is_the_lipm_error_at_the_capture_steps_touchdown() -> N
     band = params.dead_band
     assert shift[0] == pytest.approx(state(1.3)[1][0] - band)
     assert current[0] == pytest.approx(adjuster.error[0] - band)
+
+
+def test_catchable_error_drops_an_outward_error_where_the_stance_cop_brings_xi_back() -> None:
+    """``early_outward_inside``: e_y outward counts only once no CoP of the sole turns xi back.
+
+    The stance sole of ``ROBUST_DWELL``'s lost cell (sim, single 270 deg 45 N s: the left
+    foot, y in [-7.07, 0.67] cm, the right foot swinging): against the LIPM's closed form,
+    xi_y moves inward over 10 ms for some CoP on the sole (its outer edge) exactly when xi
+    lies inside that edge, and there the outward e_y is dropped; an inward error, the x
+    error, and xi beyond the edge keep the whole error. The cell's call (xi 5 mm inside,
+    e = (-0.55, 3.97) cm) then no longer ends the single support; the mirrored right
+    stance the same way.
+    """
+    w = lipm_omega(G, 0.6)
+    corners = np.array(
+        [[0.2091, -0.0707, 0], [0.4103, -0.0707, 0], [0.2091, 0.0067, 0], [0.4103, 0.0067, 0]]
+    )
+    e = np.array([-0.0055, 0.0397])
+    for xi_y in np.linspace(-0.03, 0.02, 51):  # across the outer edge, at 1 mm steps
+        xi = np.array([0.3677, xi_y])
+        # xi = c + c_dot / w at rest over p = (x, outer edge): xi(t) = p + (xi - p) exp(w t).
+        c, v = lipm(xi, np.zeros(2), np.array([0.3, 0.0067]), w, 0.01)
+        turns_back = dcm(c, v, w)[1] < xi_y or xi_y == pytest.approx(0.0067, abs=1e-12)
+        dropped = catchable_error(e, xi, corners, "r", 0.0)
+        assert dropped[0] == e[0]
+        assert dropped[1] == (0.0 if turns_back else e[1]), xi_y
+        inward = catchable_error(-e, xi, corners, "r", 0.0)  # the swing foot's side: whole
+        np.testing.assert_array_equal(inward, -e)
+    xi = np.array([0.3677, 0.0013])  # the cell's call: 5.4 mm inside the outer edge
+    np.testing.assert_array_equal(catchable_error(e, xi, corners, "r", 0.0), [e[0], 0.0])
+    np.testing.assert_array_equal(catchable_error(e, xi, corners, "r", 0.01), e)  # 1 cm: whole
+    mirrored = corners * np.array([1.0, -1.0, 1.0])  # a right stance, the left foot swinging
+    flip = np.array([1.0, -1.0])
+    np.testing.assert_array_equal(
+        catchable_error(e * flip, xi * flip, mirrored, "l", 0.0), [e[0], 0.0]
+    )
+    with pytest.raises(ValueError, match="swing"):
+        catchable_error(e, xi, corners, "x", 0.0)
+    # In the step timing: the call refused there, made with the rule off, or xi beyond.
+    params = StepAdjustmentParams(enabled=True, early_error=0.04, early_outward_inside=0.0)
+    ruled, whole = (
+        StepAdjuster(params, G),
+        StepAdjuster(StepAdjustmentParams(enabled=True, early_error=0.04), G),
+    )
+    ruled.error = whole.error = e
+    assert not ruled.wants_early_touchdown(7.42, 6.1, xi, corners, "r")
+    assert whole.wants_early_touchdown(7.42, 6.1, xi, corners, "r")
+    assert ruled.wants_early_touchdown(7.43, 6.1, np.array([0.3677, 0.0077]), corners, "r")
+    forward = StepAdjuster(params, G)  # a push along x with an outward part: x alone > 4 cm
+    forward.error = np.array([0.045, 0.02])
+    assert forward.wants_early_touchdown(7.42, 6.1, xi, corners, "r")
+    with pytest.raises(ValueError, match="swing side"):
+        StepAdjuster(params, G).wants_early_touchdown(7.42, 6.1, xi, corners)
+    with pytest.raises(ValueError, match="early_outward_inside"):
+        StepAdjustmentParams(early_outward_inside=-0.01)
 
 
 def test_step_timing_on_the_dcm_error_latches_past_its_threshold() -> None:
