@@ -37,6 +37,7 @@ from hybrid_walk.metrics import walk_figures
 from hybrid_walk.scenarios import (
     ROBUST_CONTROLLER,
     ROBUST_DWELL,
+    ROBUST_DWELL2,
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
     ROBUST_SOFT,
@@ -85,6 +86,7 @@ MODEL_VARIANTS = [
     ("hold+soft", "-hold", ROBUST_SOFT),  # (experimental: touch, ramp, the growth rule)
     ("hold+soft2", "-hold", ROBUST_SOFT2),  # (experimental: soft, landing back in time)
     ("hold+dwell", "-hold", ROBUST_DWELL),  # (experimental: the ramp held in a long double support)
+    ("hold+dwell2", "-hold", ROBUST_DWELL2),  # (experimental: + the outward error held)
 ]
 
 
