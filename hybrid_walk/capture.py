@@ -94,13 +94,17 @@ class StepAdjustmentParams:
     #: alone; both None: the thesis's timing.
     early_error: float | None = None
     #: ``early_error``'s test leaves out the DCM error's outward lateral part (away from
-    #: the swing foot) while the capture point lies at least this far inside the stance
-    #: foot's outer edge [m] (:func:`catchable_error`): no step of the swing foot, which
-    #: lands on the inner side, reaches an outward error, and an early end moves the CoP
-    #: inward, away from it, while the stance foot's CoP outward of xi is the support that
-    #: carries it back (0-step capturable along y, Koolen et al. 2012; Khadiv et al. 2016
-    #: adapt the timing only within what keeps the gait viable). Beyond that edge
-    #: ``recovery.outward_margin`` ends the swing. None (default): the whole error.
+    #: the swing foot) while the capture point xi and the reference's DCM xi - e both lie
+    #: at least this far inside the stance foot's lateral extent [m]
+    #: (:func:`catchable_error`): the stance foot's CoP then carries xi back to the
+    #: reference and holds it (0-step capturable along y, Koolen et al. 2012), and an early
+    #: end moves the CoP inward, away from xi, onto a foot landing on the other side
+    #: (Khadiv et al. 2016 adapt the timing only within what keeps the gait viable).
+    #: Traced (``ROBUST_DWELL``'s lost ``sim`` cell): such a call, xi 5 mm inside the outer
+    #: edge, ended the single support and the inner foot bounced off. With xi beyond the
+    #: outer edge ``recovery.outward_margin`` ends the swing; with xi - e beyond the inner
+    #: edge (an outward error of 17-20 cm after an inward push) the swing foot is needed.
+    #: None (default): the whole error.
     early_outward_inside: float | None = None
     #: Earliest end of a swing after its start under ``early_margin`` / ``early_error`` [s].
     early_min_swing: float = 0.2
@@ -349,22 +353,27 @@ def beyond_support(xi: np.ndarray, corners: np.ndarray) -> float:
 def catchable_error(
     error: np.ndarray, xi: np.ndarray, corners: np.ndarray, swing: str, inside: float
 ) -> np.ndarray:
-    """The DCM error (x, y) [m] a step of the swing foot catches: without its outward y part.
+    """The DCM error (x, y) [m] for the step timing: without an outward e_y the stance holds.
 
-    The outward direction is away from the swing foot (``swing`` 'r': +y, 'l': -y). While
-    the capture point xi lies at least ``inside`` [m] inside the stance foot's outer edge
-    (its corners (4, >= 2): the largest y when the right foot swings, the smallest when
-    the left does), an outward e_y is set to 0: the stance foot's CoP between xi and that
-    edge moves xi back inward (xi_dot = omega (xi - p), Englsberger et al. 2011), and the
-    swing foot lands on the other side. Otherwise the error as it is.
+    The outward direction is away from the swing foot (``swing`` 'r': +y, 'l': -y). An
+    outward e_y = xi_y - xi_ref_y is set to 0 while both the capture point xi and the
+    reference's DCM xi_ref = xi - e lie at least ``inside`` [m] within the stance foot's
+    lateral extent (its corners (4, >= 2)): a CoP on the sole outward of xi moves xi
+    inward, toward xi_ref (xi_dot = omega (xi - p), Englsberger et al. 2011), and one at
+    xi_ref holds it there, so the error is 0-step capturable along y (Koolen et al. 2012),
+    while the swing foot lands on the other side, away from xi. With xi_ref beyond the
+    inner edge (the reference's sway already toward the swing foot), the swing foot's
+    support is needed to follow it, and the error stays whole; so it does with xi beyond
+    the outer edge, and for an inward or zero e_y.
     """
     ex, ey = np.asarray(error, dtype=float)[0:2].tolist()
     if swing not in ("r", "l"):
         raise ValueError(f"catchable_error: swing must be 'r' or 'l', got {swing!r}")
     outward = 1.0 if swing == "r" else -1.0
     edges = corners[:, 1].tolist()
-    edge = max(edges) if swing == "r" else min(edges)
-    if ey * outward > 0.0 and outward * (edge - float(xi[1])) >= inside:
+    lo, hi = min(edges) + inside, max(edges) - inside
+    xi_y = float(xi[1])
+    if ey * outward > 0.0 and lo <= xi_y <= hi and lo <= xi_y - ey <= hi:
         ey = 0.0
     return np.array([ex, ey])
 

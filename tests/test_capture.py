@@ -214,35 +214,50 @@ def test_predicted_error_is_the_lipm_error_at_the_capture_steps_touchdown() -> N
     assert current[0] == pytest.approx(adjuster.error[0] - band)
 
 
-def test_catchable_error_drops_an_outward_error_where_the_stance_cop_brings_xi_back() -> None:
-    """``early_outward_inside``: e_y outward counts only once no CoP of the sole turns xi back.
+def test_catchable_error_drops_an_outward_error_the_stance_cop_carries_back_and_holds() -> None:
+    """``early_outward_inside``: an outward e_y is left out where the sole's CoP captures it.
 
     The stance sole of ``ROBUST_DWELL``'s lost cell (sim, single 270 deg 45 N s: the left
-    foot, y in [-7.07, 0.67] cm, the right foot swinging): against the LIPM's closed form,
-    xi_y moves inward over 10 ms for some CoP on the sole (its outer edge) exactly when xi
-    lies inside that edge, and there the outward e_y is dropped; an inward error, the x
-    error, and xi beyond the edge keep the whole error. The cell's call (xi 5 mm inside,
-    e = (-0.55, 3.97) cm) then no longer ends the single support; the mirrored right
-    stance the same way.
+    foot, y in [-7.07, 0.67] cm, the right foot swinging, outward +y). Reference, the
+    LIPM's closed form over 10 ms: a CoP on the sole (its outer edge) moves xi inward, and
+    one at xi_ref = xi - e holds xi_ref at rest, exactly where the outward e_y is dropped
+    (xi and xi_ref both within the sole); an inward error, the x error, xi beyond the outer
+    edge and xi_ref beyond the inner edge keep the whole error. The cell's call (xi 5 mm
+    inside, e = (-0.55, 3.97) cm) is refused; its earlier one (the right stance, xi 8 mm
+    inside, e_y -16.7 cm: xi_ref 11 cm beyond the inner edge) is not.
     """
     w = lipm_omega(G, 0.6)
     corners = np.array(
         [[0.2091, -0.0707, 0], [0.4103, -0.0707, 0], [0.2091, 0.0067, 0], [0.4103, 0.0067, 0]]
     )
+    lo, hi = -0.0707, 0.0067
+
+    def moved(point: float, cop: float) -> float:  # xi_y after 10 ms over a CoP at rest
+        c, v = lipm(np.array([0.3, point]), np.zeros(2), np.array([0.3, cop]), w, 0.01)
+        return float(dcm(c, v, w)[1]) - point
+
+    for xi_y in np.linspace(-0.09, 0.02, 56):  # across both edges, at 2 mm steps
+        for ey in (0.005, 0.0397, 0.06, 0.1):
+            xi, e = np.array([0.3677, xi_y]), np.array([-0.0055, ey])
+            ref = xi_y - ey
+            back = moved(xi_y, hi) < 0.0 or xi_y == hi  # the outer edge's CoP turns xi in
+            holds = moved(ref, min(max(ref, lo), hi)) == 0.0  # a CoP on the sole at xi_ref
+            dropped = catchable_error(e, xi, corners, "r", 0.0)
+            assert dropped[0] == e[0]
+            assert dropped[1] == (0.0 if back and holds else ey), (xi_y, ey)
+            inward = catchable_error(-e, xi, corners, "r", 0.0)  # toward the swing foot
+            np.testing.assert_array_equal(inward, -e)
     e = np.array([-0.0055, 0.0397])
-    for xi_y in np.linspace(-0.03, 0.02, 51):  # across the outer edge, at 1 mm steps
-        xi = np.array([0.3677, xi_y])
-        # xi = c + c_dot / w at rest over p = (x, outer edge): xi(t) = p + (xi - p) exp(w t).
-        c, v = lipm(xi, np.zeros(2), np.array([0.3, 0.0067]), w, 0.01)
-        turns_back = dcm(c, v, w)[1] < xi_y or xi_y == pytest.approx(0.0067, abs=1e-12)
-        dropped = catchable_error(e, xi, corners, "r", 0.0)
-        assert dropped[0] == e[0]
-        assert dropped[1] == (0.0 if turns_back else e[1]), xi_y
-        inward = catchable_error(-e, xi, corners, "r", 0.0)  # the swing foot's side: whole
-        np.testing.assert_array_equal(inward, -e)
     xi = np.array([0.3677, 0.0013])  # the cell's call: 5.4 mm inside the outer edge
     np.testing.assert_array_equal(catchable_error(e, xi, corners, "r", 0.0), [e[0], 0.0])
-    np.testing.assert_array_equal(catchable_error(e, xi, corners, "r", 0.01), e)  # 1 cm: whole
+    np.testing.assert_array_equal(catchable_error(e, xi, corners, "r", 0.006), e)  # margin
+    right = np.array(
+        [[0.1308, -0.1726, 0], [0.3328, -0.1726, 0], [0.1308, -0.1072, 0], [0.3328, -0.1072, 0]]
+    )
+    earlier = np.array([-0.0036, -0.1672])
+    np.testing.assert_array_equal(
+        catchable_error(earlier, np.array([0.2059, -0.1646]), right, "l", 0.0), earlier
+    )
     mirrored = corners * np.array([1.0, -1.0, 1.0])  # a right stance, the left foot swinging
     flip = np.array([1.0, -1.0])
     np.testing.assert_array_equal(
