@@ -1095,15 +1095,20 @@ ROBUST_DWELL = {
     "controller.gait_clock.double_ramp_after": "1.0",
 }
 #: ``ROBUST_DWELL`` with the step timing kept off an outward error the stance foot holds
-#: (experimental, in no preset; ``step_adjustment.early_outward_inside``,
+#: (experimental, in no preset; ``step_adjustment.early_outward_inside`` 0,
 #: :func:`hybrid_walk.capture.catchable_error`): the DCM error's outward lateral part
 #: (away from the swing foot) does not count toward ``early_error`` while the capture
-#: point is inside the stance foot's outer edge. Traced on the cell ``ROBUST_DWELL``
-#: loses (``sim`` single 270 deg 45 N s): at the call (7.42 s) xi stood still 5 mm inside
-#: the left sole's outer edge (y velocity -1.2 cm/s, inward), while the sway's reference
-#: moved inward and the error grew to 4 cm along +y; the early end put the load on the
-#: inner foot, which bounced off. With the rule that call and the first right support's
-#: (3.65 s, xi 8 mm inside its outer edge, e_y -16.7 cm outward) do not come; it walks.
+#: point xi and the reference's DCM xi - e both lie within the stance sole. Traced on the
+#: cell ``ROBUST_DWELL`` loses (``sim`` single 270 deg 45 N s, falls at 9.33 s): at the
+#: call (7.42 s) xi stood 5.4 mm inside the left sole's outer edge (y velocity -1.2 cm/s,
+#: inward) while the sway's reference moved on inward, the error growing at 3.0 1/s
+#: (omega 4.0) to 4.0 cm along +y; the early end loaded the inner foot, which bounced
+#: off. With the rule that call waits until xi - e passes the inner edge (7.66 s) and the
+#: cell walks 10 s. Measured (10 s after the push unless noted): the three MuJoCo gains of
+#: ``ROBUST_DWELL`` (single 0 deg 40, single 270 47.5, double 0 40) and ``sim`` backward
+#: double 270 deg 50 (4 s) walk; 20 neighbouring cells on both plants the same as
+#: ``HOLD``'s maps; flat walks (12 s, both walks, both plants), the payload aside and the
+#: 20 ms delay walk bit-identical to ``HOLD`` / ``ROBUST_DWELL`` (README).
 ROBUST_DWELL2 = {
     **ROBUST_DWELL,
     "controller.step_adjustment.early_outward_inside": "0",

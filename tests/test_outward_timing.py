@@ -21,7 +21,8 @@ def test_dwell2_walks_the_inward_push_that_dwell_loses():
     """``forward-hold`` on sim, 45 N s at 270 deg (inward) in the first left single support,
     to 9.6 s: with ``ROBUST_DWELL`` it falls at 9.33 s (the single support from 6.10 s ended
     by the step timing at 7.42 s on an outward error of 4.0 cm with xi 5 mm inside the left
-    sole's outer edge; the right foot bounced off). With the rule the walk goes on (13 s
+    sole's outer edge; the right foot bounced off). With the rule that call waits until the
+    reference's DCM xi - e passes the sole's inner edge (7.66 s), and the walk goes on (13 s
     measured)."""
     o = {
         **ROBUST_DWELL2,
