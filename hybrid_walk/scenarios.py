@@ -686,12 +686,16 @@ NO_LANDING = {
 #: forward up (``STAIRS_UP``) fell sideways at 42.8 s (sim, 3 of 5; 70 s and 5 of 5
 #: without) and 50.9 s (MuJoCo, 4 of 5), and the walk onto the first tread with
 #: ``STAIRS_RISER_WAIT`` fell (tests/test_gait_clock.py). The down walks and backward up
-#: were the same with it (70 s).
+#: were the same with it (70 s). Nor the sway's centre on the measured footholds
+#: (``ROBUST_CENTRE``, ``sway_width.centre_rate`` none): with it forward down
+#: (``riser-drop``) fell at 47.5 s on sim, 4 of 5 steps (70 s, 5 of 5 without); forward
+#: up (``riser-up``) climbed 5 of 5 with it. ``STAIRS_WITHOUT`` names the three parts.
 STAIRS_EDGES = {
     "controller.ground.step_clearance": "0.07",
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
     "controller.sway_width.gain": "0",
+    "controller.sway_width.centre_rate": "none",
     "controller.gait_clock.enabled": "false",
     "controller.gait_clock.single_waits": "true",
     "controller.gait_clock.double_ramp_after": "none",
@@ -1173,11 +1177,13 @@ ROBUST_DWELL2 = {
 #: strategy in roll, the landing on slopes, the late step-timing calls, the steps of a
 #: push along the walk with their descent (``ROBUST_TOE``, which holds ``ROBUST_RUN``), the
 #: controller at 1 kHz, the capture swing's reach on a low call (``ROBUST_REACH2``), the
-#: sooner capture step from double support (``ROBUST_INSET``) and the sway scaled to the
-#: stance width (``ROBUST_SWAY``). ``ROBUST_LATENCY`` is not in
+#: sooner capture step from double support (``ROBUST_INSET``), the sway scaled to the
+#: stance width (``ROBUST_SWAY``) and centred on the measured footholds (``ROBUST_CENTRE``),
+#: and the ramp held in a long double support after a step (``ROBUST_DWELL``).
+#: ``ROBUST_LATENCY`` is not in
 #: them: it is for a plant whose torques arrive late, with its delay; nor ``ROBUST_RAMP``
-#: (it undoes ``ROBUST_PAYLOAD``), ``ROBUST_CROSS`` or ``STAIRS_*`` (experimental; the
-#: README has their measures).
+#: (it undoes ``ROBUST_PAYLOAD``), ``ROBUST_SOFT2``, ``ROBUST_DWELL2``, ``ROBUST_CROSS`` or
+#: ``STAIRS_*`` (experimental; the README has their measures).
 HOLD = {
     **ROBUST,
     **ROBUST_PUSH,
@@ -1195,7 +1201,12 @@ HOLD = {
     **ROBUST_REACH2,
     **ROBUST_INSET,
     **ROBUST_SWAY,
+    **ROBUST_CENTRE,
+    **ROBUST_DWELL,
 }
+#: The parts of ``HOLD`` the stair dicts do not take: ``STAIRS_EDGES`` sets their keys back
+#: to the base walk's (each measured on the stairs: its comment).
+STAIRS_WITHOUT = (ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL)
 
 
 #: Issue 12's presets, each ``forward``/``backward`` plus its changes: (name suffix,

@@ -10,11 +10,13 @@ import pytest
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
+    ROBUST_CENTRE,
     ROBUST_DWELL,
-    ROBUST_SWAY,
     STAIRS_CLOCK,
     STAIRS_EDGES,
     STAIRS_RISER_WAIT,
+    STAIRS_WITHOUT,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -113,10 +115,11 @@ def test_time_going_back_is_refused():
 
 
 def test_walk_reference_holds_while_the_clock_waits():
-    """forward-hold with the clock, 3.5 s flat: the sway waits at its extreme for the swing
-    foot; while it waits the logged y reference does not move and the swing foot senses
-    < 1 N."""
-    s = with_overrides(scenario("forward-hold"), {**CLOCK, "run.duration": "3.5"})
+    """forward-hold (without ``ROBUST_DWELL``, whose clock keeps its single-support waits
+    off) with the clock, 3.5 s flat: the sway waits at its extreme for the swing foot;
+    while it waits the logged y reference does not move and the swing foot senses < 1 N."""
+    base = with_overrides(scenario("forward"), hold_without(ROBUST_DWELL))
+    s = with_overrides(base, {**CLOCK, "run.duration": "3.5"})
     s = s.resolved()
     controller, plant = s.build()
     from hybrid_walk.runner import run
@@ -243,10 +246,11 @@ def test_single_waits_off_leaves_a_late_swing_on_the_wall_clock():
 
 
 def test_dwell_cannot_fire_in_the_flat_walk():
-    """``ROBUST_DWELL`` on ``forward-hold``, 3.6 s flat on sim (the first step and double
-    support, 0.8 s): the same log, bit for bit, as without (its rule waits for a double
-    support after a step of 1 s)."""
-    base = with_overrides(scenario("forward-hold"), {"run.duration": "3.6"})
+    """``forward-hold`` without ``ROBUST_DWELL`` and with it (the preset), 3.6 s flat on sim
+    (the first step and double support, 0.8 s): the same log, bit for bit (its rule waits
+    for a double support after a step of 1 s)."""
+    without = {**hold_without(ROBUST_DWELL), "run.duration": "3.6"}
+    base = with_overrides(scenario("forward"), without)
     a = base.execute().log
     b = with_overrides(base, ROBUST_DWELL).execute().log
     for key in ("q", "tau", "trunk_ref", "phase"):
@@ -254,11 +258,12 @@ def test_dwell_cannot_fire_in_the_flat_walk():
 
 
 def _pushed_forward(extra: dict[str, str]):
-    """``forward-hold`` on MuJoCo with ``ROBUST_SWAY``, 40 N s at 0 deg in the first left
-    single support, 10 s after the push."""
+    """``forward-hold`` on MuJoCo without ``ROBUST_DWELL`` and ``ROBUST_CENTRE`` (the base
+    the dwell was measured on) + ``extra``, 40 N s at 0 deg in the first left single
+    support, 10 s after the push."""
     o = {
+        **hold_without(ROBUST_DWELL, ROBUST_CENTRE),
         "plant": "mujoco",
-        **ROBUST_SWAY,
         **extra,
         "push.impulse": "40",
         "push.direction": "0",
@@ -267,7 +272,7 @@ def _pushed_forward(extra: dict[str, str]):
         "push.stance": "left",
         "run.duration": "40",
     }
-    s = with_overrides(scenario("forward-hold"), o).resolved()
+    s = with_overrides(scenario("forward"), o).resolved()
     return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}), s.push.time
 
 
@@ -294,14 +299,16 @@ def test_dwell_walks_on_after_a_forward_push_that_fells_the_walk_late():
     assert max(doubles) < 2.5
 
 
-def test_the_stair_dicts_run_the_clock_without_the_dwell():
-    """``STAIRS_EDGES`` sets the clock back to its defaults, so ``ROBUST_DWELL`` on the walk
-    (which felled every stair case: forward up at 8.6 s on both plants) leaves the stair
-    walks' controller as it is without it; and the sway to the thesis's amplitude."""
+def test_the_stair_dicts_take_hold_without_the_parts_stairs_do_not_take():
+    """``STAIRS_EDGES`` sets the keys of ``STAIRS_WITHOUT`` (``ROBUST_SWAY``,
+    ``ROBUST_CENTRE``, ``ROBUST_DWELL``: each felled a stair case) back to the base walk's,
+    so the stair walks' controller on ``forward-hold`` is the one on ``HOLD`` without them;
+    the clock off with its defaults and the thesis's sway amplitude."""
+    bare = with_overrides(scenario("forward"), hold_without(*STAIRS_WITHOUT))
     for stairs in ({}, STAIRS_RISER_WAIT):
-        base = with_overrides(scenario("forward-hold"), {**STAIRS_EDGES, **stairs})
-        dwell = with_overrides(scenario("forward-hold"), {**ROBUST_DWELL, **STAIRS_EDGES, **stairs})
-        assert dwell.controller == base.controller
-    clock = with_overrides(scenario("forward-hold"), {**ROBUST_DWELL, **STAIRS_EDGES}).controller
+        on_hold = with_overrides(scenario("forward-hold"), {**STAIRS_EDGES, **stairs})
+        assert on_hold.controller == with_overrides(bare, {**STAIRS_EDGES, **stairs}).controller
+    clock = with_overrides(scenario("forward-hold"), STAIRS_EDGES).controller
     assert not clock.gait_clock.enabled and clock.gait_clock.double_ramp_after is None
-    assert clock.sway_width.gain == 0.0  # (the thesis's sway amplitude on stairs)
+    assert clock.sway_width.gain == 0.0 and clock.sway_width.centre_rate is None
+    assert not clock.sway_width.enabled

@@ -30,7 +30,16 @@ from hybrid_walk.posture import stand_configuration
 from hybrid_walk.recovery import signed_excess
 from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
-from hybrid_walk.scenarios import HOLD, NO_LANDING, ROBUST_LATERAL, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    NO_LANDING,
+    ROBUST_CENTRE,
+    ROBUST_DWELL,
+    ROBUST_LATERAL,
+    hold_without,
+    scenario,
+    with_overrides,
+)
 
 #: A left stance foot's corners' y: 7.6 cm wide, centred at 0.082 [m].
 LEFT_Y = np.array([0.044, 0.044, 0.120, 0.120])
@@ -148,8 +157,10 @@ def test_controller_is_bit_identical_when_it_does_not_act() -> None:
 
 
 def test_an_outward_push_in_single_support_is_held_with_the_hip_strategy() -> None:
-    """15 N s outward in the first left support, ``HOLD`` before the landing joined it
-    (``NO_LANDING``): without ROBUST_LATERAL (part of ``HOLD``) it falls, with it walks.
+    """15 N s outward in the first left support, ``HOLD`` before the landing, the sway's
+    centre and the dwell joined it (``NO_LANDING``; without ``ROBUST_CENTRE`` and
+    ``ROBUST_DWELL``: with them the walk without the hip strategy reaches 5.5 s too):
+    without ROBUST_LATERAL (part of ``HOLD``) it falls, with it walks.
 
     Measured: the trunk's reference rolls by about 0.06 rad, the capture point comes back
     inside the stance foot and the walk goes on (17.5 N s still fells it).
@@ -165,7 +176,8 @@ def test_an_outward_push_in_single_support_is_held_with_the_hip_strategy() -> No
     outcomes = {}
     assert ROBUST_LATERAL.items() <= HOLD.items()
     for name, extra in (("hold", {"controller.hip.enabled": "false"}), ("lateral", {})):
-        s = with_overrides(scenario("forward-hold"), {**push, **NO_LANDING, **extra}).resolved()
+        base = with_overrides(scenario("forward"), hold_without(ROBUST_CENTRE, ROBUST_DWELL))
+        s = with_overrides(base, {**push, **NO_LANDING, **extra}).resolved()
         controller, plant = s.build()
         result = run(controller, plant, s.run, sensor=s.contact_sensor())
         outcomes[name] = (result, controller)

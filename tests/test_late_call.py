@@ -24,6 +24,8 @@ from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
     HOLD,
+    ROBUST_CENTRE,
+    ROBUST_DWELL,
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
     ROBUST_SWAY,
@@ -108,9 +110,12 @@ def test_the_call_is_late_once_the_foot_has_risen_and_come_back_below_the_height
 def _payload_walk(late: bool, ramp: bool = False, sway: bool = False):
     """``forward`` with ``HOLD`` and the payload, the landed steps' figures: without
     ``ROBUST_PAYLOAD`` unless ``late``, with ``ROBUST_RAMP`` if ``ramp``, without
-    ``ROBUST_SWAY`` (the base the late call was measured on) unless ``sway``."""
+    ``ROBUST_SWAY``, ``ROBUST_CENTRE`` and ``ROBUST_DWELL`` (the base the late call was
+    measured on; with the sway's centre on the footholds the landing without the late call
+    is a soft one too: 1.94 cm/s) unless ``sway``."""
     assert ROBUST_PAYLOAD.items() <= HOLD.items() and not ROBUST_RAMP.keys() & HOLD.keys()
-    parts = ([] if late else [ROBUST_PAYLOAD]) + ([] if sway else [ROBUST_SWAY])
+    later = [ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL]
+    parts = ([] if late else [ROBUST_PAYLOAD]) + ([] if sway else later)
     hold = hold_without(*parts) | (ROBUST_RAMP if ramp else {})
     s = with_overrides(scenario("forward"), {**hold, **PAYLOAD, "run.duration": "6"})
     result = s.execute()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import ROBUST_SWAY, hold_without, scenario, with_overrides
+from hybrid_walk.scenarios import ROBUST_CENTRE, ROBUST_SWAY, hold_without, scenario, with_overrides
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 
 H = 0.001  # controller tick [s]
@@ -136,7 +136,7 @@ def test_a_bad_centre_rate_is_named(value):
 
 
 def test_off_by_default_and_on_with_its_dict_and_in_hold():
-    base = with_overrides(scenario("forward"), hold_without(ROBUST_SWAY))
+    base = with_overrides(scenario("forward"), hold_without(ROBUST_SWAY, ROBUST_CENTRE))
     controller, _ = base.resolved().build()
     assert controller.sway_width is None
     controller, _ = with_overrides(base, ROBUST_SWAY).resolved().build()
@@ -171,3 +171,27 @@ def test_the_late_fall_after_an_inward_capture_step_on_mujoco_is_gone_with_it() 
     assert starts.sum() >= 3, t[1:][starts]
     width = abs(result.log["sole_pos"][-1][1, 1] - result.log["sole_pos"][-1][0, 1])
     assert width == pytest.approx(0.171, abs=0.02)
+
+
+def _inward_push_on_sim(base):
+    """``base`` on sim pushed 45 N s inward (270 deg) in its first left single support, to
+    9.6 s (``ROBUST_DWELL``'s lost cell of the survival maps, 10 s horizon)."""
+    o = {"push.impulse": "45", "push.direction": "270", "push.phase": "single"}
+    o |= {"push.step": "1", "push.stance": "left", "run.duration": "9.6"}
+    return with_overrides(base, o).execute()
+
+
+def test_the_hold_walks_the_inward_push_the_dwell_lost():
+    """``forward-hold`` (``ROBUST_DWELL`` with the sway centred on the measured footholds,
+    ``ROBUST_CENTRE``) walks the cell ``ROBUST_DWELL`` alone loses (9.33 s: the slow test
+    below): its left foot lands 11.7 cm inward and the centre follows the stance's midpoint,
+    so the sway no longer carries the capture point to the left sole's outer edge."""
+    result = _inward_push_on_sim(scenario("forward-hold"))
+    assert result.ok, result.message
+
+
+@pytest.mark.slow
+def test_without_the_centre_the_dwell_loses_the_inward_push():
+    """``forward-hold`` without ``ROBUST_CENTRE`` falls at 9.33 s in the cell above."""
+    result = _inward_push_on_sim(with_overrides(scenario("forward"), hold_without(ROBUST_CENTRE)))
+    assert not result.ok and 9.0 < result.log["t"][-1] < 9.6, result.message
