@@ -38,6 +38,7 @@ from hybrid_walk.cross_step import (
     uncrossed_y,
     unrolled,
 )
+from hybrid_walk.dcm_plan import DcmPlanParams, DcmReference
 from hybrid_walk.force_distribution import ForceDistributor, ForceQPParams
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
@@ -149,8 +150,16 @@ class ControllerParams:
     #: stance foot on a path clear of it, the next step uncrossing
     #: (:mod:`hybrid_walk.cross_step`); off by default; needs ``recovery``.
     cross: CrossStepParams = field(default_factory=CrossStepParams)
+    #: Change (issue 12): after a capture step, the trunk reference's x, y from a DCM plan
+    #: over the actual footholds, handed back to the offset reference
+    #: (:mod:`hybrid_walk.dcm_plan`); off by default; needs ``step_adjustment``.
+    dcm_plan: DcmPlanParams = field(default_factory=DcmPlanParams)
 
     def __post_init__(self) -> None:
+        if self.dcm_plan.enabled and not self.step_adjustment.enabled:
+            raise ValueError("controller.dcm_plan needs controller.step_adjustment.enabled")
+        if self.dcm_plan.enabled and self.gait_clock.enabled:  # (its supports on t's sway)
+            raise ValueError("controller.dcm_plan needs controller.gait_clock off")
         if self.cross.enabled and not self.step_adjustment.enabled:
             raise ValueError("controller.cross needs controller.step_adjustment.enabled")
         if self.cross.enabled and not self.recovery.enabled:  # (its requested steps)
@@ -320,6 +329,10 @@ class WalkingController:
             SwayWidth(self.params.sway_width) if self.params.sway_width.enabled else None
         )
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
+        #: The DCM reference after capture steps (``params.dcm_plan``), None when off.
+        self.dcm: DcmReference | None = None
+        if self.params.dcm_plan.enabled:
+            self.dcm = DcmReference(self.params.dcm_plan, reference, self.model.robot.gravity)
         #: The hip strategy in roll (``params.hip``), None when off.
         self.hip = HipStrategy(self.params.hip) if self.params.hip.enabled else None
         #: Crossed capture steps (``params.cross``), None when off.
@@ -405,6 +418,8 @@ class WalkingController:
         logic = self.phase_logic
         if self.gait_clock is None:
             target = self.reference(t + lead)
+            if self.dcm is not None:  # the sway's y on the plan's clock (dcm_plan.retime)
+                target = self.dcm.with_sway(target, t + lead)
         else:
             target = self._waiting_reference(t, normal_forces, lead)
         if self.sway_width is not None:  # about the sway's own centre, before the offset
@@ -465,6 +480,7 @@ class WalkingController:
                 and cross.params.uncross_x == "behind"
             ):
                 adjuster.shift = np.array([0.0, float(adjuster.shift[1])])
+            dcm_before = (adjuster.offset.copy(), adjuster.shift.copy(), self._nominal_foothold)
             adjuster.touchdown(t, side)
             if self.cross is not None:
                 crossed = self.cross.crossing == side
@@ -479,6 +495,10 @@ class WalkingController:
                 self.cross.touchdown(side)
                 kept = crossed or self.cross.uncrossed_at is not None
                 logic.keep = Phase.DOUBLE if kept else None  # the crossed foot loaded
+            if self.dcm is not None and (
+                self._adjusted_touchdown or self.params.dcm_plan.trigger == "always"
+            ):
+                self._start_dcm_plan(t, side, *dcm_before)
             self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
@@ -710,6 +730,8 @@ class WalkingController:
             position = target.position.copy()
             position[0:2] += adjuster.offset
             target = dataclasses.replace(target, position=position)
+        if self.dcm is not None:  # (the DCM error then against the plan's reference)
+            target = self.dcm.apply(t, target)
         com = m.data.com[0]
         com_velocity = m.Jcom.dot(v)
         adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
@@ -737,6 +759,32 @@ class WalkingController:
             self.phase_logic.keep = phase
             early = early and self.cross.lands(t - adjuster.early_since)
         return target, early
+
+    def _start_dcm_plan(
+        self,
+        t: float,
+        side: str,
+        offset: np.ndarray,
+        shift: np.ndarray,
+        nominal: np.ndarray | None,
+    ) -> None:
+        """A DCM plan from this touchdown of foot ``side`` (:class:`DcmReference.start`).
+
+        ``offset``, ``shift``, ``nominal``: the adjuster's offset and shift and the swing's
+        nominal foothold before the touchdown. The landed foot's deviation: where it
+        landed less its nominal foothold (the shift without one); the standing foot's: 0
+        along x, its sole's y less its nominal y of (6.1) (hip y plus the offset's).
+        """
+        m, adjuster = self.model, self.step_adjuster
+        assert self.dcm is not None and adjuster is not None
+        k = 0 if side == "r" else 1
+        landed = m.sole_in_world[k, 0:2]
+        deviation = shift if nominal is None else landed - nominal
+        other = "l" if side == "r" else "r"
+        nominal_y = m.robot.hip_offset[other][1] + float(offset[1])
+        standing = np.array([0.0, float(m.sole_in_world[1 - k, 1]) - nominal_y])
+        change = adjuster.offset - offset
+        self.dcm.start(t, side, deviation, standing, change, float(m.data.com[0][2]))
 
     def _watch_late_call(self, t: float, phase: Phase) -> None:
         """Note a step timing's call made while the swing foot lands (``late_call_height``).

@@ -1094,6 +1094,13 @@ ROBUST_DWELL = {
     "controller.gait_clock.single_waits": "false",
     "controller.gait_clock.double_ramp_after": "1.0",
 }
+#: Issue 12's DCM trunk reference over the actual footholds after a capture step
+#: (experimental, in no preset; :mod:`hybrid_walk.dcm_plan`), on top of ``HOLD``: after a
+#: touchdown the step adjustment changed, the trunk reference's x, y for the next three
+#: supports is the offset reference plus the LIPM response (Englsberger et al., IEEE T-RO
+#: 2015, the DCM recursion with a constant VRP per support) to the footholds' deviations
+#: from the nominal ones, handed back over 0.5 s; the re-anchoring's jump goes through it.
+ROBUST_DCM = {"controller.dcm_plan.enabled": "true"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
