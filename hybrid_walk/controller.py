@@ -498,7 +498,7 @@ class WalkingController:
             if self.dcm is not None and (
                 self._adjusted_touchdown or self.params.dcm_plan.trigger == "always"
             ):
-                self._start_dcm_plan(t, side, *dcm_before)
+                self._start_dcm_plan(t, side, *dcm_before, target.position[0:2])
             self._nominal_foothold = None  # the next swing's, once it has computed it
         if self.params.push_steps.weight_shift is not None:
             target = self._weight_shift(target, phase)
@@ -767,11 +767,13 @@ class WalkingController:
         offset: np.ndarray,
         shift: np.ndarray,
         nominal: np.ndarray | None,
+        reference: np.ndarray,
     ) -> None:
         """A DCM plan from this touchdown of foot ``side`` (:class:`DcmReference.start`).
 
         ``offset``, ``shift``, ``nominal``: the adjuster's offset and shift and the swing's
-        nominal foothold before the touchdown. The landed foot's deviation: where it
+        nominal foothold before the touchdown; ``reference``: this tick's trunk reference
+        (x, y) [m]. The landed foot's deviation: where it
         landed less its nominal foothold (the shift without one); the standing foot's: 0
         along x, its sole's y less its nominal y of (6.1) (hip y plus the offset's).
         """
@@ -784,7 +786,8 @@ class WalkingController:
         nominal_y = m.robot.hip_offset[other][1] + float(offset[1])
         standing = np.array([0.0, float(m.sole_in_world[1 - k, 1]) - nominal_y])
         change = adjuster.offset - offset
-        self.dcm.start(t, side, deviation, standing, change, float(m.data.com[0][2]))
+        com_z = float(m.data.com[0][2])
+        self.dcm.start(t, side, deviation, standing, change, com_z, m.q[0:2], reference)
 
     def _watch_late_call(self, t: float, phase: Phase) -> None:
         """Note a step timing's call made while the swing foot lands (``late_call_height``).

@@ -49,6 +49,8 @@ from hybrid_walk.references import TrunkTarget
 
 #: Which touchdowns start a plan (``DcmPlanParams.trigger``).
 DCM_TRIGGERS = ("capture", "always")
+#: Where a plan's CoM starts (``DcmPlanParams.start``).
+DCM_STARTS = ("measured", "reference")
 
 
 @dataclass(frozen=True)
@@ -81,9 +83,17 @@ class DcmPlanParams:
     #: The nominal walk's time from a touchdown to the sway's zero crossing toward the
     #: landed foot [s] (``forward-hold``, ``backward-hold``: 0.33 s on both plants).
     touchdown_lead: float = 0.33
+    #: Where the plan's CoM starts at the touchdown: "measured", the trunk's measured x, y
+    #: (the plan from the measured state, as Englsberger et al. 2015 replan each step: a
+    #: push has carried the trunk toward the capture step's foothold, and a reference
+    #: starting where the old one was runs back over it at omega times the distance);
+    #: "reference", the reference's (continuous).
+    start: str = "measured"
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "dcm_plan", ("com_height", "handback_time", "touchdown_lead"))
+        if self.start not in DCM_STARTS:
+            raise ValueError(f"dcm_plan.start must be one of {DCM_STARTS}, got {self.start!r}")
         if self.trigger not in DCM_TRIGGERS:
             raise ValueError(
                 f"dcm_plan.trigger must be one of {DCM_TRIGGERS}, got {self.trigger!r}"
@@ -333,6 +343,8 @@ class DcmReference:
         standing_deviation: np.ndarray,
         offset_change: np.ndarray,
         com_z: float,
+        measured: np.ndarray | None = None,
+        reference: np.ndarray | None = None,
     ) -> DcmTrajectory:
         """A plan from the touchdown of foot ``landed`` ('r', 'l') at t [s].
 
@@ -344,6 +356,9 @@ class DcmReference:
             standing_deviation: the other foot's, where it stands (x, y) [m].
             offset_change: d_o, the reference offset's change at the touchdown (x, y) [m].
             com_z: the CoM's height [m] (omega without ``com_height``).
+            measured: the trunk's measured (x, y) [m] (``start`` "measured").
+            reference: the trunk reference's (x, y) at this tick, with the offset before
+                the touchdown and the correction [m] (``start`` "measured").
 
         The supports (``retime``: on the sway's clock moved to the touchdown, its jump in
         y taken by the plan's start): from t to the sway's next zero crossing, then one
@@ -358,6 +373,10 @@ class DcmReference:
         offset_change = np.asarray(offset_change, dtype=float)[0:2]
         now = self.correction(t)  # the reference continuous: delta(t) = the correction now
         c0 = np.zeros(2) if now is None else now[0].copy()
+        if self.params.start == "measured":
+            if measured is None or reference is None:
+                raise ValueError("dcm_plan.start 'measured' needs the measured and reference x, y")
+            c0 += np.asarray(measured, dtype=float)[0:2] - np.asarray(reference, dtype=float)[0:2]
         if self.params.retime:  # and less the sway's jump with its clock
             advance = self.retimed(t, landed)
             if advance != self.advance:
