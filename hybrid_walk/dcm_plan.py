@@ -4,12 +4,12 @@ The linear inverted pendulum (LIPM) of constant height z_c, c_ddot = omega^2 (c 
 omega = sqrt(g / z_c), splits into the divergent component of motion (DCM)
 xi = c + c_dot / omega, xi_dot = omega (xi - p), and the CoM's stable first-order lag
 c_dot = omega (xi - c) (Englsberger, Ott, Albu-Schaeffer, "Three-dimensional bipedal
-walking control based on divergent component of motion", IEEE T-RO 31(2), 2015, eqs.
-(4)-(6); Englsberger et al., "Bipedal walking control based on capture point dynamics",
-IROS 2011). With a constant virtual repellent point (VRP) p_k over a step of duration
-T_k, the step's DCM runs xi(tau) = p_k + exp(omega tau) (xi_ini,k - p_k), and the plan
-is the backward recursion from the last planned foothold, the DCM at rest on it
-(T-RO 2015, eqs. (23)-(24)):
+walking control based on divergent component of motion", IEEE T-RO 31(2), 2015;
+Englsberger et al., "Bipedal walking control based on capture point dynamics", IROS
+2011). With a constant virtual repellent point (VRP) p_k over a step of duration T_k,
+the step's DCM runs xi(tau) = p_k + exp(omega tau) (xi_ini,k - p_k), and the plan is the
+backward recursion from the last planned foothold, the DCM at rest on it (T-RO 2015's
+end-of-step and initial DCMs):
 
     xi_eos,N-1 = p_N-1,   xi_ini,k = p_k + exp(-omega T_k) (xi_eos,k - p_k),
     xi_eos,k-1 = xi_ini,k.
@@ -27,13 +27,18 @@ constant over each support: :class:`DcmReference` plans exactly that deviation. 
 touchdown it plans the supports of the next ``steps`` half-periods of the sway (the
 support on each foot from one zero crossing of the sway to the next, where the nominal
 VRP crosses between the feet): the foot that has not stepped yet where it stands, the
-landed foot where it landed, every later foothold the gait's nominal one with the
-reference's offset after the touchdown (the re-anchoring of :mod:`capture`, which then
-acts through the plan instead of as a jump of the reference). The deviation's DCM comes
-to rest on the offset's change, its CoM follows within a few 1 / omega; a quintic blend
-over ``handback_time`` then hands back to the offset reference with position, velocity
-and acceleration continuous. The trunk frame stands for the CoM, as in (4.10) and the
-step adjuster's DCM error.
+landed foot where it landed (along x from the touchdown on, ``along_touchdown``), every
+later foothold the gait's nominal one with the reference's offset after the touchdown
+(the re-anchoring of :mod:`capture`, which then acts through the plan instead of as a
+jump of the reference). The supports' times are re-anchored to the touchdown as the
+footholds are (``retime``): the sway's clock moves so that it crosses toward the landed
+foot as in the nominal walk, 0.33 s after the touchdown, and the gait goes on from the
+step that was taken rather than from the clock's. The plan's CoM starts at the measured
+trunk (``start``), its DCM the recursion's; the deviation's DCM comes to rest on the
+offset's change, its CoM follows within a few 1 / omega; a quintic blend over
+``handback_time`` then hands back to the offset reference with position, velocity and
+acceleration continuous. The trunk frame stands for the CoM, as in (4.10) and the step
+adjuster's DCM error.
 """
 
 from __future__ import annotations

@@ -1100,7 +1100,11 @@ ROBUST_DWELL = {
 #: supports is the offset reference plus the LIPM response (Englsberger et al., IEEE T-RO
 #: 2015, the DCM recursion with a constant VRP per support) to the footholds' deviations
 #: from the nominal ones, handed back over 0.5 s; the re-anchoring's jump goes through it.
-ROBUST_DCM = {"controller.dcm_plan.enabled": "true"}
+ROBUST_DCM = {
+    "controller.dcm_plan.enabled": "true",
+    "controller.phase.support_x_margin": "0.02",
+    "controller.sway_width.gain": "0",
+}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
