@@ -80,10 +80,14 @@ class DcmPlanParams:
     #: x on the sway's supports, as y.
     along_touchdown: bool = True
     #: The supports' times re-anchored to the touchdown as the footholds are to where it
-    #: landed: the sway's clock (its y only; the ramp's x keeps t) moved so that its zero
-    #: crossing toward the landed foot comes ``touchdown_lead`` after the touchdown, as in
-    #: the nominal walk, the nearest such crossing (the clock moves by at most T / 2).
-    #: False: the sway's own clock.
+    #: landed, when the sway heads away from the landed foot at the touchdown (a step
+    #: before the standing foot's sway peak, T / 4 before the crossing, or after the
+    #: landed one's: the trunk would go back over the standing foot and the landed foot
+    #: lift again): the sway's clock (its y only; the ramp's x keeps t) moved so that its
+    #: zero crossing toward the landed foot comes ``touchdown_lead`` after the touchdown,
+    #: as in the nominal walk, the nearest such crossing (the clock moves by at most
+    #: T / 2). A touchdown with the sway heading toward the landed foot keeps the clock.
+    #: False: the sway's own clock always.
     retime: bool = True
     #: The nominal walk's time from a touchdown to the sway's zero crossing toward the
     #: landed foot [s] (``forward-hold``, ``backward-hold``: 0.33 s on both plants).
@@ -382,7 +386,9 @@ class DcmReference:
             if measured is None or reference is None:
                 raise ValueError("dcm_plan.start 'measured' needs the measured and reference x, y")
             c0 += np.asarray(measured, dtype=float)[0:2] - np.asarray(reference, dtype=float)[0:2]
-        if self.params.retime:  # and less the sway's jump with its clock
+        toward = 1.0 if landed == "l" else -1.0
+        heading = float(self.reference(t + self.advance).velocity[1]) * toward
+        if self.params.retime and heading < 0.0:  # and less the sway's jump with its clock
             advance = self.retimed(t, landed)
             if advance != self.advance:
                 before = float(self.reference(t + self.advance).position[1])

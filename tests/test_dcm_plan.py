@@ -150,21 +150,25 @@ def test_a_plan_from_the_measured_state_starts_at_the_trunk():
 
 
 def test_the_retimed_sway_crosses_toward_the_landed_foot_a_lead_after_the_touchdown():
-    """The sway y = -A sin(2 pi s / T) on its moved clock s = t + advance: at t0 + lead it is
-    at its centre heading toward the landed foot; the plan's start takes its jump (the
-    reference continuous with start "reference")."""
+    """The sway y = -A sin(2 pi s / T) on its moved clock s = t + advance: a touchdown with
+    the sway heading away from the landed foot moves the clock so that at t0 + lead the sway
+    is at its centre heading toward the landed foot; the plan's start takes its jump (the
+    reference continuous with start "reference"). A touchdown with the sway heading toward
+    the landed foot (the nominal walk's: 1.67 s, left) keeps the clock."""
     walk = WalkReference()
-    for t0, landed in ((3.34, "r"), (4.8, "l"), (5.2, "r"), (1.67, "r")):
+    for t0, landed, moved in ((4.8, "l", True), (5.2, "r", True), (3.34, "r", False),
+                              (1.67, "l", False)):  # fmt: skip
         ref = _reference(start="reference", touchdown_lead=0.33)
         before = ref.with_sway(walk(t0), t0).position[1]
         ref.start(t0, landed, np.zeros(2), np.zeros(2), np.zeros(2), 0.7)
-        assert abs(ref.advance) <= walk.period / 2 + 1e-12
-        at = ref.with_sway(walk(t0 + 0.33), t0 + 0.33)
-        assert at.position[1] == pytest.approx(0.0, abs=1e-12)
-        assert np.sign(at.velocity[1]) == (1.0 if landed == "l" else -1.0)
+        assert (ref.advance != 0.0) == moved and abs(ref.advance) <= walk.period / 2 + 1e-12
         after = ref.with_sway(walk(t0), t0).position[1] + ref.correction(t0)[0][1]
         assert after == pytest.approx(before, abs=1e-12), (t0, landed)
-        assert support_side(t0 + 0.33 + 0.01 + ref.advance, walk.period) == landed
+        if moved:
+            at = ref.with_sway(walk(t0 + 0.33), t0 + 0.33)
+            assert at.position[1] == pytest.approx(0.0, abs=1e-12)
+            assert np.sign(at.velocity[1]) == (1.0 if landed == "l" else -1.0)
+            assert support_side(t0 + 0.33 + 0.01 + ref.advance, walk.period) == landed
 
 
 def test_the_quintic_blend():
