@@ -27,7 +27,7 @@ constant over each support: :class:`DcmReference` plans exactly that deviation. 
 touchdown it plans the supports of the next ``steps`` half-periods of the sway (the
 support on each foot from one zero crossing of the sway to the next, where the nominal
 VRP crosses between the feet): the foot that has not stepped yet where it stands, the
-landed foot where it landed (along x from the touchdown on, ``along_touchdown``), every
+landed foot where it landed (along x too from the touchdown, ``along_touchdown``), every
 later foothold the gait's nominal one with the reference's offset after the touchdown
 (the re-anchoring of :mod:`capture`, which then acts through the plan instead of as a
 jump of the reference). The supports' times are re-anchored to the touchdown as the
@@ -74,11 +74,12 @@ class DcmPlanParams:
     #: The blend back to the offset reference after the last planned support [s].
     handback_time: float = 0.5
     #: Along x (the walk), the landed foot's VRP from the touchdown on, not from its
-    #: support's start on the sway's clock: in the double support after the touchdown the
-    #: support polygon already holds both feet, and a push along the walk needs the CoP
-    #: ahead at once (Englsberger et al. 2015 switch the VRP at the touchdown). False:
-    #: x on the sway's supports, as y.
-    along_touchdown: bool = True
+    #: support's start on the sway's clock (in the double support after the touchdown the
+    #: support polygon already holds both feet). False (default): x on the sway's
+    #: supports, as y. Measured (``ROBUST_DCM``, sim, ``backward-hold`` pushed 32.5 N s at
+    #: 180 deg in single support): True falls at 8.5 s (the next step 14 cm short of its
+    #: foothold), False walks 10 s; the MuJoCo cells the same either way.
+    along_touchdown: bool = False
     #: The supports' times re-anchored to the touchdown as the footholds are to where it
     #: landed, when the sway heads away from the landed foot at the touchdown (a step
     #: before the standing foot's sway peak, T / 4 before the crossing, or after the

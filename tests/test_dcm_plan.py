@@ -127,7 +127,7 @@ def test_the_hand_back_is_continuous_in_position_velocity_and_acceleration():
 def test_a_plan_from_the_reference_starts_where_the_reference_was():
     """start "reference": nominal + new offset + correction = nominal + old offset (+ the
     last plan's correction) at the touchdown; the deviation's DCM that of the recursion."""
-    ref = _reference(start="reference", retime=False)
+    ref = _reference(start="reference", retime=False, along_touchdown=True)
     change = np.array([0.11, 0.027])
     plan = ref.start(3.34, "r", np.array([0.11, 0.054]), np.array([0.0, 0.01]), change, 0.7)
     e = ref.correction(3.34)[0]
