@@ -74,12 +74,14 @@ class DcmPlanParams:
     #: The blend back to the offset reference after the last planned support [s].
     handback_time: float = 0.5
     #: Along x (the walk), the landed foot's VRP from the touchdown on, not from its
-    #: support's start on the sway's clock (in the double support after the touchdown the
-    #: support polygon already holds both feet). False (default): x on the sway's
-    #: supports, as y. Measured (``ROBUST_DCM``, sim, ``backward-hold`` pushed 32.5 N s at
-    #: 180 deg in single support): True falls at 8.5 s (the next step 14 cm short of its
-    #: foothold), False walks 10 s; the MuJoCo cells the same either way.
-    along_touchdown: bool = False
+    #: support's start on the sway's clock: in the double support after the touchdown the
+    #: support polygon already holds both feet, and a push along the walk needs the CoP
+    #: ahead at once. False: x on the sway's supports, as y. Measured (``ROBUST_DCM``,
+    #: sim, 4 and 10 s after the push): False loses forward double 0 deg 40 N s (falls at
+    #: 5.27 s) and at 10 s backward single 270 deg 45 (10.54 s), True loses at 10 s
+    #: backward single 180 deg 32.5 (8.5 s: the step after the capture step lands 14 cm
+    #: short of its foothold); MuJoCo's 10 s cells the same either way.
+    along_touchdown: bool = True
     #: The supports' times re-anchored to the touchdown as the footholds are to where it
     #: landed, when the sway heads away from the landed foot at the touchdown (a step
     #: before the standing foot's sway peak, T / 4 before the crossing, or after the

@@ -127,7 +127,7 @@ def test_the_hand_back_is_continuous_in_position_velocity_and_acceleration():
 def test_a_plan_from_the_reference_starts_where_the_reference_was():
     """start "reference": nominal + new offset + correction = nominal + old offset (+ the
     last plan's correction) at the touchdown; the deviation's DCM that of the recursion."""
-    ref = _reference(start="reference", retime=False, along_touchdown=True)
+    ref = _reference(start="reference", retime=False)
     change = np.array([0.11, 0.027])
     plan = ref.start(3.34, "r", np.array([0.11, 0.054]), np.array([0.0, 0.01]), change, 0.7)
     e = ref.correction(3.34)[0]
@@ -227,3 +227,41 @@ def test_off_by_default_and_on_with_its_dict():
     assert controller.dcm is None
     controller, _ = with_overrides(scenario("forward-hold"), ROBUST_DCM).resolved().build()
     assert controller.dcm is not None and controller.dcm.period == 4.0
+
+
+def _walk(overrides: dict[str, str], duration: float):
+    s = with_overrides(scenario("forward-hold"), {**overrides, "run.duration": str(duration)})
+    return s.execute()
+
+
+def test_without_a_capture_step_the_walk_is_bit_identical():
+    """No capture step, no plan (trigger "capture"): the walk with the plan on is the same
+    walk bit for bit as with it off (the first nominal touchdown at 1.67 s included)."""
+    off = {**ROBUST_DCM, "controller.dcm_plan.enabled": "false"}
+    a, b = _walk(ROBUST_DCM, 2.2).log, _walk(off, 2.2).log
+    assert len(a["t"]) == len(b["t"]) and np.array_equal(a["q"], b["q"])
+    assert np.array_equal(a["trunk_ref"], b["trunk_ref"])
+
+
+def _pushed_forward_on_mujoco(overrides: dict[str, str]):
+    """``forward-hold`` on MuJoCo pushed 40 N s along +x in its first left single support,
+    walked 10 s after the push."""
+    push = {"push.impulse": "40", "push.direction": "0", "push.phase": "single"}
+    s = with_overrides(scenario("forward-hold"), {**push, "push.stance": "left", **overrides})
+    s = s.resolved()
+    return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}).execute()
+
+
+@pytest.mark.slow
+def test_the_late_fall_after_a_push_along_the_walk_on_mujoco_is_gone_with_it() -> None:
+    """``HOLD`` falls 5 s after the push (7.99 s: the capture steps widen the stance to
+    0.29 m and the walk stands 3 s in double support); with the DCM plan the walk resumes
+    its 2 s steps: it walks the 10 s, with at least three touchdowns in the last 6 s."""
+    pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
+    without = _pushed_forward_on_mujoco({"plant": "mujoco"})
+    assert not without.ok and 7.0 < without.log["t"][-1] < 9.0, without.message
+    result = _pushed_forward_on_mujoco({"plant": "mujoco", **ROBUST_DCM})
+    assert result.ok, result.message
+    t, phase = result.log["t"], result.log["phase"]
+    touchdowns = (phase[1:] == 0) & (phase[:-1] != 0) & (t[1:] > t[-1] - 6.0)
+    assert touchdowns.sum() >= 3, t[1:][touchdowns]
