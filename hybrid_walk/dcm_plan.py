@@ -80,7 +80,7 @@ class DcmPlanParams:
     #: sim, 4 and 10 s after the push): False loses forward double 0 deg 40 N s (falls at
     #: 5.27 s) and at 10 s backward single 270 deg 45 (10.54 s), True loses at 10 s
     #: backward single 180 deg 32.5 (8.5 s: the step after the capture step lands 14 cm
-    #: short of its foothold); MuJoCo's 10 s cells the same either way.
+    #: short of its foothold; on MuJoCo at 10.30 s), False holds MuJoCo's 16 cells at 10 s.
     along_touchdown: bool = True
     #: The supports' times re-anchored to the touchdown as the footholds are to where it
     #: landed, when the sway heads away from the landed foot at the touchdown (a step

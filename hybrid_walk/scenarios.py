@@ -1098,8 +1098,28 @@ ROBUST_DWELL = {
 #: (experimental, in no preset; :mod:`hybrid_walk.dcm_plan`), on top of ``HOLD``: after a
 #: touchdown the step adjustment changed, the trunk reference's x, y for the next three
 #: supports is the offset reference plus the LIPM response (Englsberger et al., IEEE T-RO
-#: 2015, the DCM recursion with a constant VRP per support) to the footholds' deviations
-#: from the nominal ones, handed back over 0.5 s; the re-anchoring's jump goes through it.
+#: 2015: the DCM recursion with a constant VRP per support) to the footholds' deviations
+#: from the nominal ones, from the measured trunk, the sway's clock re-anchored to the
+#: touchdown when the sway heads away from the landed foot, handed back over 0.5 s (the
+#: re-anchoring's jump goes through it); a single support starts only with the capture
+#: point 2 cm past the new stance foot's rear edge (``phase.support_x_margin``, as the
+#: stair dicts; without it sim forward double 180 deg 42.5 N s falls at 5.35 s: the
+#: retimed sway lifted the front foot with the CoM moving back past the stance heel); and
+#: the sway's width scale off (``ROBUST_SWAY``'s role: the plan puts the sway on the
+#: actual footholds; with both, MuJoCo forward single 0 deg 37.5 N s fell at 7.39 s, the
+#: sway scaled 1.85 on a 0.28 m stance sending the trunk 4 cm past the stance foot's
+#: centre). Measured (first left single support / first double support, ``HOLD``'s map
+#: cells): sim 4 s, the 16 cells at ``HOLD``'s figures all hold, none below 40 N s rises
+#: (forward single 0 deg 40, 90 deg 17.5, double 90 deg 32.5; backward single 90 deg
+#: 15, 180 deg 35, double 90 deg 30 fall 0.2-1.8 s after the push, at or before the
+#: capture step's touchdown, where the reference after it cannot act); sim 10 s, 15 of
+#: 16 (backward single 180 deg 32.5 falls at 8.52 s); MuJoCo 10 s, 15 of 16 (the same
+#: cell falls at 10.30 s; with ``dcm_plan.along_touchdown`` false all 16 hold, but sim
+#: loses forward double 0 deg 40 at 4 s), and forward single 0 deg 40 walks (``HOLD``
+#: falls at 7.99 s; 42.5 falls at 4.6 s), forward double 0 deg 42.5 walks (40 falls at
+#: 5.39 s, ``HOLD`` at 6.57 s). The nominal walks (12 s, both plants): ``walk_figures``
+#: within 0.01 cm and 0.01 deg of ``HOLD``'s (nothing fires; the phase margin and the
+#: sway's scale are the difference).
 ROBUST_DCM = {
     "controller.dcm_plan.enabled": "true",
     "controller.phase.support_x_margin": "0.02",
