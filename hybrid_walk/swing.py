@@ -304,6 +304,19 @@ class HybridSwing:
     #: impulse window, before the press of :func:`landing_gravity` (MuJoCo, forward flat,
     #: 12 s, tau 0.12 s and T 0.1 s: 30 ms impulse mean 0.147 -> 0.124 N s). False: I kept.
     landing_touch_reset_integral: bool = False
+    #: Change (issue 12, ``ROBUST_SOFT3``, with ``landing_sensed_ground``): the latched
+    #: touch ends once the foot is off the ground again, no corner loaded and its lowest
+    #: corner more than this [m] above the ground estimate; the landing profile then
+    #: resumes (the descent toward the ground, as before the first contact) and the next
+    #: contact latches again. The latch kept a foot that had touched at reference speed 0
+    #: for the rest of the swing: after a push (``forward-hold``, 42.5 N s at 180 deg in
+    #: the first left single support, ``sim``) the left foot touched 0.7 s before the
+    #: trunk came back over the stance foot, rose 3-8 mm off the ground as the stance
+    #: foot rolled onto one corner, and was never driven back down (no touchdown; the
+    #: walk fell at 6.85 s), where the estimate's profile lands it again. A contact
+    #: detector with hysteresis (contact on a load, release on a clear lift; Bledt et
+    #: al., ICRA 2018's contact states). None: latched to the swing's end.
+    landing_touch_release: float | None = None  # [m]
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -355,6 +368,15 @@ class HybridSwing:
             )
         if self.landing_touch_reset_integral and not self.landing_sensed_ground:
             raise ValueError("HybridSwing.landing_touch_reset_integral needs landing_sensed_ground")
+        release = self.landing_touch_release
+        if release is not None:
+            if not (math.isfinite(release) and release > self.landing_contact_height):
+                raise ValueError(
+                    "HybridSwing.landing_touch_release must be finite and > landing_contact_height"
+                    f" ({self.landing_contact_height}), got {release}"
+                )
+            if not self.landing_sensed_ground:
+                raise ValueError("HybridSwing.landing_touch_release needs landing_sensed_ground")
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
@@ -722,6 +744,9 @@ class HybridSwing:
                 )
             if not memory[3] and not in_air and self.landing_touch_reset_integral:
                 memory[2] = 0.0  # the descent's integral ends at the contact
+            release = self.landing_touch_release
+            if memory[3] and in_air and release is not None and height > release:
+                memory[3] = False  # off the ground again: the profile resumes
             memory[3] = touched = memory[3] or not in_air
             in_air = in_air and not touched
         if in_air:
