@@ -1073,19 +1073,15 @@ ROBUST_SOFT2 = {
     "swing.landing_settle_time": "0.08",
     "swing.landing_touch_reset_integral": "true",
 }
-#: Issue 12's soft landing with the touch released on a lift-off, experimental, on top of
-#: ``HOLD`` + ``ROBUST_CENTRE`` + ``ROBUST_DWELL`` (not in ``HOLD``): ``ROBUST_SOFT2`` with
-#: ``swing.landing_touch_release`` 1 mm. Traced (``sim``, ``forward-hold`` + CENTRE +
-#: DWELL + SOFT2, 42.5 N s at 180 deg in the first left single support; the part that
-#: costs the cell is ``ROBUST_TOUCH``'s latch alone: without TOUCH it walks, with TOUCH
-#: alone it falls): the left foot of the step after the capture step touched at 5.3 s,
-#: 0.7 s before the trunk came back over the right stance foot's inner edge (the phase's
-#: touchdown waits for it), rested at 5-27 N, and as the right foot rolled onto one corner
-#: (6.0 s) it rose off the ground (3-8 mm, unloaded): latched, its reference stayed 0, the
-#: leg never reached down, and the walk fell at 6.85 s. Without the latch the profile
-#: drove it back down and it landed at 6.26 s (930 N), the walk resumed. With the release
-#: the profile resumes above 1 mm (2 mm: still falls, at 6.99 s).
-ROBUST_SOFT3 = {**ROBUST_SOFT2, "swing.landing_touch_release": "0.001"}
+#: Issue 12's soft landing for the nominal steps only, experimental, on top of ``HOLD`` +
+#: ``ROBUST_CENTRE`` + ``ROBUST_DWELL`` (not in ``HOLD``): ``ROBUST_SOFT2`` with
+#: ``swing.landing_touch_nominal_only`` (a pushed swing's landing, one the step timing or
+#: a recovery step calls, lands as ``HOLD``'s: no latched touch, no contact offset, no
+#: integral restart, the linear press). Of SOFT2's parts ``ROBUST_TOUCH``'s latch alone
+#: costs ``sim`` forward single 180 deg 42.5 N s (without TOUCH it walks, TOUCH alone
+#: falls; the swing law's docstring has the trace). The figures are in the README's
+#: landing section.
+ROBUST_SOFT3 = {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
 #: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`), in
 #: ``HOLD``: the sway about its centre scaled by
 #: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start

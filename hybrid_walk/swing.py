@@ -304,19 +304,24 @@ class HybridSwing:
     #: impulse window, before the press of :func:`landing_gravity` (MuJoCo, forward flat,
     #: 12 s, tau 0.12 s and T 0.1 s: 30 ms impulse mean 0.147 -> 0.124 N s). False: I kept.
     landing_touch_reset_integral: bool = False
-    #: Change (issue 12, ``ROBUST_SOFT3``, with ``landing_sensed_ground``): the latched
-    #: touch ends once the foot is off the ground again, no corner loaded and its lowest
-    #: corner more than this [m] above the ground estimate; the landing profile then
-    #: resumes (the descent toward the ground, as before the first contact) and the next
-    #: contact latches again. The latch kept a foot that had touched at reference speed 0
-    #: for the rest of the swing: after a push (``forward-hold``, 42.5 N s at 180 deg in
-    #: the first left single support, ``sim``) the left foot touched 0.7 s before the
-    #: trunk came back over the stance foot, rose 3-8 mm off the ground as the stance
-    #: foot rolled onto one corner, and was never driven back down (no touchdown; the
-    #: walk fell at 6.85 s), where the estimate's profile lands it again. A contact
-    #: detector with hysteresis (contact on a load, release on a clear lift; Bledt et
-    #: al., ICRA 2018's contact states). None: latched to the swing's end.
-    landing_touch_release: float | None = None  # [m]
+    #: Change (issue 12, ``ROBUST_SOFT3``, with ``landing_sensed_ground``): a pushed
+    #: swing's landing (one the step timing or a recovery step ends early,
+    #: ``SwingState.descent_start`` set, as ``push_landing_*``, also when the call comes
+    #: after the foot touched) lands without the soft parts: the ground estimate's
+    #: height, no latched touch, no stored contact offset, the integral kept (not
+    #: restarted) and the linear press (``landing_settle_time`` not applied). A capture
+    #: step lands firmly where the capture point is (its error grows as e^(omega t),
+    #: Englsberger et al. 2011); the soft touch is for the nominal steps' impact. Traced
+    #: (``sim``, ``forward-hold`` + ``ROBUST_CENTRE`` + ``ROBUST_DWELL`` +
+    #: ``ROBUST_SOFT2``, 42.5 N s at 180 deg in the first left single support): the left
+    #: foot of the step after the capture step touched 0.7 s before the trunk came back
+    #: over the right stance foot's edge (the phase's touchdown waits for it), latched at
+    #: reference speed 0 under the press alone; its load faded (0 N from 5.9 s, its lowest
+    #: corner still within 0.3 mm of where it rested) as the right foot rolled onto one
+    #: corner, the step timing called the swing (6.24 s) and the latched foot never
+    #: pressed back: no touchdown, the walk fell at 6.85 s. False: the soft parts at
+    #: every landing.
+    landing_touch_nominal_only: bool = False
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -368,15 +373,8 @@ class HybridSwing:
             )
         if self.landing_touch_reset_integral and not self.landing_sensed_ground:
             raise ValueError("HybridSwing.landing_touch_reset_integral needs landing_sensed_ground")
-        release = self.landing_touch_release
-        if release is not None:
-            if not (math.isfinite(release) and release > self.landing_contact_height):
-                raise ValueError(
-                    "HybridSwing.landing_touch_release must be finite and > landing_contact_height"
-                    f" ({self.landing_contact_height}), got {release}"
-                )
-            if not self.landing_sensed_ground:
-                raise ValueError("HybridSwing.landing_touch_release needs landing_sensed_ground")
+        if self.landing_touch_nominal_only and not self.landing_sensed_ground:
+            raise ValueError("HybridSwing.landing_touch_nominal_only needs landing_sensed_ground")
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
@@ -734,7 +732,9 @@ class HybridSwing:
         if memory is None or memory[0] != descent_start:  # [start, last in the air, I, touched]
             memory = state.memory[key] = [descent_start, descent_start, 0.0, False]
         touched = False
-        if self.landing_sensed_ground:
+        # (landing_touch_nominal_only: a pushed swing lands without the soft parts)
+        soft = not (self.landing_touch_nominal_only and state.descent_start is not None)
+        if self.landing_sensed_ground and soft:
             # On the ground from the first contact on (latched: a foot loaded near the
             # sensor's threshold would otherwise chatter on it).
             if not memory[3] and not in_air and ground is not None:
@@ -744,14 +744,11 @@ class HybridSwing:
                 )
             if not memory[3] and not in_air and self.landing_touch_reset_integral:
                 memory[2] = 0.0  # the descent's integral ends at the contact
-            release = self.landing_touch_release
-            if memory[3] and in_air and release is not None and height > release:
-                memory[3] = False  # off the ground again: the profile resumes
             memory[3] = touched = memory[3] or not in_air
             in_air = in_air and not touched
         if in_air:
             memory[1] = state.t  # the last tick in the air
-            if self.landing_contact_offset > 0.0 and height > 0.0:
+            if self.landing_contact_offset > 0.0 and height > 0.0 and soft:
                 height = max(height - state.memory.get("landing_offset", 0.0), 0.0)
         elapsed = state.t - descent_start
         if touched:  # v_td is the speed at the ground: on it, none (the press loads it)
@@ -772,7 +769,7 @@ class HybridSwing:
             self.landing_damping,
             self.landing_settle_rate,
             self.landing_press,
-            self.landing_settle_time,
+            self.landing_settle_time if soft else None,
         )
 
     def __call__(self, model: RobotModel, state: SwingState) -> tuple[np.ndarray, np.ndarray]:

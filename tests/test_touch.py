@@ -28,6 +28,7 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_SOFT,
     ROBUST_SOFT2,
+    ROBUST_SOFT3,
     ROBUST_TOUCH,
     scenario,
     with_overrides,
@@ -233,51 +234,56 @@ def test_soft2_ends_the_single_supports_when_hold_does() -> None:
         assert s2.impulse_30ms < STIFF_IMPULSE
 
 
-# ROBUST_SOFT3: the latched touch released on a clear lift-off.
+# ROBUST_SOFT3: the soft parts for the nominal landings only.
 
 
-def _lifted_state(robot, ground, memory, t, left_force, lift):
-    """As :func:`_state`, the left foot ``lift`` [m] higher above the estimate."""
-    corners = robot.corner_in_world.copy()
-    corners[0:4, 2] -= SINK + lift
-    forces = np.r_[[50.0] * 4, [left_force, 0.0, 0.0, 0.0]]
-    ground.update(t, ("r",), corners, forces, np.zeros(2))
-    return SwingState("l", t, 0.5, True, WalkReference()(t), 1.0, 0.5, DT, memory, ground=ground)
-
-
-@pytest.mark.parametrize("release", [None, 0.002])
-def test_the_touch_is_released_once_the_foot_lifts_clear(robot, release) -> None:
-    """In the air 1 mm above the estimate, loaded (20 N), unloaded at 1 mm (within the
-    release: still on the ground), unloaded 3 mm up (beyond it), loaded again. With the
-    release the fourth tick is in the air again, the profile's -(v_td + h / tau) at that
-    h, the press restarting from it and the fifth latched anew; without it the reference
-    stays 0 from the contact on and the press counts from the first tick."""
-    law = dataclasses.replace(_law(True), landing_contact_offset=0.0, landing_touch_release=release)
+@pytest.mark.parametrize("case", ["nominal", "pushed", "pushed, everywhere"])
+def test_a_pushed_landing_lands_without_the_soft_parts(robot, case) -> None:
+    """``ROBUST_SOFT2``'s law with ``landing_touch_nominal_only``, the foot at rest SINK
+    above the estimate, unloaded, loaded (20 N), then at 3 N twice (below the sensor's
+    5 N), as in the first test. A nominal swing (no ``descent_start``), or a pushed one
+    without the rule, latches at the contact: reference 0, the integral restarted, the
+    quadratic press from the first tick. A pushed swing (the step timing's
+    ``descent_start``) lands as without the touch: the estimate's height throughout
+    (the profile's field at h = SINK, no offset stored), the integral kept, the press
+    linear and restarted by the threshold's chatter."""
+    pushed = case != "nominal"
+    law = HybridSwing(
+        landing="profile",
+        landing_sensed_ground=True,
+        landing_contact_offset=0.0007,
+        landing_settle_time=0.08,
+        landing_touch_reset_integral=True,
+        landing_touch_nominal_only=case != "pushed, everywhere",
+    )
     b, r, p, k_i = law.landing_damping, law.landing_settle_rate, law.landing_press, 200.0
-    tau, v_td = law.landing_time, law.landing_speed
+    field = -(law.landing_speed + SINK / law.landing_time)  # the profile at h = SINK
     ground, memory = GroundEstimate(GroundParams(enabled=True)), {}
     start = 1.0
-    times = [start + 0.5 + DT * k for k in range(5)]
-    ticks = ((0.0, 0.0), (20.0, 0.0), (0.0, 0.0), (0.0, 0.002), (20.0, 0.002))
-    integral, air = 0.0, times[0]
-    for k, (t, (force, lift)) in enumerate(zip(times, ticks, strict=True)):
-        state = _lifted_state(robot, ground, memory, t, force, lift)
-        h = min(ground.heights_above(robot.corner_in_world[4:8]))
-        assert h == pytest.approx(SINK + lift, abs=1e-6)
-        if k == 0 or (k == 3 and release is not None):
-            ref, air = -(v_td + h / tau), t  # the profile's field (its smallest term here)
-        else:
-            ref = 0.0
+    times = [start + 0.5 + DT * k for k in range(4)]
+    forces = (0.0, 20.0, 3.0, 3.0)
+    soft = case != "pushed"
+    if soft:
+        refs, last_air, settle = (field, 0.0, 0.0, 0.0), (times[0],) * 4, 0.08
+    else:
+        refs, last_air, settle = (field,) * 4, (times[0], times[0], times[2], times[3]), None
+    integral = 0.0
+    for k, (t, force, ref, air) in enumerate(zip(times, forces, refs, last_air, strict=True)):
+        state = dataclasses.replace(
+            _state(robot, ground, memory, t, force), descent_start=start if pushed else None
+        )
+        if soft and k == 1:
+            integral = 0.0  # restarted at the contact
         integral += k_i * ref * DT
-        expected = landing_gravity(MARI2.gravity, 0.0, ref, integral, t - air, b, r, p)
+        expected = landing_gravity(MARI2.gravity, 0.0, ref, integral, t - air, b, r, p, settle)
         assert law.landing_gz(robot, state, start) == pytest.approx(expected, abs=1e-9)
-    assert memory["landing_l"][3]  # on the ground at the end either way
+    assert memory["landing_l"][3] == soft  # latched on the ground or not
+    assert ("landing_offset" in memory) == soft
 
 
-def test_touch_release_is_checked() -> None:
-    with pytest.raises(ValueError, match="landing_touch_release needs landing_sensed_ground"):
-        HybridSwing(landing="profile", landing_touch_release=0.001)
-    with pytest.raises(ValueError, match="landing_touch_release must be"):
-        HybridSwing(landing="profile", landing_sensed_ground=True, landing_touch_release=5e-5)
-    with pytest.raises(ValueError, match="landing_touch_release must be"):
-        HybridSwing(landing="profile", landing_sensed_ground=True, landing_touch_release=np.nan)
+def test_nominal_only_is_checked_and_off_by_default() -> None:
+    assert not HybridSwing().landing_touch_nominal_only
+    assert "swing.landing_touch_nominal_only" not in HOLD
+    assert ROBUST_SOFT3 == {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
+    with pytest.raises(ValueError, match="landing_touch_nominal_only needs landing_sensed"):
+        HybridSwing(landing="profile", landing_touch_nominal_only=True)
