@@ -1079,9 +1079,38 @@ ROBUST_SOFT2 = {
 #: a recovery step calls, lands as ``HOLD``'s: no latched touch, no contact offset, no
 #: integral restart, the linear press). Of SOFT2's parts ``ROBUST_TOUCH``'s latch alone
 #: costs ``sim`` forward single 180 deg 42.5 N s (without TOUCH it walks, TOUCH alone
-#: falls; the swing law's docstring has the trace). The figures are in the README's
-#: landing section.
+#: falls; the swing law's docstring has the trace: the step timing called a swing whose
+#: foot had touched and lost its load, and the latched foot never pressed back). ``sim``,
+#: 4 s after the push, on HOLD + CENTRE + DWELL (without -> SOFT2 -> this): forward single
+#: 180 deg 42.5 walks -> falls at 6.86 s -> walks; single 0 deg 37.5 and double 0 deg 40
+#: walk -> fall (6.86, 4.37 s) -> fall (6.87, 4.34 s): not pushed landings, see
+#: ``ROBUST_SOFT4``. Single 270 deg 45, double 90 deg 30, 180 deg 40, 270 deg 50 and
+#: MuJoCo single 0 deg 40 walk in all three. A flat walk has no pushed swing: its 40 s
+#: 30 ms impulse is SOFT2's, mean / max 0.103 / 0.156 N s (``sim``), 0.127 / 0.140
+#: (MuJoCo; stiff 0.157; 0.141); its touchdowns within 25 ms of HOLD's. The payload-aside
+#: walk (10 kg 20 cm, MuJoCo) holds 40 s, its landings all step-timing calls (9.3 / 18.8
+#: N s).
 ROBUST_SOFT3 = {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
+#: ``ROBUST_SOFT3`` with ``HOLD``'s landing deceleration (``swing.landing_time`` 0.15 s,
+#: not ``ROBUST_SOFT2``'s 0.12), experimental, on top of ``HOLD`` + ``ROBUST_CENTRE`` +
+#: ``ROBUST_DWELL``. The 0.12 s tau alone on HOLD + CENTRE + DWELL loses ``sim`` forward
+#: double 0 deg 40 N s (falls at 4.10 s; 0.15 with each other part alone walks): the
+#: nominal landings before the push, sooner, put the left foot 4 mm shorter (x 0.074 m,
+#: not 0.078), and in the recovery step's swing that stance foot, on its toe corners,
+#: let the capture point run from 0.265 to 0.326 m (``HOLD``'s tau: 0.257 -> 0.233) and
+#: the walk fell; with SOFT3 single 0 deg 37.5 walks without the 0.12 s tau (or without
+#: the integral restart; not traced). SOFT2 took 0.12 s to bring its landings back to
+#: ``HOLD``'s times, for MuJoCo single 0 deg 40 N s and the payload-aside walk, measured
+#: before ``ROBUST_SWAY`` and ``ROBUST_CENTRE``; with them both hold without it. ``sim``,
+#: 4 s after the push: forward single 0 deg 37.5, 180 deg 42.5, 270 deg 45, double 0 deg
+#: 40, 90 deg 30, 180 deg 40, 270 deg 50 walk (HOLD + CENTRE + DWELL's figures), MuJoCo
+#: single 0 deg 40 walks. 40 s flat, log at 1 kHz, 30 ms impulse mean / max [N s]
+#: (``sim``; MuJoCo): forward 0.072 / 0.138; 0.098 / 0.139 (stiff 0.157; 0.141), backward
+#: 0.061 / 0.104; 0.037 / 0.071, all clean, landings <= 1.33 cm/s. The payload-aside
+#: walk holds 40 s on both plants (10.1 / 20.5 N s, 9.9 / 20.4: step-timing calls). Its
+#: cost: the touchdowns come later (6 s flat ``sim``: the second and third 143 / 100 ms
+#: after HOLD's, the first contacts 97 / 75 ms), as ``ROBUST_SOFT``'s did.
+ROBUST_SOFT4 = {**ROBUST_SOFT3, "swing.landing_time": "0.15"}
 #: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`), in
 #: ``HOLD``: the sway about its centre scaled by
 #: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start

@@ -29,6 +29,7 @@ from hybrid_walk.scenarios import (
     ROBUST_SOFT,
     ROBUST_SOFT2,
     ROBUST_SOFT3,
+    ROBUST_SOFT4,
     ROBUST_TOUCH,
     scenario,
     with_overrides,
@@ -285,5 +286,6 @@ def test_nominal_only_is_checked_and_off_by_default() -> None:
     assert not HybridSwing().landing_touch_nominal_only
     assert "swing.landing_touch_nominal_only" not in HOLD
     assert ROBUST_SOFT3 == {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
+    assert ROBUST_SOFT4 == {**ROBUST_SOFT3, "swing.landing_time": HOLD["swing.landing_time"]}
     with pytest.raises(ValueError, match="landing_touch_nominal_only needs landing_sensed"):
         HybridSwing(landing="profile", landing_touch_nominal_only=True)
