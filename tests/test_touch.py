@@ -28,6 +28,8 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_SOFT,
     ROBUST_SOFT2,
+    ROBUST_SOFT3,
+    ROBUST_SOFT4,
     ROBUST_TOUCH,
     scenario,
     with_overrides,
@@ -231,3 +233,59 @@ def test_soft2_ends_the_single_supports_when_hold_does() -> None:
         assert s.touchdown - h.touchdown > 0.1
         assert abs(s2.touchdown - h.touchdown) < 0.05  # (29, 38 ms; SOFT 166, 150 ms)
         assert s2.impulse_30ms < STIFF_IMPULSE
+
+
+# ROBUST_SOFT3: the soft parts for the nominal landings only.
+
+
+@pytest.mark.parametrize("case", ["nominal", "pushed", "pushed, everywhere"])
+def test_a_pushed_landing_lands_without_the_soft_parts(robot, case) -> None:
+    """``ROBUST_SOFT2``'s law with ``landing_touch_nominal_only``, the foot at rest SINK
+    above the estimate, unloaded, loaded (20 N), then at 3 N twice (below the sensor's
+    5 N), as in the first test. A nominal swing (no ``descent_start``), or a pushed one
+    without the rule, latches at the contact: reference 0, the integral restarted, the
+    quadratic press from the first tick. A pushed swing (the step timing's
+    ``descent_start``) lands as without the touch: the estimate's height throughout
+    (the profile's field at h = SINK, no offset stored), the integral kept, the press
+    linear and restarted by the threshold's chatter."""
+    pushed = case != "nominal"
+    law = HybridSwing(
+        landing="profile",
+        landing_sensed_ground=True,
+        landing_contact_offset=0.0007,
+        landing_settle_time=0.08,
+        landing_touch_reset_integral=True,
+        landing_touch_nominal_only=case != "pushed, everywhere",
+    )
+    b, r, p, k_i = law.landing_damping, law.landing_settle_rate, law.landing_press, 200.0
+    field = -(law.landing_speed + SINK / law.landing_time)  # the profile at h = SINK
+    ground, memory = GroundEstimate(GroundParams(enabled=True)), {}
+    start = 1.0
+    times = [start + 0.5 + DT * k for k in range(4)]
+    forces = (0.0, 20.0, 3.0, 3.0)
+    soft = case != "pushed"
+    if soft:
+        refs, last_air, settle = (field, 0.0, 0.0, 0.0), (times[0],) * 4, 0.08
+    else:
+        refs, last_air, settle = (field,) * 4, (times[0], times[0], times[2], times[3]), None
+    integral = 0.0
+    for k, (t, force, ref, air) in enumerate(zip(times, forces, refs, last_air, strict=True)):
+        state = dataclasses.replace(
+            _state(robot, ground, memory, t, force), descent_start=start if pushed else None
+        )
+        if soft and k == 1:
+            integral = 0.0  # restarted at the contact
+        integral += k_i * ref * DT
+        expected = landing_gravity(MARI2.gravity, 0.0, ref, integral, t - air, b, r, p, settle)
+        assert law.landing_gz(robot, state, start) == pytest.approx(expected, abs=1e-9)
+    assert memory["landing_l"][3] == soft  # latched on the ground or not
+    assert ("landing_offset" in memory) == soft
+
+
+def test_nominal_only_is_checked_and_off_by_default() -> None:
+    assert not HybridSwing().landing_touch_nominal_only
+    assert "swing.landing_touch_nominal_only" not in HOLD
+    assert ROBUST_SOFT3 == {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
+    assert ROBUST_SOFT4 == {**ROBUST_SOFT3, "swing.landing_time": HOLD["swing.landing_time"]}
+    with pytest.raises(ValueError, match="landing_touch_nominal_only needs landing_sensed"):
+        HybridSwing(landing="profile", landing_touch_nominal_only=True)
