@@ -1146,7 +1146,7 @@ ROBUST_SOFT4 = {**ROBUST_SOFT3, "swing.landing_time": "0.15"}
 #: MuJoCo forward double 0 deg 37.5 N s falls at 4.58 s (it walks 10 s without), so the
 #: reference stays as measured.
 ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
-#: Issue 12's sway centred on the measured footholds (experimental, in no preset;
+#: Issue 12's sway centred on the measured footholds (in ``HOLD``;
 #: :mod:`hybrid_walk.sway_width`, ``sway_width.centre_rate``): the sway's centre moves at
 #: most 0.1 m/s toward the soles' lateral midpoint read in double support, instead of the
 #: reference's own centre re-anchored by half of each adjusted step's shift. Traced
@@ -1157,11 +1157,16 @@ ROBUST_SWAY = {"controller.sway_width.gain": "1.34"}
 #: to y = -0.089, 2.4 cm beyond the right stance foot's outer edge; the foot rolls over it
 #: (17 deg) and the walk falls at 5.65 s. With it the walk holds (also with
 #: ``ROBUST_DWELL``: its lost cell, ``sim`` single 270 deg 45 N s 10 s after the push,
-#: walks).
+#: walks). Measured on ``HOLD`` before it joined (4 s maps, 64 cells): three cells move
+#: by one or three bisection steps (``sim`` forward double 180 deg 42.5 -> 40, 270 deg
+#: 42.5 -> 50; MuJoCo backward single 270 deg 50 -> 47.5; the 180 deg cell traced: both
+#: feet on their heels, the centre's y within 1 mm of ``HOLD``'s, a bifurcation at the
+#: boundary), cells at 40 N s or more the same (9 / 10 of 16). With ``ROBUST_DWELL`` too
+#: (both joined ``HOLD`` together) the README's table has every figure.
 ROBUST_CENTRE = {"controller.sway_width.centre_rate": "0.1"}
-#: Issue 12's ramp held in a long double support after a step (experimental, in no
-#: preset; :mod:`hybrid_walk.gait_clock`, ``gait_clock.double_ramp_after``): once a double
-#: support after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk
+#: Issue 12's ramp held in a long double support after a step (in ``HOLD``, with
+#: ``ROBUST_CENTRE``; :mod:`hybrid_walk.gait_clock`, ``gait_clock.double_ramp_after``):
+#: once a double support after a step outlasts 1 s (the flat walks' last 0.80-0.81 s), the trunk
 #: reference's x (the ramp) waits until the next single support begins; the clock's
 #: single-support waits stay off (``single_waits`` false), so it cannot fire in the flat
 #: walks (bit-identical). Traced on ``forward-hold`` (MuJoCo, pushed +x in single support
@@ -1174,8 +1179,9 @@ ROBUST_CENTRE = {"controller.sway_width.centre_rate": "0.1"}
 #: fell forward 4-6 s after the push. With ``ROBUST_SWAY`` (the sway wide enough to end
 #: the double support) all three walk on 10 s after the push; without it the ramp's wait
 #: alone saves double 40 N s and delays the other two falls (README, dwell section).
-#: Not in ``HOLD``: it loses ``sim`` single 270 deg 45 N s (falls at 9.33 s, walks 10 s
-#: without; with ``sway_width.gain`` 0 too: 8.23 s against a walk). Traced: the left foot
+#: Alone it loses ``sim`` single 270 deg 45 N s (falls at 9.33 s, walks 10 s without;
+#: with ``sway_width.gain`` 0 too: 8.23 s against a walk), which ``ROBUST_CENTRE`` (or
+#: ``ROBUST_DWELL2``'s rule) walks. Traced: the left foot
 #: stepped 11.7 cm inward (stance 0.11 m), the double support 4.02-6.10 s was held from
 #: 5.02 s (lag 1.08 s), the left single support then began with the capture point 1.6
 #: cm (not 7.6) ahead of that ankle, and the sway (centre moved 7 cm) carried the

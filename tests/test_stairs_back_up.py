@@ -4,14 +4,12 @@ position control, so that its foothold clear of the edge is reached."""
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from hybrid_walk.controller import WalkingController
 from hybrid_walk.edges import EdgeParams, clear_of_edge
 from hybrid_walk.ground import GroundEstimate, GroundParams
-from hybrid_walk.mari2 import corner_frames
-from hybrid_walk.model import RobotModel, frame_id, load_model
+from hybrid_walk.model import RobotModel
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
@@ -83,11 +81,9 @@ def test_stairs_back_up_reaches_the_parameter_and_leaves_hold_alone() -> None:
 
 def _corners(q: np.ndarray) -> np.ndarray:
     """The 8 sole corners (right 1..4, left 1..4), world [m], at configuration q."""
-    model = load_model()
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    ids = [frame_id(model, f) for side in ("r", "l") for f in corner_frames(side)]
-    return np.array([data.oMf[i].translation for i in ids])
+    model = RobotModel()
+    model.update(q, np.zeros(model.model.nv))
+    return model.corner_in_world.copy()
 
 
 @pytest.mark.slow

@@ -8,12 +8,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from hybrid_walk.edges import EdgeMemory, EdgeParams, within_reach
-from hybrid_walk.mari2 import corner_frames
-from hybrid_walk.model import frame_id, load_model
+from hybrid_walk.model import RobotModel
 from hybrid_walk.scenarios import (
     STAIRS_BACK_UP2,
     STAIRS_BACKWARD,
@@ -132,11 +130,9 @@ def test_stairs_back_up2_keys_and_bad_input() -> None:
 
 def _corners(q: np.ndarray) -> np.ndarray:
     """The 8 sole corners (right 1..4, left 1..4), world [m], at configuration q."""
-    model = load_model()
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    ids = [frame_id(model, f) for side in ("r", "l") for f in corner_frames(side)]
-    return np.array([data.oMf[i].translation for i in ids])
+    model = RobotModel()
+    model.update(q, np.zeros(model.model.nv))
+    return model.corner_in_world.copy()
 
 
 @pytest.mark.slow
