@@ -17,7 +17,14 @@ from hybrid_walk.dcm_plan import (
     support_side,
 )
 from hybrid_walk.references import StepReference, WalkReference
-from hybrid_walk.scenarios import ROBUST_DCM, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    ROBUST_CENTRE,
+    ROBUST_DCM,
+    ROBUST_DWELL,
+    hold_without,
+    scenario,
+    with_overrides,
+)
 
 G = 9.80621
 OMEGA = math.sqrt(G / 0.7)
@@ -244,10 +251,12 @@ def test_without_a_capture_step_the_walk_is_bit_identical():
 
 
 def _pushed_forward_on_mujoco(overrides: dict[str, str]):
-    """``forward-hold`` on MuJoCo pushed 40 N s along +x in its first left single support,
-    walked 10 s after the push."""
+    """``forward-hold`` without ``ROBUST_CENTRE`` and ``ROBUST_DWELL`` (the ``HOLD`` the plan
+    was measured on; with them the walk holds too) on MuJoCo pushed 40 N s along +x in its
+    first left single support, walked 10 s after the push."""
     push = {"push.impulse": "40", "push.direction": "0", "push.phase": "single"}
-    s = with_overrides(scenario("forward-hold"), {**push, "push.stance": "left", **overrides})
+    base = with_overrides(scenario("forward"), hold_without(ROBUST_CENTRE, ROBUST_DWELL))
+    s = with_overrides(base, {**push, "push.stance": "left", **overrides})
     s = s.resolved()
     return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}).execute()
 

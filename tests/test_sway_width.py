@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import ROBUST_CENTRE, ROBUST_SWAY, hold_without, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    ROBUST_CENTRE,
+    ROBUST_DWELL,
+    ROBUST_SWAY,
+    hold_without,
+    scenario,
+    with_overrides,
+)
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 
 H = 0.001  # controller tick [s]
@@ -145,26 +153,29 @@ def test_off_by_default_and_on_with_its_dict_and_in_hold():
     assert controller.sway_width is not None and controller.sway_width.params.gain == 1.34
 
 
-def _inward_push_on_mujoco(overrides: dict[str, str]):
-    """``forward-hold`` on MuJoCo pushed 15 N s inward (270 deg) in its first left single
-    support, walked 10 s after the push."""
+def _inward_push_on_mujoco(hold: dict[str, str]):
+    """``forward`` with ``hold`` on MuJoCo pushed 15 N s inward (270 deg) in its first left
+    single support, walked 10 s after the push."""
     push = {"push.impulse": "15", "push.direction": "270", "push.phase": "single"}
-    s = with_overrides(scenario("forward-hold"), {**push, "push.stance": "left", **overrides})
+    o = {**hold, "plant": "mujoco", **push, "push.stance": "left"}
+    s = with_overrides(scenario("forward"), o)
     s = s.resolved()
     return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}).execute()
 
 
 @pytest.mark.slow
 def test_the_late_fall_after_an_inward_capture_step_on_mujoco_is_gone_with_it() -> None:
-    """Without the scaled sway the capture step's wide stance leaves the trunk short of the
+    """Without the scaled sway (``HOLD`` as it was before it joined: without ``ROBUST_SWAY``
+    and the ``ROBUST_CENTRE``, ``ROBUST_DWELL`` that joined after it; with those two alone
+    the walk holds too) the capture step's wide stance leaves the trunk short of the
     far foot's inner edge, no single support starts and the walk falls at 8.45 s (4.4 s
     after the push, past the survival maps' 4 s horizon); with it the walk resumes its
     steps: at least three single supports start in the last 8 s, and the last stance width
     is within 2 cm of nominal (0.171 m)."""
     pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
-    without = _inward_push_on_mujoco({"plant": "mujoco", "controller.sway_width.gain": "0"})
+    without = _inward_push_on_mujoco(hold_without(ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL))
     assert not without.ok and 7.5 < without.log["t"][-1] < 9.5, without.message
-    result = _inward_push_on_mujoco({"plant": "mujoco"})
+    result = _inward_push_on_mujoco(HOLD)
     assert result.ok, result.message
     t, phase = result.log["t"], result.log["phase"]
     starts = (phase[1:] != 0) & (phase[:-1] == 0) & (t[1:] > t[-1] - 8.0)
