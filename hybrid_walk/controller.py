@@ -482,7 +482,8 @@ class WalkingController:
                 and cross.params.uncross_x == "behind"
             ):
                 adjuster.shift = np.array([0.0, float(adjuster.shift[1])])
-            dcm_before = (adjuster.offset.copy(), adjuster.shift.copy(), self._nominal_foothold)
+            if self.dcm is not None:  # (the plan's deviations: the adjuster before the touchdown)
+                dcm_before = (adjuster.offset.copy(), adjuster.shift.copy(), self._nominal_foothold)
             adjuster.touchdown(t, side)
             if self.cross is not None:
                 crossed = self.cross.crossing == side

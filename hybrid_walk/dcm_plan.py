@@ -49,6 +49,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hybrid_walk.capture import lipm_omega
 from hybrid_walk.checks import require_nonnegative
 from hybrid_walk.references import TrunkTarget
 
@@ -282,9 +283,7 @@ class DcmReference:
     def omega(self, com_z: float) -> float:
         """The LIPM's omega = sqrt(g / z_c), z_c ``com_height`` or the CoM height ``com_z``."""
         z = self.params.com_height if self.params.com_height > 0.0 else com_z
-        if not (z > 0.0 and self.gravity > 0.0):
-            raise ValueError(f"dcm_plan needs g > 0 and z_c > 0, got {self.gravity}, {z}")
-        return math.sqrt(self.gravity / z)
+        return lipm_omega(self.gravity, z)
 
     def correction(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The correction's (x, y) position, velocity, acceleration at t [s], or None (none)."""

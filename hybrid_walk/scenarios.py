@@ -690,15 +690,21 @@ NO_LANDING = {
 #: (``ROBUST_CENTRE``, ``sway_width.centre_rate`` none): with it forward down
 #: (``riser-drop``) fell at 47.5 s on sim, 4 of 5 steps (70 s, 5 of 5 without); forward
 #: up (``riser-up``) climbed 5 of 5 with it. ``STAIRS_WITHOUT`` names the three parts.
-STAIRS_EDGES = {
-    "controller.ground.step_clearance": "0.07",
-    "controller.ground.max_slope": "10",
-    "controller.ground.edges.enabled": "true",
+#: The keys of ``STAIRS_WITHOUT`` (``ROBUST_SWAY``, ``ROBUST_CENTRE``, ``ROBUST_DWELL``) at
+#: the base walk's values: for the walks measured on ``HOLD`` without them (the stair dicts,
+#: ``ROBUST_DCM``).
+HOLD_LATER_OFF = {
     "controller.sway_width.gain": "0",
     "controller.sway_width.centre_rate": "none",
     "controller.gait_clock.enabled": "false",
     "controller.gait_clock.single_waits": "true",
     "controller.gait_clock.double_ramp_after": "none",
+}
+STAIRS_EDGES = {
+    "controller.ground.step_clearance": "0.07",
+    "controller.ground.max_slope": "10",
+    "controller.ground.edges.enabled": "true",
+    **HOLD_LATER_OFF,
 }
 #: Stairs, on top of ``STAIRS_EDGES`` (experimental, in no preset; benchmarks/stairs.py):
 #: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`: the
@@ -1245,11 +1251,7 @@ ROBUST_DWELL2 = {
 ROBUST_DCM = {
     "controller.dcm_plan.enabled": "true",
     "controller.phase.support_x_margin": "0.02",
-    "controller.sway_width.gain": "0",
-    "controller.sway_width.centre_rate": "none",
-    "controller.gait_clock.enabled": "false",
-    "controller.gait_clock.single_waits": "true",
-    "controller.gait_clock.double_ramp_after": "none",
+    **HOLD_LATER_OFF,
 }
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
