@@ -700,11 +700,24 @@ HOLD_LATER_OFF = {
     "controller.gait_clock.single_waits": "true",
     "controller.gait_clock.double_ramp_after": "none",
 }
+#: ``ROBUST_SOFT4``'s keys at the base walk's values (the stair dicts; measured on the
+#: stairs: its comment).
+SOFT4_OFF = {
+    "swing.landing_sensed_ground": "false",
+    "swing.landing_contact_offset": "0",
+    "controller.load_transfer_time": "0",
+    "controller.load_transfer_nominal_only": "false",
+    "controller.step_adjustment.late_call_growth": "none",
+    "swing.landing_settle_time": "none",
+    "swing.landing_touch_reset_integral": "false",
+    "swing.landing_touch_nominal_only": "false",
+}
 STAIRS_EDGES = {
     "controller.ground.step_clearance": "0.07",
     "controller.ground.max_slope": "10",
     "controller.ground.edges.enabled": "true",
     **HOLD_LATER_OFF,
+    **SOFT4_OFF,
 }
 #: Stairs, on top of ``STAIRS_EDGES`` (experimental, in no preset; benchmarks/stairs.py):
 #: the trunk reference's clock waits for a late swing (:mod:`hybrid_walk.gait_clock`: the
@@ -1119,8 +1132,13 @@ ROBUST_SOFT3 = {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
 #: 0.061 / 0.104; 0.037 / 0.071, all clean, landings <= 1.33 cm/s. The payload-aside
 #: walk holds 40 s on both plants (10.1 / 20.5 N s, 9.9 / 20.4: step-timing calls). Its
 #: cost: the touchdowns come later (6 s flat ``sim``: the second and third 143 / 100 ms
-#: after HOLD's, the first contacts 97 / 75 ms), as ``ROBUST_SOFT``'s did.
-ROBUST_SOFT4 = {**ROBUST_SOFT3, "swing.landing_time": "0.15"}
+#: after HOLD's, the first contacts 97 / 75 ms), as ``ROBUST_SOFT``'s did. In ``HOLD``
+#: (its ``swing.landing_time`` is ``ROBUST_LANDING``'s, not set here). Not on the stairs
+#: (``STAIRS_WITHOUT``; sim, 70 s, each case's stair dict with it): forward up
+#: (``riser-up``) 5 of 5, 21 (21) clean, landings 4.2 / 16.6 cm/s; backward up
+#: (``riser-back2``) and backward down (``riser-drop``) stand after the first step (1 of
+#: 5, 6 and 5 touchdowns in 70 s); forward down (``riser-drop``) fell at 48.2 s, 4 of 5.
+ROBUST_SOFT4 = {k: v for k, v in ROBUST_SOFT3.items() if k != "swing.landing_time"}
 #: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`), in
 #: ``HOLD``: the sway about its centre scaled by
 #: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start
@@ -1261,10 +1279,12 @@ ROBUST_DCM = {
 #: controller at 1 kHz, the capture swing's reach on a low call (``ROBUST_REACH2``), the
 #: sooner capture step from double support (``ROBUST_INSET``), the sway scaled to the
 #: stance width (``ROBUST_SWAY``) and centred on the measured footholds (``ROBUST_CENTRE``),
-#: and the ramp held in a long double support after a step (``ROBUST_DWELL``).
+#: the ramp held in a long double support after a step (``ROBUST_DWELL``), and the soft
+#: landing of the nominal steps (``ROBUST_SOFT4``).
 #: ``ROBUST_LATENCY`` is not in
 #: them: it is for a plant whose torques arrive late, with its delay; nor ``ROBUST_RAMP``
-#: (it undoes ``ROBUST_PAYLOAD``), ``ROBUST_SOFT2``, ``ROBUST_DWELL2``, ``ROBUST_CROSS`` or
+#: (it undoes ``ROBUST_PAYLOAD``; ``ROBUST_SOFT4`` holds its nominal-only ramp at 0.05 s),
+#: ``ROBUST_SOFT2``, ``ROBUST_DWELL2``, ``ROBUST_CROSS`` or
 #: ``STAIRS_*`` (experimental; the README has their measures).
 HOLD = {
     **ROBUST,
@@ -1285,10 +1305,11 @@ HOLD = {
     **ROBUST_SWAY,
     **ROBUST_CENTRE,
     **ROBUST_DWELL,
+    **ROBUST_SOFT4,
 }
 #: The parts of ``HOLD`` the stair dicts do not take: ``STAIRS_EDGES`` sets their keys back
 #: to the base walk's (each measured on the stairs: its comment).
-STAIRS_WITHOUT = (ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL)
+STAIRS_WITHOUT = (ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL, ROBUST_SOFT4)
 
 
 #: Issue 12's presets, each ``forward``/``backward`` plus its changes: (name suffix,

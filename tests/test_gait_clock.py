@@ -301,13 +301,18 @@ def test_dwell_walks_on_after_a_forward_push_that_fells_the_walk_late():
 
 def test_the_stair_dicts_take_hold_without_the_parts_stairs_do_not_take():
     """``STAIRS_EDGES`` sets the keys of ``STAIRS_WITHOUT`` (``ROBUST_SWAY``,
-    ``ROBUST_CENTRE``, ``ROBUST_DWELL``: each felled a stair case) back to the base walk's,
-    so the stair walks' controller on ``forward-hold`` is the one on ``HOLD`` without them;
-    the clock off with its defaults and the thesis's sway amplitude."""
+    ``ROBUST_CENTRE``, ``ROBUST_DWELL``, ``ROBUST_SOFT4``: each felled or stalled a stair
+    case) back to the base walk's, so the stair walks' controller and swing law on
+    ``forward-hold`` are the ones on ``HOLD`` without them; the clock off with its
+    defaults, the thesis's sway amplitude, the landing without the touch."""
     bare = with_overrides(scenario("forward"), hold_without(*STAIRS_WITHOUT))
     for stairs in ({}, STAIRS_RISER_WAIT):
         on_hold = with_overrides(scenario("forward-hold"), {**STAIRS_EDGES, **stairs})
-        assert on_hold.controller == with_overrides(bare, {**STAIRS_EDGES, **stairs}).controller
+        on_bare = with_overrides(bare, {**STAIRS_EDGES, **stairs})
+        assert on_hold.controller == on_bare.controller
+        assert on_hold.swing == on_bare.swing
+    swing = with_overrides(scenario("forward-hold"), STAIRS_EDGES).swing
+    assert not swing.landing_sensed_ground and swing.landing_settle_time is None
     clock = with_overrides(scenario("forward-hold"), STAIRS_EDGES).controller
     assert not clock.gait_clock.enabled and clock.gait_clock.double_ramp_after is None
     assert clock.sway_width.gain == 0.0 and clock.sway_width.centre_rate is None

@@ -36,6 +36,7 @@ from hybrid_walk.scenarios import (
     ROBUST_CENTRE,
     ROBUST_DWELL,
     ROBUST_LATERAL,
+    ROBUST_SOFT4,
     hold_without,
     scenario,
     with_overrides,
@@ -158,8 +159,9 @@ def test_controller_is_bit_identical_when_it_does_not_act() -> None:
 
 def test_an_outward_push_in_single_support_is_held_with_the_hip_strategy() -> None:
     """15 N s outward in the first left support, ``HOLD`` before the landing, the sway's
-    centre and the dwell joined it (``NO_LANDING``; without ``ROBUST_CENTRE`` and
-    ``ROBUST_DWELL``: with them the walk without the hip strategy reaches 5.5 s too):
+    centre, the dwell and the soft landing joined it (``NO_LANDING``; without
+    ``ROBUST_CENTRE``, ``ROBUST_DWELL`` and ``ROBUST_SOFT4``: with the first two, or with
+    the last, the walk without the hip strategy reaches 5.5 s too):
     without ROBUST_LATERAL (part of ``HOLD``) it falls, with it walks.
 
     Measured: the trunk's reference rolls by about 0.06 rad, the capture point comes back
@@ -176,7 +178,8 @@ def test_an_outward_push_in_single_support_is_held_with_the_hip_strategy() -> No
     outcomes = {}
     assert ROBUST_LATERAL.items() <= HOLD.items()
     for name, extra in (("hold", {"controller.hip.enabled": "false"}), ("lateral", {})):
-        base = with_overrides(scenario("forward"), hold_without(ROBUST_CENTRE, ROBUST_DWELL))
+        before = hold_without(ROBUST_CENTRE, ROBUST_DWELL, ROBUST_SOFT4)
+        base = with_overrides(scenario("forward"), before)
         s = with_overrides(base, {**push, **NO_LANDING, **extra}).resolved()
         controller, plant = s.build()
         result = run(controller, plant, s.run, sensor=s.contact_sensor())

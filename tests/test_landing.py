@@ -3,23 +3,32 @@ and with its three parameters at their previous values, against their figures.
 
 Measured on ``sim`` with the log's figures (:mod:`hybrid_walk.metrics`: the landing speed
 along the terrain's normal, the landing after the last gap of the swing foot's contact, the
-touches before it as scuffs).
+touches before it as scuffs). On ``HOLD`` before ``ROBUST_SOFT4`` joined it (with its
+touch the landing with the previous parameters is a soft one too: forward down 5 deg).
 """
 
 from __future__ import annotations
 
 from hybrid_walk.metrics import walk_figures
-from hybrid_walk.scenarios import HOLD, NO_LANDING, ROBUST_LANDING, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    HOLD,
+    NO_LANDING,
+    ROBUST_LANDING,
+    ROBUST_SOFT4,
+    hold_without,
+    scenario,
+    with_overrides,
+)
 
 DURATION = "6"  # three landings [s]
 TARGET = 0.02  # issue 12: landing speed at most 2 cm/s
 
 
 def _walk(name: str, angle: str, landing: bool):
-    s = with_overrides(
-        scenario(name),
-        {"terrain.kind": "slope", "terrain.angle": angle, "run.duration": DURATION},
-    )
+    """``name`` (a hold preset) without ``ROBUST_SOFT4``, on a slope of ``angle`` [deg]."""
+    terrain = {"terrain.kind": "slope", "terrain.angle": angle, "run.duration": DURATION}
+    base = scenario(name.removesuffix("-hold"))
+    s = with_overrides(base, {**hold_without(ROBUST_SOFT4), **terrain})
     assert ROBUST_LANDING.items() <= HOLD.items() and NO_LANDING.keys() == ROBUST_LANDING.keys()
     if not landing:
         s = with_overrides(s, NO_LANDING)

@@ -28,6 +28,7 @@ from hybrid_walk.scenarios import (
     ROBUST_DWELL,
     ROBUST_PAYLOAD,
     ROBUST_RAMP,
+    ROBUST_SOFT4,
     ROBUST_SWAY,
     SCENARIOS,
     hold_without,
@@ -112,10 +113,12 @@ def _payload_walk(late: bool, ramp: bool = False, sway: bool = False):
     ``ROBUST_PAYLOAD`` unless ``late``, with ``ROBUST_RAMP`` if ``ramp``, without
     ``ROBUST_SWAY``, ``ROBUST_CENTRE`` and ``ROBUST_DWELL`` (the base the late call was
     measured on; with the sway's centre on the footholds the landing without the late call
-    is a soft one too: 1.94 cm/s) unless ``sway``."""
-    assert ROBUST_PAYLOAD.items() <= HOLD.items() and not ROBUST_RAMP.keys() & HOLD.keys()
+    is a soft one too: 1.94 cm/s) unless ``sway``; always without ``ROBUST_SOFT4`` (it
+    joined ``HOLD`` later, with a nominal-only ramp of its own)."""
+    assert ROBUST_PAYLOAD.items() <= HOLD.items()
+    assert not ROBUST_RAMP.keys() & hold_without(ROBUST_SOFT4).keys()
     later = [ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL]
-    parts = ([] if late else [ROBUST_PAYLOAD]) + ([] if sway else later)
+    parts = ([] if late else [ROBUST_PAYLOAD]) + ([] if sway else later) + [ROBUST_SOFT4]
     hold = hold_without(*parts) | (ROBUST_RAMP if ramp else {})
     s = with_overrides(scenario("forward"), {**hold, **PAYLOAD, "run.duration": "6"})
     result = s.execute()
@@ -167,13 +170,14 @@ def test_with_a_payload_aside_the_ramp_undoes_the_late_calls() -> None:
 
 def test_late_call_is_in_the_hold_presets_only_and_the_ramp_in_none() -> None:
     """``ROBUST_PAYLOAD`` is part of ``HOLD``, no other preset sets it; ``ROBUST_RAMP`` is
-    in no preset."""
+    in no preset: the hold presets ramp the nominal touchdowns over ``ROBUST_SOFT4``'s
+    0.05 s, not its 0.1 s; the others not at all."""
     assert ROBUST_PAYLOAD.items() <= HOLD.items()
     for name, s in SCENARIOS.items():
         hold = name in ("forward-hold", "backward-hold")
         assert s.controller.step_adjustment.late_call_height == (0.022 if hold else None)
-        assert s.controller.load_transfer_nominal_only is False
-        assert s.controller.load_transfer_time == 0.0
+        assert s.controller.load_transfer_nominal_only is hold
+        assert s.controller.load_transfer_time == (0.05 if hold else 0.0)
 
 
 def test_the_ramp_skips_a_touchdown_the_step_adjustment_changed() -> None:

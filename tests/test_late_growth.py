@@ -24,8 +24,10 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_RAMP,
     ROBUST_SOFT,
+    ROBUST_SOFT4,
     ROBUST_TOUCH,
     SCENARIOS,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -171,11 +173,13 @@ def test_with_a_payload_aside_the_growth_rule_keeps_the_soft_landings() -> None:
     assert speed < 0.02 and force < 50.0
 
 
-def test_soft_is_touch_ramp_and_the_growth_rule_in_no_preset() -> None:
+def test_soft_is_touch_ramp_and_the_growth_rule_in_the_hold_presets_only() -> None:
     """``ROBUST_SOFT`` sets ``ROBUST_TOUCH``'s and ``ROBUST_RAMP``'s keys and the growth
-    rule only; no preset sets the rule."""
+    rule only; of the presets only the hold ones set the rule (through ``ROBUST_SOFT4``)."""
     extra = {"controller.step_adjustment.late_call_growth"}
     assert ROBUST_SOFT.keys() == ROBUST_TOUCH.keys() | ROBUST_RAMP.keys() | extra
-    assert not ROBUST_SOFT.keys() & HOLD.keys()
-    for s in SCENARIOS.values():
-        assert s.controller.step_adjustment.late_call_growth is None
+    assert ROBUST_SOFT.keys() <= ROBUST_SOFT4.keys() and ROBUST_SOFT4.items() <= HOLD.items()
+    assert not ROBUST_SOFT.keys() & hold_without(ROBUST_SOFT4).keys()
+    for name, s in SCENARIOS.items():
+        hold = name in ("forward-hold", "backward-hold")
+        assert s.controller.step_adjustment.late_call_growth == (1.0 if hold else None)

@@ -24,6 +24,7 @@ from hybrid_walk.runner import run
 from hybrid_walk.scenarios import (
     ROBUST_INSET,
     ROBUST_REACH2,
+    ROBUST_SOFT4,
     hold_without,
     scenario,
     with_overrides,
@@ -163,9 +164,10 @@ def test_robust_inset_catches_a_backward_push_in_double_support_hold_does_not() 
     capture point leaves the feet (at 2.24 s) and walks.
 
     Measured (sim, bisection at 2.5 N s): backward double 180 deg 32.5 under HOLD, 35 with
-    ROBUST_INSET (MuJoCo: 35 both).
+    ROBUST_INSET (MuJoCo: 35 both). On ``HOLD`` before ``ROBUST_SOFT4`` joined it: with it
+    the walk without ``ROBUST_INSET`` walks the 35 N s too.
     """
-    before = hold_without(ROBUST_INSET, ROBUST_REACH2)
+    before = hold_without(ROBUST_INSET, ROBUST_REACH2, ROBUST_SOFT4)
     held = {
         label: _cell("backward", "35", "180", {**before, **extra}, phase="double")[0]
         for label, extra in (("hold", {}), ("inset", ROBUST_INSET))

@@ -31,6 +31,7 @@ from hybrid_walk.scenarios import (
     ROBUST_SOFT3,
     ROBUST_SOFT4,
     ROBUST_TOUCH,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -132,11 +133,15 @@ def test_touch_parameters_are_checked() -> None:
         HybridSwing(landing_sensed_ground=True)  # (the default landing has no profile)
 
 
-def _flat_walk(changes: dict[str, str]):
-    """``forward-hold`` 6 s flat on sim with ``changes``, the log at 1 kHz (impulses): the
-    three landed steps, all clean."""
-    overrides = {**changes, "run.duration": "6", "run.log_every": "2"}
-    s = with_overrides(scenario("forward-hold"), overrides)
+#: ``HOLD`` before ``ROBUST_SOFT4`` joined it: the base the touch and SOFT2 were measured on.
+BEFORE_SOFT4 = hold_without(ROBUST_SOFT4)
+
+
+def _flat_walk(changes: dict[str, str], base: dict[str, str] = BEFORE_SOFT4):
+    """``forward`` with ``base`` (``HOLD`` without ``ROBUST_SOFT4``) and ``changes``, 6 s
+    flat on sim, the log at 1 kHz (impulses): the three landed steps, all clean."""
+    overrides = {**base, **changes, "run.duration": "6", "run.log_every": "2"}
+    s = with_overrides(scenario("forward"), overrides)
     result = s.execute()
     assert result.ok
     f = walk_figures(result.log, s.direction)
@@ -149,7 +154,7 @@ def test_forward_hold_lands_with_less_impulse_than_the_stiff_baseline_with_touch
     """Flat, sim: without, each landing's 30 ms impulse is ~0.3 N s (the foot pressed into
     the ground); with ``ROBUST_TOUCH`` the landings after the first (which has no stored
     contact height) take less than the stiff baseline's, and land slower."""
-    assert not ROBUST_TOUCH.keys() & HOLD.keys()
+    assert not ROBUST_TOUCH.keys() & BEFORE_SOFT4.keys()
     before = _flat_walk({})
     assert all(st.impulse_30ms > 0.25 for st in before)
     after = _flat_walk(ROBUST_TOUCH)
@@ -225,7 +230,8 @@ def test_soft2_ends_the_single_supports_when_hold_does() -> None:
     """Flat, sim, 6 s: ``ROBUST_SOFT``'s second and third touchdowns come > 0.1 s after
     ``HOLD``'s (its foot rests under the slow press); ``ROBUST_SOFT2``'s within 50 ms, its
     impulse below the stiff baseline's."""
-    assert not {"swing.landing_settle_time", "swing.landing_touch_reset_integral"} & HOLD.keys()
+    soft2 = {"swing.landing_settle_time", "swing.landing_touch_reset_integral"}
+    assert not soft2 & BEFORE_SOFT4.keys()
     hold = _flat_walk({})
     soft = _flat_walk(ROBUST_SOFT)
     soft2 = _flat_walk(ROBUST_SOFT2)
@@ -284,8 +290,19 @@ def test_a_pushed_landing_lands_without_the_soft_parts(robot, case) -> None:
 
 def test_nominal_only_is_checked_and_off_by_default() -> None:
     assert not HybridSwing().landing_touch_nominal_only
-    assert "swing.landing_touch_nominal_only" not in HOLD
+    assert "swing.landing_touch_nominal_only" not in BEFORE_SOFT4
     assert ROBUST_SOFT3 == {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
-    assert ROBUST_SOFT4 == {**ROBUST_SOFT3, "swing.landing_time": HOLD["swing.landing_time"]}
+    assert {**ROBUST_SOFT4, "swing.landing_time": "0.12"} == ROBUST_SOFT3
+    assert ROBUST_SOFT4.items() <= HOLD.items() and HOLD["swing.landing_time"] == "0.15"
     with pytest.raises(ValueError, match="landing_touch_nominal_only needs landing_sensed"):
         HybridSwing(landing="profile", landing_touch_nominal_only=True)
+
+
+def test_forward_hold_lands_below_the_stiff_baseline() -> None:
+    """With ``ROBUST_SOFT4`` in ``HOLD`` (flat, sim, 6 s): every landing after the first
+    (which has no stored contact height) takes less than the stiff baseline's 30 ms impulse
+    and lands at 2 cm/s or less; the same walk without it presses ~0.3 N s into the
+    ground (the first test). Measured: 40 s, 0.072 / 0.138 N s mean / max (the README)."""
+    landed = _flat_walk({}, base=HOLD)
+    assert all(st.impulse_30ms < STIFF_IMPULSE for st in landed[1:])
+    assert all(st.landing_speed <= 0.02 for st in landed)
