@@ -38,7 +38,9 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_PUSH,
     ROBUST_SLIP,
+    ROBUST_SOFT4,
     SCENARIOS,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -449,12 +451,18 @@ def test_backward_up_5_deg_on_mujoco_holds_when_the_reference_follows_the_feet_s
     """MuJoCo, 40 s backward up 5 deg: without ``ROBUST_SLIP`` ``backward-hold``'s planted
     feet creep downhill and the reference does not follow them: the walk now holds (the
     later ``HOLD`` dicts catch what fell at 30.4 s), but 10 of its 20 swings scuff the
-    ground; with it (the preset) none does. Measured on ``HOLD`` without ``ROBUST_SWAY``
-    (with it the walk without ``ROBUST_SLIP`` scuffs none either)."""
+    ground; with it none does. Measured on ``HOLD`` without ``ROBUST_SWAY`` (with it the
+    walk without ``ROBUST_SLIP`` scuffs none either) and ``ROBUST_SOFT4`` (with it the
+    preset scuffs one swing of 20)."""
     pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
     s = with_overrides(
-        scenario("backward-hold"),
-        {"plant": "mujoco", "terrain.kind": "slope", "terrain.angle": "-5"},
+        scenario("backward"),
+        {
+            **hold_without(ROBUST_SOFT4),
+            "plant": "mujoco",
+            "terrain.kind": "slope",
+            "terrain.angle": "-5",
+        },
     )
     no_sway = {"controller.sway_width.gain": "0"}
     without = with_overrides(s, {"controller.step_adjustment.slip_x": "0", **no_sway}).execute()

@@ -21,6 +21,7 @@ from hybrid_walk.scenarios import (
     ROBUST_CENTRE,
     ROBUST_DCM,
     ROBUST_DWELL,
+    ROBUST_SOFT4,
     hold_without,
     scenario,
     with_overrides,
@@ -251,11 +252,13 @@ def test_without_a_capture_step_the_walk_is_bit_identical():
 
 
 def _pushed_forward_on_mujoco(overrides: dict[str, str]):
-    """``forward-hold`` without ``ROBUST_CENTRE`` and ``ROBUST_DWELL`` (the ``HOLD`` the plan
-    was measured on; with them the walk holds too) on MuJoCo pushed 40 N s along +x in its
-    first left single support, walked 10 s after the push."""
+    """``forward-hold`` without ``ROBUST_CENTRE``, ``ROBUST_DWELL`` and ``ROBUST_SOFT4`` (the
+    ``HOLD`` the plan was measured on; with the first two the walk holds too, and the third
+    moves the push's time) on MuJoCo pushed 40 N s along +x in its first left single
+    support, walked 10 s after the push."""
     push = {"push.impulse": "40", "push.direction": "0", "push.phase": "single"}
-    base = with_overrides(scenario("forward"), hold_without(ROBUST_CENTRE, ROBUST_DWELL))
+    before = hold_without(ROBUST_CENTRE, ROBUST_DWELL, ROBUST_SOFT4)
+    base = with_overrides(scenario("forward"), before)
     s = with_overrides(base, {**push, "push.stance": "left", **overrides})
     s = s.resolved()
     return with_overrides(s, {"run.duration": str(s.push.time + 10.0)}).execute()

@@ -12,6 +12,7 @@ from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
     ROBUST_CENTRE,
     ROBUST_DWELL,
+    ROBUST_SOFT4,
     STAIRS_CLOCK,
     STAIRS_EDGES,
     STAIRS_RISER_WAIT,
@@ -258,11 +259,11 @@ def test_dwell_cannot_fire_in_the_flat_walk():
 
 
 def _pushed_forward(extra: dict[str, str]):
-    """``forward-hold`` on MuJoCo without ``ROBUST_DWELL`` and ``ROBUST_CENTRE`` (the base
-    the dwell was measured on) + ``extra``, 40 N s at 0 deg in the first left single
-    support, 10 s after the push."""
+    """``forward-hold`` on MuJoCo without ``ROBUST_DWELL``, ``ROBUST_CENTRE`` and
+    ``ROBUST_SOFT4`` (the base the dwell was measured on) + ``extra``, 40 N s at 0 deg in
+    the first left single support, 10 s after the push."""
     o = {
-        **hold_without(ROBUST_DWELL, ROBUST_CENTRE),
+        **hold_without(ROBUST_DWELL, ROBUST_CENTRE, ROBUST_SOFT4),
         "plant": "mujoco",
         **extra,
         "push.impulse": "40",

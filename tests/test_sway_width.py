@@ -10,6 +10,7 @@ from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_CENTRE,
     ROBUST_DWELL,
+    ROBUST_SOFT4,
     ROBUST_SWAY,
     hold_without,
     scenario,
@@ -166,14 +167,16 @@ def _inward_push_on_mujoco(hold: dict[str, str]):
 @pytest.mark.slow
 def test_the_late_fall_after_an_inward_capture_step_on_mujoco_is_gone_with_it() -> None:
     """Without the scaled sway (``HOLD`` as it was before it joined: without ``ROBUST_SWAY``
-    and the ``ROBUST_CENTRE``, ``ROBUST_DWELL`` that joined after it; with those two alone
-    the walk holds too) the capture step's wide stance leaves the trunk short of the
+    and the ``ROBUST_CENTRE``, ``ROBUST_DWELL``, ``ROBUST_SOFT4`` that joined after it;
+    with the first two alone, or the third, the walk holds too) the capture step's wide
+    stance leaves the trunk short of the
     far foot's inner edge, no single support starts and the walk falls at 8.45 s (4.4 s
     after the push, past the survival maps' 4 s horizon); with it the walk resumes its
     steps: at least three single supports start in the last 8 s, and the last stance width
     is within 2 cm of nominal (0.171 m)."""
     pytest.importorskip("mujoco", reason='MuJoCo is an optional extra: pip install -e ".[mujoco]"')
-    without = _inward_push_on_mujoco(hold_without(ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL))
+    before = hold_without(ROBUST_SWAY, ROBUST_CENTRE, ROBUST_DWELL, ROBUST_SOFT4)
+    without = _inward_push_on_mujoco(before)
     assert not without.ok and 7.5 < without.log["t"][-1] < 9.5, without.message
     result = _inward_push_on_mujoco(HOLD)
     assert result.ok, result.message
@@ -203,6 +206,8 @@ def test_the_hold_walks_the_inward_push_the_dwell_lost():
 
 @pytest.mark.slow
 def test_without_the_centre_the_dwell_loses_the_inward_push():
-    """``forward-hold`` without ``ROBUST_CENTRE`` falls at 9.33 s in the cell above."""
-    result = _inward_push_on_sim(with_overrides(scenario("forward"), hold_without(ROBUST_CENTRE)))
+    """``forward-hold`` without ``ROBUST_CENTRE`` (and ``ROBUST_SOFT4``, which joined later: with
+    it the walk without the centre holds) falls at 9.33 s in the cell above."""
+    before = hold_without(ROBUST_CENTRE, ROBUST_SOFT4)
+    result = _inward_push_on_sim(with_overrides(scenario("forward"), before))
     assert not result.ok and 9.0 < result.log["t"][-1] < 9.6, result.message
