@@ -53,7 +53,7 @@ from hybrid_walk.push_steps import (
     follow_up_swing,
 )
 from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
-from hybrid_walk.references import TrunkTarget, scaled_lateral
+from hybrid_walk.references import TrunkTarget, moved, scaled_lateral
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
 from hybrid_walk.trunk_control import (
@@ -696,10 +696,13 @@ class WalkingController:
         phase = self.phase_logic.phase
         single = phase != Phase.DOUBLE
         load = ahead = 0.0
-        if single:
+        # The load and the lead are read only by the waits in single support (with
+        # ``single_waits``) and by ``double_max_lead`` in double: computed only for them.
+        waits = clock.params.single_waits if single else clock.params.double_max_lead is not None
+        if single and waits:
             f = normal_forces[FOOT_CORNERS[SWING_SIDE[phase]]]
             load = math.sqrt(f @ f)
-        if single or clock.params.double_max_lead is not None:
+        if waits:
             back, front = self._sole_span
             reach = front if self.direction > 0 else back
             x = float(at_x.position[0])
@@ -732,7 +735,7 @@ class WalkingController:
         if any(adjuster.offset.tolist()):  # np.any(offset != 0) at a tenth of its cost
             position = target.position.copy()
             position[0:2] += adjuster.offset
-            target = dataclasses.replace(target, position=position)
+            target = moved(target, position)
         if self.dcm is not None:  # (the DCM error then against the plan's reference)
             target = self.dcm.apply(t, target)
         com = m.data.com[0]

@@ -250,6 +250,8 @@ class GaitClock:
             self._double_start = t
         self._swing_start = swing_start
         self._single = single
+        if single and not p.single_waits and self.rate_x == 1.0 and self.rate_y == 1.0:
+            return  # no wait can fire (the double rules are for double support) and none runs
         up = single and swing_load < p.contact_force and p.single_waits
         wait_y = up and (self._late_now or s_y - self._entry > p.late_after)
         if not single and p.double_late_after is not None:
@@ -261,12 +263,16 @@ class GaitClock:
             wait_x = lead > p.double_max_lead
         if not single and p.double_ramp_after is not None and self._double_start is not None:
             wait_x = wait_x or t - self._double_start > p.double_ramp_after
-        for axis, wait, rate in (("x", wait_x, self.rate_x), ("y", wait_y, self.rate_y)):
-            waits = self.waits[axis]
-            if wait and rate == 1.0:
-                waits.append([t, t])
-            elif rate != 1.0 and waits:
-                waits[-1][1] = t
+        waits = self.waits["x"]  # (each axis in turn, unrolled)
+        if wait_x and self.rate_x == 1.0:
+            waits.append([t, t])
+        elif self.rate_x != 1.0 and waits:
+            waits[-1][1] = t
+        waits = self.waits["y"]
+        if wait_y and self.rate_y == 1.0:
+            waits.append([t, t])
+        elif self.rate_y != 1.0 and waits:
+            waits[-1][1] = t
         self.rate_x = p.rate if wait_x else 1.0
         self.rate_y = p.rate if wait_y else 1.0
 

@@ -7,7 +7,7 @@ the thesis; step references may add a roll-pitch-yaw offset (section 7.1).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -38,7 +38,28 @@ def scaled_lateral(target: TrunkTarget, centre: float, scale: float) -> TrunkTar
     position[1] = centre + scale * (position[1] - centre)
     velocity[1] *= scale
     acceleration[1] *= scale
-    return replace(target, position=position, velocity=velocity, acceleration=acceleration)
+    return moved(target, position, velocity, acceleration)
+
+
+def moved(
+    target: TrunkTarget,
+    position: np.ndarray,
+    velocity: np.ndarray | None = None,
+    acceleration: np.ndarray | None = None,
+) -> TrunkTarget:
+    """``target`` with a new position (and velocity, acceleration if given), attitude kept.
+
+    ``dataclasses.replace(target, position=...)`` built directly: the same target at half
+    its cost (it walks the fields each call), for the per-tick re-anchorings.
+    """
+    return TrunkTarget(
+        position,
+        target.velocity if velocity is None else velocity,
+        target.acceleration if acceleration is None else acceleration,
+        target.rotation,
+        target.angular_velocity,
+        target.angular_acceleration,
+    )
 
 
 def _constant(x: np.ndarray) -> np.ndarray:

@@ -32,12 +32,12 @@ scaled sway then carries the trunk beyond the outer foot (traced below in the RE
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from hybrid_walk.checks import require_nonnegative
-from hybrid_walk.references import TrunkTarget, scaled_lateral
+from hybrid_walk.references import TrunkTarget, moved, scaled_lateral
 
 
 @dataclass(frozen=True)
@@ -121,9 +121,17 @@ class SwayWidth:
         soles' midpoint: with the offset ``offset_y`` [m] the step adjuster adds after,
         the sway is about m'. (y'-dot leaves out m'-dot, at most ``centre_rate``.)
         """
-        out = target if self.scale == 1.0 else scaled_lateral(target, centre, self.scale)
+        scale = self.scale
         if self.centre is None:
-            return out
-        position = out.position.copy()
+            return target if scale == 1.0 else scaled_lateral(target, centre, scale)
+        # Scaled and centred: one copy of the target serves both (the same operations, in
+        # the same order, as scaled_lateral's and then the centre's shift on its copy).
+        position = target.position.copy()
+        velocity, acceleration = target.velocity, target.acceleration
+        if scale != 1.0:
+            velocity, acceleration = velocity.copy(), acceleration.copy()
+            position[1] = centre + scale * (position[1] - centre)
+            velocity[1] *= scale
+            acceleration[1] *= scale
         position[1] += self.centre - offset_y - centre
-        return replace(out, position=position)
+        return moved(target, position, velocity, acceleration)

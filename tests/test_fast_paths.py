@@ -30,10 +30,12 @@ from hybrid_walk.force_distribution import (
     row_transform,
     weighted_rows,
 )
+from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.phase import Phase
-from hybrid_walk.references import TrunkTarget
+from hybrid_walk.references import TrunkTarget, WalkReference, scaled_lateral
 from hybrid_walk.scenarios import scenario, with_overrides
+from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingState
 from hybrid_walk.trunk_control import (
     TrunkGains,
@@ -358,3 +360,60 @@ def test_distributor_rows_with_its_kept_transform_are_weighted_rows() -> None:
 
 if __name__ == "__main__":
     pytest.main([__file__])
+
+
+def _sway_apply_two_copies(sway, target, centre, offset_y):
+    """SwayWidth.apply before its one-copy form: scaled_lateral's copy, then the centre's."""
+    out = target if sway.scale == 1.0 else scaled_lateral(target, centre, sway.scale)
+    if sway.centre is None:
+        return out
+    position = out.position.copy()
+    position[1] += sway.centre - offset_y - centre
+    return dataclasses.replace(out, position=position)
+
+
+@pytest.mark.parametrize("centred", [True, False])
+def test_sway_apply_with_one_copy_is_the_scaled_then_centred_target(centred) -> None:
+    rng = np.random.default_rng(RNG_SEED)
+    ref = WalkReference(y0=0.01)
+    params = SwayWidthParams(gain=1.34, centre_rate=0.1 if centred else None)
+    for k in range(300):
+        sway = SwayWidth(params)
+        sway.scale = 1.0 if k % 3 == 0 else float(rng.uniform(1.0, 2.0))
+        sway.centre = float(rng.normal(0.0, 0.05)) if centred else None
+        target = ref(float(rng.uniform(0.0, 40.0)))
+        before = [a.copy() for a in (target.position, target.velocity, target.acceleration)]
+        centre, offset_y = ref.y0, float(rng.normal(0.0, 0.03)) if k % 2 else 0.0
+        got = sway.apply(target, centre, offset_y)
+        want = _sway_apply_two_copies(sway, target, centre, offset_y)
+        for field in dataclasses.fields(TrunkTarget):
+            assert np.array_equal(getattr(got, field.name), getattr(want, field.name)), field
+        for a, b in zip(
+            before, (target.position, target.velocity, target.acceleration), strict=True
+        ):
+            assert np.array_equal(a, b)  # the input target is left as it was
+
+
+def test_gait_clock_skipped_in_single_support_is_the_computed_clock() -> None:
+    """single_waits off: a single support's decide returns early and the load and lead are
+    not computed; held against a clock whose single waits are on but cannot fire (the swing
+    foot always loaded), which runs every rule, over phases with long double supports (the
+    ramp's ``double_ramp_after`` wait running into the single support after it)."""
+    rng = np.random.default_rng(RNG_SEED)
+    common = dict(enabled=True, double_ramp_after=0.4, late_after=0.2)
+    skipped = GaitClock(GaitClockParams(single_waits=False, **common))
+    computed = GaitClock(GaitClockParams(single_waits=True, **common))
+    t, single, start, n_waits = 0.0, False, 0.0, 0
+    for _ in range(40):  # alternating supports of random lengths, 1 ms ticks
+        for _ in range(int(rng.integers(50, 900))):
+            t += 0.001
+            assert skipped.advance(t) == computed.advance(t)
+            load, lead = float(rng.uniform(0.0, 5.0)), float(rng.normal(0.0, 0.05))
+            skipped.decide(t, single, load, lead, start if single else None)
+            computed.decide(t, single, np.inf, lead, start if single else None)
+            assert {k: v for k, v in vars(skipped).items() if k != "params"} == {
+                k: v for k, v in vars(computed).items() if k != "params"
+            }
+        single, start = not single, t
+        n_waits = len(skipped.waits["x"])
+    assert n_waits > 3  # the double-support waits fired (and ended in single support)
