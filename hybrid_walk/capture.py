@@ -429,7 +429,7 @@ class StepAdjuster:
         self.steps: list[tuple[float, str, float, float]] = []
         #: The support's slip followed so far (x, y), world [m] (``slip_x``, ``slip_y``).
         self.slip = np.zeros(2)
-        self._planted: list[np.ndarray | None] = [None, None]  # soles' last (x, y), planted
+        self._planted: list[tuple[float, float] | None] = [None, None]  # soles' last (x, y)
 
     @property
     def follows_slip(self) -> bool:
@@ -467,14 +467,17 @@ class StepAdjuster:
                 last = self._planted[k]
                 if last is not None:
                     dx, dy, count = dx + x - last[0], dy + y - last[1], count + 1
-                self._planted[k] = np.array([x, y])
+                self._planted[k] = (x, y)
             else:
                 self._planted[k] = None
         if count:
-            slip = np.array([dx / count, dy / count])
-            self.slip = self.slip + slip
-            share = np.array([self.params.slip_x, self.params.slip_y])
-            self.offset = self.offset + share * slip
+            # On floats, each step as on the (2,) arrays (slip + s, offset + share * s).
+            sx, sy = dx / count, dy / count
+            slip_x, slip_y = self.slip.tolist()
+            self.slip = np.array([slip_x + sx, slip_y + sy])
+            ox, oy = self.offset.tolist()
+            p = self.params
+            self.offset = np.array([ox + p.slip_x * sx, oy + p.slip_y * sy])
 
     def omega_at(self, com_z: float) -> float:
         """The LIPM's omega from ``com_height``, or from the measured CoM height if it is 0."""

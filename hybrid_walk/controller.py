@@ -314,10 +314,10 @@ class WalkingController:
         #: Capture-point step adjustment (``params.step_adjustment``), None when off.
         self.step_adjuster: StepAdjuster | None = None
         if self.params.step_adjustment.enabled:
-            if not hasattr(self.swing_law, "foot_reference"):
+            if not hasattr(self.swing_law, "foothold_xy"):
                 raise ValueError(
                     "controller.step_adjustment needs a swing law with a foot target "
-                    f"(foot_reference), not {type(self.swing_law).__name__}"
+                    f"(foothold_xy), not {type(self.swing_law).__name__}"
                 )
             self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
         #: The reference clock that waits for late swings (``params.gait_clock``), None when off.
@@ -560,7 +560,7 @@ class WalkingController:
         if adjuster is not None and adjuster.params.bound_acceleration:
             corners = m.corner_in_world[CORNERS[phase]]
             lo, hi = lipm_acceleration_bounds(
-                m.data.com[0], adjuster.omega, corners, adjuster.params.cop_margin
+                m.com_view, adjuster.omega, corners, adjuster.params.cop_margin
             )
             bounded = np.minimum(np.maximum(nu[0:2], lo), hi)  # np.clip, a third of its cost
             if adjuster.params.bound_when_pushed:
@@ -619,7 +619,7 @@ class WalkingController:
             K_base = K_base * scale
         lever = None  # (4.19)'s moments about the CoM (qp.moment_point): its offset, base frame
         if self._about_com:
-            lever = (m.data.com[0] - q[0:3]) @ R
+            lever = (m.com_view - q[0:3]) @ R
         solution = self.distributor.solve_or_fallback(K_base, wrench, lever)
         if scale is not None:
             solution.forces = solution.forces * scale
@@ -738,7 +738,7 @@ class WalkingController:
             target = moved(target, position)
         if self.dcm is not None:  # (the DCM error then against the plan's reference)
             target = self.dcm.apply(t, target)
-        com = m.data.com[0]
+        com = m.com_view
         com_velocity = m.Jcom.dot(v)
         adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
         phase = self.phase_logic.phase
@@ -794,7 +794,7 @@ class WalkingController:
         nominal_y = m.robot.hip_offset[other][1] + float(offset[1])
         standing = np.array([0.0, float(m.sole_in_world[1 - k, 1]) - nominal_y])
         change = adjuster.offset - offset
-        com_z = float(m.data.com[0][2])
+        com_z = float(m.com_view[2])
         self.dcm.start(t, side, deviation, standing, change, com_z, m.q[0:2], reference)
 
     def _watch_late_call(self, t: float, phase: Phase) -> None:
@@ -1017,12 +1017,14 @@ class WalkingController:
         m, adjuster = self.model, self.step_adjuster
         assert adjuster is not None
         lateral = np.array([0.0, adjuster.offset[1]])
-        nominal = self.swing_law.foot_reference(  # type: ignore[attr-defined]
-            m, SwingState(**fields, foot_shift=lateral)
-        )[0]
+        nominal = np.array(  # (6.1)'s x, y: its z (a ground height) is not needed here
+            self.swing_law.foothold_xy(  # type: ignore[attr-defined]
+                m, SwingState(**fields, foot_shift=lateral)
+            )
+        )
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
-        self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
+        self._nominal_foothold = nominal  # (it holds the lateral offset)
         # A call made as the foot lands (late_call_height): no prediction of its foothold.
         late = adjuster.early and self._late_call == adjuster.early_since
         shift = adjuster.swing_shift(

@@ -162,6 +162,7 @@ class GroundEstimate:
         #: The edges felt by the swing foot (``params.edges``), None when off.
         self.edges = EdgeMemory(self.params.edges) if self.params.edges.enabled else None
         self._rotation: np.ndarray | None = None  # rotation() since the last update
+        self._gradient: np.ndarray | None = None  # gradient() since the last update
 
     def update(
         self,
@@ -181,7 +182,7 @@ class GroundEstimate:
             trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
         """
         self.loaded = normal_forces > self.params.min_force
-        self._rotation = None  # the support's plane may change: rotation() anew
+        self._rotation = self._gradient = None  # the support's plane may change: anew
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
@@ -344,7 +345,18 @@ class GroundEstimate:
         return h
 
     def gradient(self) -> np.ndarray:
-        """The support's plane gradient (dz/dx, dz/dy), mean over its feet."""
+        """The support's plane gradient (dz/dx, dz/dy), mean over its feet.
+
+        Computed once per :meth:`update` (read-only: the planes change only there; the
+        swing law reads it two or three times a tick).
+        """
+        if self._gradient is None:
+            self._gradient = self._support_gradient()
+            self._gradient.flags.writeable = False
+        return self._gradient
+
+    def _support_gradient(self) -> np.ndarray:
+        """:meth:`gradient`, computed from the support's planes."""
         coefficients = self._coefficients
         grads = [np.array(c[3:5]) for side in self._support if (c := coefficients.get(side))]
         if not grads:

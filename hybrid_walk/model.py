@@ -239,6 +239,8 @@ class RobotModel:
         self.q = pin.neutral(model)
         self.v = np.zeros(nv)
         self._world_term: np.ndarray | None = None  # H[:, :3] (v_b x w_b), see world_bias
+        #: Centre of mass, world [m]: ``data.com[0]`` of the last update (a view: read only).
+        self.com_view = self.data.com[0]
         self._has_dynamics = False  # H and b computed at least once
 
     # -- indices -----------------------------------------------------------------------
@@ -305,6 +307,7 @@ class RobotModel:
         except Exception:
             check_state(self.model, q, v)  # names what the fast path let through
             raise
+        self.com_view = data.com[0]  # (fetched once: each data.com[0] costs about 1 us)
         if dynamics:
             self._world_term = None  # computed on first use, from this update's v
             self._has_dynamics = True

@@ -404,6 +404,24 @@ class HybridSwing:
         object.__setattr__(self, "_reference_cache", (state, model, reference))
         return reference
 
+    def foothold_xy(self, model: RobotModel, state: SwingState) -> tuple[float, float]:
+        """(6.1)'s target (x, y) of ``state`` [m]: :meth:`foot_reference`'s, without its z.
+
+        The step adjuster's nominal foothold needs no ground height: its x, y by the same
+        float steps, unless ``ground.step_clearance`` is set (then x follows the clearance
+        rule, which keeps the swing's lift in the memory: :meth:`foot_reference` itself).
+        """
+        ground = state.ground
+        if ground is not None and ground.params.step_clearance > 0.0:
+            p = self.foot_reference(model, state)[0]
+            return float(p[0]), float(p[1])
+        x = self.clock_foot_x(state.target.position.tolist()[0], state.direction)
+        y = model.robot.hip_offset[state.side][1]
+        if state.foot_shift is not None:
+            shift_x, shift_y = state.foot_shift.tolist()
+            x, y = x + shift_x, y + shift_y
+        return x, y
+
     def clock_foot_x(self, trunk_x: float, direction: float) -> float:
         """(6.1)'s foothold x [m] before any shift: trunk x + offset + direction * lead."""
         return trunk_x + self.foot_x_offset + direction * self.lead

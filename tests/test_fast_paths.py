@@ -17,6 +17,7 @@ import pinocchio as pin
 import pytest
 
 from hybrid_walk.capture import (
+    StepAdjuster,
     StepAdjustmentParams,
     dcm_error,
     foot_placement,
@@ -273,6 +274,8 @@ def test_foot_reference_on_floats_is_the_array_form_and_computed_once() -> None:
             fast = swing.foot_reference(model, state)
             for a, b in zip(fast, _foot_reference_arrays(swing, model, state), strict=True):
                 np.testing.assert_array_equal(a, b)
+            # the step adjuster's nominal foothold: the same x, y without the ground's z
+            assert swing.foothold_xy(model, state) == tuple(fast[0][0:2].tolist())
             state = dataclasses.replace(state)  # a new state: profile's is computed anew
         again = profile.foot_reference(model, state)
         assert all(a is b for a, b in zip(again, profile.foot_reference(model, state), strict=True))
@@ -295,6 +298,8 @@ def test_ground_support_planes_are_the_feet_planes() -> None:
             for x, y in rng.normal(scale=0.3, size=(3, 2)).tolist():
                 assert ground.support_height(x, y) == _support_height_form(ground, x, y)
             np.testing.assert_array_equal(ground.rotation(), ground._plane_rotation())
+            np.testing.assert_array_equal(ground.gradient(), ground._support_gradient())
+            assert ground.gradient() is ground.gradient()  # (kept until the next update)
 
 
 def test_row_transform_is_the_dual_action_product() -> None:
@@ -417,3 +422,32 @@ def test_gait_clock_skipped_in_single_support_is_the_computed_clock() -> None:
         single, start = not single, t
         n_waits = len(skipped.waits["x"])
     assert n_waits > 3  # the double-support waits fired (and ended in single support)
+
+
+def test_slip_following_on_floats_is_its_array_form() -> None:
+    """The offset and slip of follow_slip against the (2,) array steps they replaced."""
+    rng = np.random.default_rng(RNG_SEED)
+    adjuster = StepAdjuster(StepAdjustmentParams(enabled=True, slip_x=1.0, slip_y=0.37), 9.81)
+    slip, offset, planted, moved = np.zeros(2), np.zeros(2), [None, None], 0
+    share = np.array([1.0, 0.37])
+    for _ in range(2000):
+        soles = rng.normal(scale=0.1, size=(2, 3))
+        forces = np.where(rng.random(8) < 0.85, 50.0, 0.0)
+        stance = (bool(rng.random() < 0.8), bool(rng.random() < 0.8))
+        adjuster.follow_slip(soles, forces, stance)
+        loaded = forces > adjuster.params.slip_min_force
+        d, count = np.zeros(2), 0
+        for k in (0, 1):
+            if stance[k] and loaded[4 * k : 4 * k + 4].sum() >= adjuster.params.slip_corners:
+                if planted[k] is not None:
+                    d, count = d + soles[k, 0:2] - planted[k], count + 1
+                planted[k] = soles[k, 0:2].copy()
+            else:
+                planted[k] = None
+        if count:
+            slip = slip + d / count
+            offset = offset + share * (d / count)
+            moved += 1
+        np.testing.assert_array_equal(adjuster.slip, slip)
+        np.testing.assert_array_equal(adjuster.offset, offset)
+    assert moved > 500
