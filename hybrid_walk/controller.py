@@ -1011,17 +1011,15 @@ class WalkingController:
     def _adjusted_swing(self, fields: dict, phase: Phase) -> SwingState:
         """The swing state of ``fields`` with the capture-point shift and the step timing's descent.
 
-        The shift is placed from the nominal target of a first state with the reference's
-        lateral offset only (two constructions: a third of the cost of dataclasses.replace).
+        The shift is placed from the nominal target with the reference's lateral offset only
+        (:meth:`HybridSwing.foothold_xy`, no state built for it; the state built once: a
+        third of the cost of dataclasses.replace).
         """
         m, adjuster = self.model, self.step_adjuster
         assert adjuster is not None
         lateral = np.array([0.0, adjuster.offset[1]])
-        nominal = np.array(  # (6.1)'s x, y: its z (a ground height) is not needed here
-            self.swing_law.foothold_xy(  # type: ignore[attr-defined]
-                m, SwingState(**fields, foot_shift=lateral)
-            )
-        )
+        # (6.1)'s x, y with the lateral offset: its z (a ground height) is not needed here.
+        nominal = np.array(self.swing_law.foothold_xy(m, fields, lateral))  # type: ignore[attr-defined]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
         self._nominal_foothold = nominal  # (it holds the lateral offset)

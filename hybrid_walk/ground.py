@@ -328,7 +328,14 @@ class GroundEstimate:
 
     def heights_above(self, points: np.ndarray) -> list[float]:
         """Each point's height above :meth:`height` under it [m]; points world (n, 3) [m]."""
-        return [z - self.height(x, y) for x, y, z in points.tolist()]
+        if self.edges is not None:
+            return [z - self.height(x, y) for x, y, z in points.tolist()]
+        # Without edges, :meth:`height`'s own steps inlined (the swing law's 4 corners a tick).
+        planes, above = self._support_planes, []
+        for x, y, z in points.tolist():
+            heights = [zc + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, zc, s_x, s_y in planes]
+            above.append(z - (sum(heights) / len(heights) if heights else 0.0))
+        return above
 
     def height(self, x: float, y: float) -> float:
         """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
@@ -336,11 +343,14 @@ class GroundEstimate:
         With ``edges``, beyond the last edge felt at least the height touched there;
         with ``edges.down_edges``, beyond a down edge's bound the lower level's height.
         """
-        h = self.support_height(x, y)
-        h = 0.0 if h is None else h
-        if self.edges is not None and (floor := self.edges.floor(x)) is not None:
+        heights = self._support_heights(x, y)  # (support_height's steps, 0 for its None)
+        h = sum(heights) / len(heights) if heights else 0.0
+        edges = self.edges
+        if edges is None:
+            return h
+        if (floor := edges.floor(x)) is not None:
             h = max(h, floor)  # beyond a felt edge: at least the height touched there
-        if self.edges is not None and (drop := self.edges.drop_floor(x)) is not None:
+        if (drop := edges.drop_floor(x)) is not None:
             h = drop  # beyond a down edge's bound: the lower level stood on (edges.down_edges)
         return h
 

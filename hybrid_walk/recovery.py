@@ -150,13 +150,13 @@ class RecoveryParams:
                 require_nonnegative(self, "recovery", (name,))
 
 
-def signed_excess(x: float, values: np.ndarray, margin: float = 0.0) -> float:
+def signed_excess(x: float, values: np.ndarray | list[float], margin: float = 0.0) -> float:
     """Signed excess [m] of x beyond the interval of ``values`` widened by ``margin``.
 
     0 inside [min - margin, max + margin]; x - (max + margin) above it (> 0);
     x - (min - margin) below it (< 0). A negative margin counts from inside the edges.
     """
-    edges = np.asarray(values, dtype=float).tolist()
+    edges = values if isinstance(values, list) else np.asarray(values, dtype=float).tolist()
     high, low = max(edges) + margin, min(edges) - margin
     if x > high:
         return x - high
@@ -175,13 +175,22 @@ def box_excess(
     """
     excess = []
     for axis in (0, 1):
-        values = corners[:, axis]
+        values = corners[:, axis].tolist()  # (min, max on floats: the arrays' own values)
         if inset[axis] > 0.0:
-            lo, hi = float(values.min()), float(values.max())
+            lo, hi = min(values), max(values)
             cut = min(inset[axis], 0.5 * (hi - lo))
-            values = np.array([lo + cut, hi - cut])
+            values = [lo + cut, hi - cut]
         excess.append(signed_excess(float(xi[axis]), values))
     return excess[0], excess[1]
+
+
+def feet_x(corners: np.ndarray) -> tuple[float, float]:
+    """The mean x [m] of each foot's 4 corners (``corners`` (8, >= 1), right then left).
+
+    On floats, as numpy's mean of 4 computes it (summed in order, then divided by 4).
+    """
+    r1, r2, r3, r4, l1, l2, l3, l4 = corners[:, 0].tolist()
+    return (((r1 + r2) + r3) + r4) / 4, (((l1 + l2) + l3) + l4) / 4
 
 
 def along_stance(xi_x: float, corners: np.ndarray) -> str | None:
@@ -191,8 +200,9 @@ def along_stance(xi_x: float, corners: np.ndarray) -> str | None:
     neither does. The CoP can then hold xi along x under that foot alone (the 0-step
     capture region of its support, Koolen et al. 2012).
     """
-    right = float(corners[0:4, 0].min()) <= xi_x <= float(corners[0:4, 0].max())
-    left = float(corners[4:8, 0].min()) <= xi_x <= float(corners[4:8, 0].max())
+    x = corners[:, 0].tolist()  # (min, max on floats: the arrays' own values)
+    right = min(x[0:4]) <= xi_x <= max(x[0:4])
+    left = min(x[4:8]) <= xi_x <= max(x[4:8])
     if right == left:
         return None
     return "r" if right else "l"
@@ -253,8 +263,7 @@ def recovery_swing(
         return swing if _capturable(xi, corners, swing, params, omega) else None
     far = None
     if trunk_x is not None:
-        feet = (float(corners[0:4, 0].mean()), float(corners[4:8, 0].mean()))
-        far = overreach_swing(trunk_x, feet, params)
+        far = overreach_swing(trunk_x, feet_x(corners), params)
     if not outside and far is None:
         return None
     stance = along_stance(float(xi[0]), corners) if params.stance_along else None

@@ -404,21 +404,25 @@ class HybridSwing:
         object.__setattr__(self, "_reference_cache", (state, model, reference))
         return reference
 
-    def foothold_xy(self, model: RobotModel, state: SwingState) -> tuple[float, float]:
-        """(6.1)'s target (x, y) of ``state`` [m]: :meth:`foot_reference`'s, without its z.
+    def foothold_xy(
+        self, model: RobotModel, fields: dict[str, Any], foot_shift: np.ndarray | None = None
+    ) -> tuple[float, float]:
+        """(6.1)'s target (x, y) [m] of ``SwingState(**fields, foot_shift=foot_shift)``.
 
-        The step adjuster's nominal foothold needs no ground height: its x, y by the same
-        float steps, unless ``ground.step_clearance`` is set (then x follows the clearance
-        rule, which keeps the swing's lift in the memory: :meth:`foot_reference` itself).
+        :meth:`foot_reference`'s x, y without its z: the step adjuster's nominal foothold
+        needs no ground height. By the same float steps, the state not even built (its
+        construction costs about 2 us), unless ``ground.step_clearance`` is set: then x
+        follows the clearance rule, which keeps the swing's lift in the memory, and it is
+        :meth:`foot_reference`'s own.
         """
-        ground = state.ground
+        ground = fields.get("ground")
         if ground is not None and ground.params.step_clearance > 0.0:
-            p = self.foot_reference(model, state)[0]
+            p = self.foot_reference(model, SwingState(**fields, foot_shift=foot_shift))[0]
             return float(p[0]), float(p[1])
-        x = self.clock_foot_x(state.target.position.tolist()[0], state.direction)
-        y = model.robot.hip_offset[state.side][1]
-        if state.foot_shift is not None:
-            shift_x, shift_y = state.foot_shift.tolist()
+        x = self.clock_foot_x(fields["target"].position.tolist()[0], fields["direction"])
+        y = model.robot.hip_offset[fields["side"]][1]
+        if foot_shift is not None:
+            shift_x, shift_y = foot_shift.tolist()
             x, y = x + shift_x, y + shift_y
         return x, y
 

@@ -34,6 +34,7 @@ from hybrid_walk.force_distribution import (
 from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.phase import Phase
+from hybrid_walk.recovery import along_stance, box_excess, feet_x, signed_excess
 from hybrid_walk.references import TrunkTarget, WalkReference, scaled_lateral
 from hybrid_walk.scenarios import scenario, with_overrides
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
@@ -275,7 +276,11 @@ def test_foot_reference_on_floats_is_the_array_form_and_computed_once() -> None:
             for a, b in zip(fast, _foot_reference_arrays(swing, model, state), strict=True):
                 np.testing.assert_array_equal(a, b)
             # the step adjuster's nominal foothold: the same x, y without the ground's z
-            assert swing.foothold_xy(model, state) == tuple(fast[0][0:2].tolist())
+            fields = {f.name: getattr(state, f.name) for f in dataclasses.fields(state)}
+            shift = fields.pop("foot_shift")
+            for name in ("descent_start", "xy_gain", "gz_high", "lift_height", "xy_axes"):
+                del fields[name]  # (the controller's fields: the adjusted swing's own aside)
+            assert swing.foothold_xy(model, fields, shift) == tuple(fast[0][0:2].tolist())
             state = dataclasses.replace(state)  # a new state: profile's is computed anew
         again = profile.foot_reference(model, state)
         assert all(a is b for a, b in zip(again, profile.foot_reference(model, state), strict=True))
@@ -451,3 +456,75 @@ def test_slip_following_on_floats_is_its_array_form() -> None:
         np.testing.assert_array_equal(adjuster.slip, slip)
         np.testing.assert_array_equal(adjuster.offset, offset)
     assert moved > 500
+
+
+def _box_excess_arrays(xi, corners, inset):
+    """box_excess before its float rewrite."""
+    excess = []
+    for axis in (0, 1):
+        values = corners[:, axis]
+        if inset[axis] > 0.0:
+            lo, hi = float(values.min()), float(values.max())
+            cut = min(inset[axis], 0.5 * (hi - lo))
+            values = np.array([lo + cut, hi - cut])
+        excess.append(signed_excess(float(xi[axis]), values))
+    return excess[0], excess[1]
+
+
+def _along_stance_arrays(xi_x, corners):
+    """along_stance before its float rewrite."""
+    right = float(corners[0:4, 0].min()) <= xi_x <= float(corners[0:4, 0].max())
+    left = float(corners[4:8, 0].min()) <= xi_x <= float(corners[4:8, 0].max())
+    return None if right == left else ("r" if right else "l")
+
+
+def test_recovery_boxes_on_floats_are_their_array_forms() -> None:
+    """The capture point's box excess, the foot whose x range holds it and the feet's mean x
+    on floats against the array forms (numpy's min, max and mean of the corners)."""
+    rng = np.random.default_rng(RNG_SEED)
+    for k in range(20000):
+        corners = rng.normal(scale=0.1, size=(8, 3)) + rng.normal(scale=1.0, size=3)
+        if k % 7 == 0:
+            corners[4:8] = corners[0:4]  # the same x ranges: neither foot alone
+        xi = corners[int(rng.integers(8)), 0:2] + rng.normal(scale=0.05, size=2)
+        inset = ((0.0, 0.0), (0.03, 0.0), (0.03, 0.02), (0.5, 0.5))[k % 4]
+        assert box_excess(xi, corners, inset) == _box_excess_arrays(xi, corners, inset)
+        assert along_stance(float(xi[0]), corners) == _along_stance_arrays(float(xi[0]), corners)
+        right, left = feet_x(corners)
+        assert right == float(corners[0:4, 0].mean()) and left == float(corners[4:8, 0].mean())
+
+
+def _height_form(ground, x, y):
+    """GroundEstimate.height before its inlined form: through support_height."""
+    h = ground.support_height(x, y)
+    h = 0.0 if h is None else h
+    if ground.edges is not None and (floor := ground.edges.floor(x)) is not None:
+        h = max(h, floor)
+    if ground.edges is not None and (drop := ground.edges.drop_floor(x)) is not None:
+        h = drop
+    return h
+
+
+def test_ground_heights_inlined_are_the_support_heights() -> None:
+    """height and heights_above (inlined without edges) against support_height's path."""
+    rng = np.random.default_rng(RNG_SEED)
+    for edges in (False, True):
+        params = GroundParams(enabled=True, max_slope=10.0 if edges else None)
+        if edges:
+            params = dataclasses.replace(
+                params, edges=dataclasses.replace(params.edges, enabled=True)
+            )
+        ground = GroundEstimate(params)
+        points = rng.normal(scale=0.2, size=(4, 3))
+        assert ground.heights_above(points) == points[:, 2].tolist()  # no plane yet: z = 0
+        for _ in range(500):
+            corners = rng.normal(scale=0.1, size=(8, 3))
+            forces = np.where(rng.random(8) < 0.8, 50.0, 0.0)
+            support = (("r", "l"), ("r",), ("l",))[int(rng.integers(3))]
+            ground.update(0.0, support, corners, forces, np.zeros(3))
+            points = rng.normal(scale=0.2, size=(4, 3))
+            assert ground.heights_above(points) == [
+                z - _height_form(ground, x, y) for x, y, z in points.tolist()
+            ]
+            for x, y in points[:, 0:2].tolist():
+                assert ground.height(x, y) == _height_form(ground, x, y)
