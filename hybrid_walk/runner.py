@@ -112,9 +112,9 @@ class RunResult:
 
 def check_fall(t: float, q: np.ndarray, params: RunParams) -> None:
     """Raise :class:`RobotFell` if the trunk is too low or tilted."""
-    if q[2] < params.min_trunk_height:
-        raise RobotFell(t, f"trunk height {q[2]:.3f} m < {params.min_trunk_height} m")
-    x, y, z, w = q[3:7]
+    height, x, y, z, w = q[2:7].tolist()  # (Python floats: NumPy scalars' arithmetic is slower)
+    if height < params.min_trunk_height:
+        raise RobotFell(t, f"trunk height {height:.3f} m < {params.min_trunk_height} m")
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
     if max(abs(roll), abs(pitch)) > params.max_tilt:

@@ -11,6 +11,7 @@ compares whole walks across branches).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -36,6 +37,7 @@ from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.phase import Phase
 from hybrid_walk.recovery import along_stance, box_excess, feet_x, signed_excess
 from hybrid_walk.references import TrunkTarget, WalkReference, scaled_lateral
+from hybrid_walk.runner import RobotFell, RunParams, check_fall
 from hybrid_walk.scenarios import scenario, with_overrides
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingState
@@ -528,3 +530,39 @@ def test_ground_heights_inlined_are_the_support_heights() -> None:
             ]
             for x, y in points[:, 0:2].tolist():
                 assert ground.height(x, y) == _height_form(ground, x, y)
+
+
+def _check_fall_scalars(t, q, params):
+    """check_fall before its float form: NumPy scalars' arithmetic."""
+    if q[2] < params.min_trunk_height:
+        raise RobotFell(t, f"trunk height {q[2]:.3f} m < {params.min_trunk_height} m")
+    x, y, z, w = q[3:7]
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    if max(abs(roll), abs(pitch)) > params.max_tilt:
+        raise RobotFell(t, f"trunk tilt roll {roll:.2f}, pitch {pitch:.2f} rad")
+
+
+def _fall_message(check, q, params):
+    try:
+        check(1.0, q, params)
+    except RobotFell as exc:
+        return str(exc)
+    return None
+
+
+def test_fall_check_on_floats_is_its_scalar_form() -> None:
+    """The same verdict and message, on trunks low, high and tilted near the bound."""
+    rng = np.random.default_rng(RNG_SEED)
+    params, fell = RunParams(), 0
+    for k in range(5000):
+        q = np.zeros(19)
+        q[2] = rng.uniform(0.5 * params.min_trunk_height, 2.0 * params.min_trunk_height)
+        axis = rng.normal(size=3)
+        angle = rng.uniform(0.0, 2.0 * params.max_tilt) if k % 2 else rng.uniform(0.0, np.pi)
+        q[3:6] = np.sin(angle / 2) * axis / np.linalg.norm(axis)
+        q[6] = np.cos(angle / 2)
+        message = _fall_message(check_fall, q, params)
+        assert message == _fall_message(_check_fall_scalars, q, params)
+        fell += message is not None
+    assert 1000 < fell < 4000  # both verdicts reached
