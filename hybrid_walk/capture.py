@@ -494,8 +494,11 @@ class StepAdjuster:
     ) -> np.ndarray:
         """The DCM error of this tick (stored in :attr:`error`) [m]."""
         self.omega = self.omega_at(float(com[2]))
-        self.error = dcm_error(trunk, trunk_ref, com_velocity, velocity_ref, self.omega)
-        self.xi = com[0:2] + com_velocity[0:2] / self.omega
+        omega = self.omega
+        self.error = dcm_error(trunk, trunk_ref, com_velocity, velocity_ref, omega)
+        cx, cy = com[0:2].tolist()  # xi = c + c_dot / omega, on floats (the arrays' steps)
+        vx, vy = com_velocity[0:2].tolist()
+        self.xi = np.array([cx + vx / omega, cy + vy / omega])
         return self.error
 
     def swing_shift(

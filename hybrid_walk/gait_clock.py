@@ -191,6 +191,11 @@ class GaitClock:
         self._late_now = False  # this single support began after it: its swing late at once
         #: The waits of each clock, [start, end] in wall time [s].
         self.waits: dict[str, list[list[float]]] = {"x": [], "y": []}
+        #: :meth:`decide` returns before its rules on a tick none of them can fire on while
+        #: no wait runs: the rules' own result (False: every rule evaluated, as a reference).
+        self.skip_quiet = True
+        p = self.params
+        self._double_quiet = p.double_max_lead is None and p.double_late_after is None
 
     @property
     def late(self) -> bool:
@@ -250,8 +255,13 @@ class GaitClock:
             self._double_start = t
         self._swing_start = swing_start
         self._single = single
-        if single and not p.single_waits and self.rate_x == 1.0 and self.rate_y == 1.0:
-            return  # no wait can fire (the double rules are for double support) and none runs
+        if (
+            self.skip_quiet
+            and self.rate_x == 1.0
+            and self.rate_y == 1.0
+            and self._quiet(t, single, x_held)
+        ):
+            return  # no wait runs and none can start: the rates stay 1, the waits as they are
         up = single and swing_load < p.contact_force and p.single_waits
         wait_y = up and (self._late_now or s_y - self._entry > p.late_after)
         if not single and p.double_late_after is not None:
@@ -275,6 +285,21 @@ class GaitClock:
             waits[-1][1] = t
         self.rate_x = p.rate if wait_x else 1.0
         self.rate_y = p.rate if wait_y else 1.0
+
+    def _quiet(self, t: float, single: bool, x_held: bool) -> bool:
+        """True if no rule of :meth:`decide` can start a wait at t (its state already kept).
+
+        In single support only ``late_after`` and ``max_lead`` can (with ``single_waits``);
+        in double support only the ``double_*`` rules: ``double_ramp_after`` not before that
+        long into a double support after a single one, ``double_wait_x`` only while held.
+        """
+        p = self.params
+        if single:
+            return not p.single_waits
+        if not self._double_quiet or (p.double_wait_x and x_held):
+            return False
+        ramp, start = p.double_ramp_after, self._double_start
+        return ramp is None or start is None or not t - start > ramp
 
     def combined(self, at_x: TrunkTarget, at_y: TrunkTarget | None) -> TrunkTarget:
         """The reference: x, z and attitude from s_x, y from s_y; rates times ds/dt.

@@ -354,6 +354,11 @@ def test_dcm_error_on_floats_is_its_array_form() -> None:
         omega = float(rng.uniform(3.0, 6.0))
         slow = (trunk[0:2] - ref[0:2]) + (c_dot[0:2] - v_ref[0:2]) / omega
         np.testing.assert_array_equal(dcm_error(trunk, ref, c_dot, v_ref, omega), slow)
+        # and the adjuster's capture point xi = c + c_dot / omega (c 1 m above the trunk)
+        adjuster = StepAdjuster(StepAdjustmentParams(enabled=True), 9.81)
+        com = trunk + np.array([0.0, 0.0, 1.0])
+        adjuster.measure(trunk, ref, com, c_dot, v_ref)
+        np.testing.assert_array_equal(adjuster.xi, com[0:2] + c_dot[0:2] / adjuster.omega)
 
 
 def test_distributor_rows_with_its_kept_transform_are_weighted_rows() -> None:
@@ -406,29 +411,46 @@ def test_sway_apply_with_one_copy_is_the_scaled_then_centred_target(centred) -> 
             assert np.array_equal(a, b)  # the input target is left as it was
 
 
-def test_gait_clock_skipped_in_single_support_is_the_computed_clock() -> None:
-    """single_waits off: a single support's decide returns early and the load and lead are
-    not computed; held against a clock whose single waits are on but cannot fire (the swing
-    foot always loaded), which runs every rule, over phases with long double supports (the
-    ramp's ``double_ramp_after`` wait running into the single support after it)."""
+@pytest.mark.parametrize(
+    "rules",
+    [
+        dict(double_ramp_after=0.4),  # HOLD's dwell (ROBUST_DWELL): single_waits off
+        dict(double_ramp_after=0.4, double_late_after=0.5),
+        dict(double_ramp_after=0.4, double_max_lead=0.01),
+        dict(single_waits=True),
+        dict(),
+    ],
+)
+def test_gait_clock_skipped_on_quiet_ticks_is_the_computed_clock(rules) -> None:
+    """decide returns early on ticks where no rule can start a wait and none runs (and the
+    controller then computes no load nor lead): held, state for state, against a clock that
+    evaluates every rule each tick, over alternating supports of random lengths (the long
+    double supports' waits running on into the single support after them)."""
     rng = np.random.default_rng(RNG_SEED)
-    common = dict(enabled=True, double_ramp_after=0.4, late_after=0.2)
-    skipped = GaitClock(GaitClockParams(single_waits=False, **common))
-    computed = GaitClock(GaitClockParams(single_waits=True, **common))
-    t, single, start, n_waits = 0.0, False, 0.0, 0
+    params = GaitClockParams(enabled=True, late_after=0.2, single_waits=False)
+    params = dataclasses.replace(params, **rules)
+    skipped, computed = GaitClock(params), GaitClock(params)
+    computed.skip_quiet = False
+    t, single, start, n_skipped = 0.0, False, 0.0, 0
     for _ in range(40):  # alternating supports of random lengths, 1 ms ticks
         for _ in range(int(rng.integers(50, 900))):
             t += 0.001
             assert skipped.advance(t) == computed.advance(t)
             load, lead = float(rng.uniform(0.0, 5.0)), float(rng.normal(0.0, 0.05))
-            skipped.decide(t, single, load, lead, start if single else None)
-            computed.decide(t, single, np.inf, lead, start if single else None)
-            assert {k: v for k, v in vars(skipped).items() if k != "params"} == {
-                k: v for k, v in vars(computed).items() if k != "params"
+            n_skipped += skipped.rate_x == skipped.rate_y == 1.0 and skipped._quiet(
+                t, single, False
+            )
+            # The controller computes the load and the lead only for the rules that read them.
+            reads = params.single_waits if single else params.double_max_lead is not None
+            swing = start if single else None
+            skipped.decide(t, single, load if reads else 0.0, lead if reads else 0.0, swing)
+            computed.decide(t, single, load, lead, swing)
+            assert {k: v for k, v in vars(skipped).items() if k != "skip_quiet"} == {
+                k: v for k, v in vars(computed).items() if k != "skip_quiet"
             }
         single, start = not single, t
-        n_waits = len(skipped.waits["x"])
-    assert n_waits > 3  # the double-support waits fired (and ended in single support)
+    waits = len(skipped.waits["x"]) + len(skipped.waits["y"])
+    assert n_skipped > 1000 and (waits > 3 or not rules)  # both paths taken
 
 
 def test_slip_following_on_floats_is_its_array_form() -> None:
