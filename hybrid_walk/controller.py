@@ -53,7 +53,7 @@ from hybrid_walk.push_steps import (
     follow_up_swing,
 )
 from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
-from hybrid_walk.references import TrunkTarget, scaled_lateral
+from hybrid_walk.references import TrunkTarget, moved, scaled_lateral
 from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingLaw, SwingState, sole_span
 from hybrid_walk.trunk_control import (
@@ -314,10 +314,10 @@ class WalkingController:
         #: Capture-point step adjustment (``params.step_adjustment``), None when off.
         self.step_adjuster: StepAdjuster | None = None
         if self.params.step_adjustment.enabled:
-            if not hasattr(self.swing_law, "foot_reference"):
+            if not hasattr(self.swing_law, "foothold_xy"):
                 raise ValueError(
                     "controller.step_adjustment needs a swing law with a foot target "
-                    f"(foot_reference), not {type(self.swing_law).__name__}"
+                    f"(foothold_xy), not {type(self.swing_law).__name__}"
                 )
             self.step_adjuster = StepAdjuster(self.params.step_adjustment, self.model.robot.gravity)
         #: The reference clock that waits for late swings (``params.gait_clock``), None when off.
@@ -560,7 +560,7 @@ class WalkingController:
         if adjuster is not None and adjuster.params.bound_acceleration:
             corners = m.corner_in_world[CORNERS[phase]]
             lo, hi = lipm_acceleration_bounds(
-                m.data.com[0], adjuster.omega, corners, adjuster.params.cop_margin
+                m.com_view, adjuster.omega, corners, adjuster.params.cop_margin
             )
             bounded = np.minimum(np.maximum(nu[0:2], lo), hi)  # np.clip, a third of its cost
             if adjuster.params.bound_when_pushed:
@@ -619,7 +619,7 @@ class WalkingController:
             K_base = K_base * scale
         lever = None  # (4.19)'s moments about the CoM (qp.moment_point): its offset, base frame
         if self._about_com:
-            lever = (m.data.com[0] - q[0:3]) @ R
+            lever = (m.com_view - q[0:3]) @ R
         solution = self.distributor.solve_or_fallback(K_base, wrench, lever)
         if scale is not None:
             solution.forces = solution.forces * scale
@@ -696,10 +696,13 @@ class WalkingController:
         phase = self.phase_logic.phase
         single = phase != Phase.DOUBLE
         load = ahead = 0.0
-        if single:
+        # The load and the lead are read only by the waits in single support (with
+        # ``single_waits``) and by ``double_max_lead`` in double: computed only for them.
+        waits = clock.params.single_waits if single else clock.params.double_max_lead is not None
+        if single and waits:
             f = normal_forces[FOOT_CORNERS[SWING_SIDE[phase]]]
             load = math.sqrt(f @ f)
-        if single or clock.params.double_max_lead is not None:
+        if waits:
             back, front = self._sole_span
             reach = front if self.direction > 0 else back
             x = float(at_x.position[0])
@@ -732,10 +735,10 @@ class WalkingController:
         if any(adjuster.offset.tolist()):  # np.any(offset != 0) at a tenth of its cost
             position = target.position.copy()
             position[0:2] += adjuster.offset
-            target = dataclasses.replace(target, position=position)
+            target = moved(target, position)
         if self.dcm is not None:  # (the DCM error then against the plan's reference)
             target = self.dcm.apply(t, target)
-        com = m.data.com[0]
+        com = m.com_view
         com_velocity = m.Jcom.dot(v)
         adjuster.measure(m.q[0:3], target.position, com, com_velocity, target.velocity)
         phase = self.phase_logic.phase
@@ -791,7 +794,7 @@ class WalkingController:
         nominal_y = m.robot.hip_offset[other][1] + float(offset[1])
         standing = np.array([0.0, float(m.sole_in_world[1 - k, 1]) - nominal_y])
         change = adjuster.offset - offset
-        com_z = float(m.data.com[0][2])
+        com_z = float(m.com_view[2])
         self.dcm.start(t, side, deviation, standing, change, com_z, m.q[0:2], reference)
 
     def _watch_late_call(self, t: float, phase: Phase) -> None:
@@ -1008,18 +1011,18 @@ class WalkingController:
     def _adjusted_swing(self, fields: dict, phase: Phase) -> SwingState:
         """The swing state of ``fields`` with the capture-point shift and the step timing's descent.
 
-        The shift is placed from the nominal target of a first state with the reference's
-        lateral offset only (two constructions: a third of the cost of dataclasses.replace).
+        The shift is placed from the nominal target with the reference's lateral offset only
+        (:meth:`HybridSwing.foothold_xy`, no state built for it; the state built once: a
+        third of the cost of dataclasses.replace).
         """
         m, adjuster = self.model, self.step_adjuster
         assert adjuster is not None
         lateral = np.array([0.0, adjuster.offset[1]])
-        nominal = self.swing_law.foot_reference(  # type: ignore[attr-defined]
-            m, SwingState(**fields, foot_shift=lateral)
-        )[0]
+        # (6.1)'s x, y with the lateral offset: its z (a ground height) is not needed here.
+        nominal = np.array(self.swing_law.foothold_xy(m, fields, lateral))  # type: ignore[attr-defined]
         k = 0 if STANCE_SIDE[phase] == "r" else 1
         side = 1.0 if fields["side"] == "l" else -1.0
-        self._nominal_foothold = nominal[0:2]  # (it holds the lateral offset)
+        self._nominal_foothold = nominal  # (it holds the lateral offset)
         # A call made as the foot lands (late_call_height): no prediction of its foothold.
         late = adjuster.early and self._late_call == adjuster.early_since
         shift = adjuster.swing_shift(

@@ -162,6 +162,7 @@ class GroundEstimate:
         #: The edges felt by the swing foot (``params.edges``), None when off.
         self.edges = EdgeMemory(self.params.edges) if self.params.edges.enabled else None
         self._rotation: np.ndarray | None = None  # rotation() since the last update
+        self._gradient: np.ndarray | None = None  # gradient() since the last update
 
     def update(
         self,
@@ -181,7 +182,7 @@ class GroundEstimate:
             trunk_xy: where the trunk's ground height is taken, world (x, y) [m].
         """
         self.loaded = normal_forces > self.params.min_force
-        self._rotation = None  # the support's plane may change: rotation() anew
+        self._rotation = self._gradient = None  # the support's plane may change: anew
         loaded = self.loaded.tolist()  # all() of a list: a fifth of ndarray.all's cost
         for side, rows in FOOT_CORNERS.items():
             if all(loaded[rows]):
@@ -327,7 +328,14 @@ class GroundEstimate:
 
     def heights_above(self, points: np.ndarray) -> list[float]:
         """Each point's height above :meth:`height` under it [m]; points world (n, 3) [m]."""
-        return [z - self.height(x, y) for x, y, z in points.tolist()]
+        if self.edges is not None:
+            return [z - self.height(x, y) for x, y, z in points.tolist()]
+        # Without edges, :meth:`height`'s own steps inlined (the swing law's 4 corners a tick).
+        planes, above = self._support_planes, []
+        for x, y, z in points.tolist():
+            heights = [zc + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, zc, s_x, s_y in planes]
+            above.append(z - (sum(heights) / len(heights) if heights else 0.0))
+        return above
 
     def height(self, x: float, y: float) -> float:
         """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
@@ -335,16 +343,30 @@ class GroundEstimate:
         With ``edges``, beyond the last edge felt at least the height touched there;
         with ``edges.down_edges``, beyond a down edge's bound the lower level's height.
         """
-        h = self.support_height(x, y)
-        h = 0.0 if h is None else h
-        if self.edges is not None and (floor := self.edges.floor(x)) is not None:
+        heights = self._support_heights(x, y)  # (support_height's steps, 0 for its None)
+        h = sum(heights) / len(heights) if heights else 0.0
+        edges = self.edges
+        if edges is None:
+            return h
+        if (floor := edges.floor(x)) is not None:
             h = max(h, floor)  # beyond a felt edge: at least the height touched there
-        if self.edges is not None and (drop := self.edges.drop_floor(x)) is not None:
+        if (drop := edges.drop_floor(x)) is not None:
             h = drop  # beyond a down edge's bound: the lower level stood on (edges.down_edges)
         return h
 
     def gradient(self) -> np.ndarray:
-        """The support's plane gradient (dz/dx, dz/dy), mean over its feet."""
+        """The support's plane gradient (dz/dx, dz/dy), mean over its feet.
+
+        Computed once per :meth:`update` (read-only: the planes change only there; the
+        swing law reads it two or three times a tick).
+        """
+        if self._gradient is None:
+            self._gradient = self._support_gradient()
+            self._gradient.flags.writeable = False
+        return self._gradient
+
+    def _support_gradient(self) -> np.ndarray:
+        """:meth:`gradient`, computed from the support's planes."""
         coefficients = self._coefficients
         grads = [np.array(c[3:5]) for side in self._support if (c := coefficients.get(side))]
         if not grads:

@@ -404,6 +404,28 @@ class HybridSwing:
         object.__setattr__(self, "_reference_cache", (state, model, reference))
         return reference
 
+    def foothold_xy(
+        self, model: RobotModel, fields: dict[str, Any], foot_shift: np.ndarray | None = None
+    ) -> tuple[float, float]:
+        """(6.1)'s target (x, y) [m] of ``SwingState(**fields, foot_shift=foot_shift)``.
+
+        :meth:`foot_reference`'s x, y without its z: the step adjuster's nominal foothold
+        needs no ground height. By the same float steps, the state not even built (its
+        construction costs about 2 us), unless ``ground.step_clearance`` is set: then x
+        follows the clearance rule, which keeps the swing's lift in the memory, and it is
+        :meth:`foot_reference`'s own.
+        """
+        ground = fields.get("ground")
+        if ground is not None and ground.params.step_clearance > 0.0:
+            p = self.foot_reference(model, SwingState(**fields, foot_shift=foot_shift))[0]
+            return float(p[0]), float(p[1])
+        x = self.clock_foot_x(fields["target"].position.tolist()[0], fields["direction"])
+        y = model.robot.hip_offset[fields["side"]][1]
+        if foot_shift is not None:
+            shift_x, shift_y = foot_shift.tolist()
+            x, y = x + shift_x, y + shift_y
+        return x, y
+
     def clock_foot_x(self, trunk_x: float, direction: float) -> float:
         """(6.1)'s foothold x [m] before any shift: trunk x + offset + direction * lead."""
         return trunk_x + self.foot_x_offset + direction * self.lead

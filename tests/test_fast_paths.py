@@ -11,12 +11,14 @@ compares whole walks across branches).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from hybrid_walk.capture import (
+    StepAdjuster,
     StepAdjustmentParams,
     dcm_error,
     foot_placement,
@@ -30,10 +32,14 @@ from hybrid_walk.force_distribution import (
     row_transform,
     weighted_rows,
 )
+from hybrid_walk.gait_clock import GaitClock, GaitClockParams
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.phase import Phase
-from hybrid_walk.references import TrunkTarget
+from hybrid_walk.recovery import along_stance, box_excess, feet_x, signed_excess
+from hybrid_walk.references import TrunkTarget, WalkReference, scaled_lateral
+from hybrid_walk.runner import RobotFell, RunParams, check_fall
 from hybrid_walk.scenarios import scenario, with_overrides
+from hybrid_walk.sway_width import SwayWidth, SwayWidthParams
 from hybrid_walk.swing import HybridSwing, SwingState
 from hybrid_walk.trunk_control import (
     TrunkGains,
@@ -271,6 +277,12 @@ def test_foot_reference_on_floats_is_the_array_form_and_computed_once() -> None:
             fast = swing.foot_reference(model, state)
             for a, b in zip(fast, _foot_reference_arrays(swing, model, state), strict=True):
                 np.testing.assert_array_equal(a, b)
+            # the step adjuster's nominal foothold: the same x, y without the ground's z
+            fields = {f.name: getattr(state, f.name) for f in dataclasses.fields(state)}
+            shift = fields.pop("foot_shift")
+            for name in ("descent_start", "xy_gain", "gz_high", "lift_height", "xy_axes"):
+                del fields[name]  # (the controller's fields: the adjusted swing's own aside)
+            assert swing.foothold_xy(model, fields, shift) == tuple(fast[0][0:2].tolist())
             state = dataclasses.replace(state)  # a new state: profile's is computed anew
         again = profile.foot_reference(model, state)
         assert all(a is b for a, b in zip(again, profile.foot_reference(model, state), strict=True))
@@ -293,6 +305,8 @@ def test_ground_support_planes_are_the_feet_planes() -> None:
             for x, y in rng.normal(scale=0.3, size=(3, 2)).tolist():
                 assert ground.support_height(x, y) == _support_height_form(ground, x, y)
             np.testing.assert_array_equal(ground.rotation(), ground._plane_rotation())
+            np.testing.assert_array_equal(ground.gradient(), ground._support_gradient())
+            assert ground.gradient() is ground.gradient()  # (kept until the next update)
 
 
 def test_row_transform_is_the_dual_action_product() -> None:
@@ -340,6 +354,11 @@ def test_dcm_error_on_floats_is_its_array_form() -> None:
         omega = float(rng.uniform(3.0, 6.0))
         slow = (trunk[0:2] - ref[0:2]) + (c_dot[0:2] - v_ref[0:2]) / omega
         np.testing.assert_array_equal(dcm_error(trunk, ref, c_dot, v_ref, omega), slow)
+        # and the adjuster's capture point xi = c + c_dot / omega (c 1 m above the trunk)
+        adjuster = StepAdjuster(StepAdjustmentParams(enabled=True), 9.81)
+        com = trunk + np.array([0.0, 0.0, 1.0])
+        adjuster.measure(trunk, ref, com, c_dot, v_ref)
+        np.testing.assert_array_equal(adjuster.xi, com[0:2] + c_dot[0:2] / adjuster.omega)
 
 
 def test_distributor_rows_with_its_kept_transform_are_weighted_rows() -> None:
@@ -358,3 +377,214 @@ def test_distributor_rows_with_its_kept_transform_are_weighted_rows() -> None:
 
 if __name__ == "__main__":
     pytest.main([__file__])
+
+
+def _sway_apply_two_copies(sway, target, centre, offset_y):
+    """SwayWidth.apply before its one-copy form: scaled_lateral's copy, then the centre's."""
+    out = target if sway.scale == 1.0 else scaled_lateral(target, centre, sway.scale)
+    if sway.centre is None:
+        return out
+    position = out.position.copy()
+    position[1] += sway.centre - offset_y - centre
+    return dataclasses.replace(out, position=position)
+
+
+@pytest.mark.parametrize("centred", [True, False])
+def test_sway_apply_with_one_copy_is_the_scaled_then_centred_target(centred) -> None:
+    rng = np.random.default_rng(RNG_SEED)
+    ref = WalkReference(y0=0.01)
+    params = SwayWidthParams(gain=1.34, centre_rate=0.1 if centred else None)
+    for k in range(300):
+        sway = SwayWidth(params)
+        sway.scale = 1.0 if k % 3 == 0 else float(rng.uniform(1.0, 2.0))
+        sway.centre = float(rng.normal(0.0, 0.05)) if centred else None
+        target = ref(float(rng.uniform(0.0, 40.0)))
+        before = [a.copy() for a in (target.position, target.velocity, target.acceleration)]
+        centre, offset_y = ref.y0, float(rng.normal(0.0, 0.03)) if k % 2 else 0.0
+        got = sway.apply(target, centre, offset_y)
+        want = _sway_apply_two_copies(sway, target, centre, offset_y)
+        for field in dataclasses.fields(TrunkTarget):
+            assert np.array_equal(getattr(got, field.name), getattr(want, field.name)), field
+        for a, b in zip(
+            before, (target.position, target.velocity, target.acceleration), strict=True
+        ):
+            assert np.array_equal(a, b)  # the input target is left as it was
+
+
+@pytest.mark.parametrize(
+    "rules",
+    [
+        dict(double_ramp_after=0.4),  # HOLD's dwell (ROBUST_DWELL): single_waits off
+        dict(double_ramp_after=0.4, double_late_after=0.5),
+        dict(double_ramp_after=0.4, double_max_lead=0.01),
+        dict(single_waits=True),
+        dict(),
+    ],
+)
+def test_gait_clock_skipped_on_quiet_ticks_is_the_computed_clock(rules) -> None:
+    """decide returns early on ticks where no rule can start a wait and none runs (and the
+    controller then computes no load nor lead): held, state for state, against a clock that
+    evaluates every rule each tick, over alternating supports of random lengths (the long
+    double supports' waits running on into the single support after them)."""
+    rng = np.random.default_rng(RNG_SEED)
+    params = GaitClockParams(enabled=True, late_after=0.2, single_waits=False)
+    params = dataclasses.replace(params, **rules)
+    skipped, computed = GaitClock(params), GaitClock(params)
+    computed.skip_quiet = False
+    t, single, start, n_skipped = 0.0, False, 0.0, 0
+    for _ in range(40):  # alternating supports of random lengths, 1 ms ticks
+        for _ in range(int(rng.integers(50, 900))):
+            t += 0.001
+            assert skipped.advance(t) == computed.advance(t)
+            load, lead = float(rng.uniform(0.0, 5.0)), float(rng.normal(0.0, 0.05))
+            n_skipped += skipped.rate_x == skipped.rate_y == 1.0 and skipped._quiet(
+                t, single, False
+            )
+            # The controller computes the load and the lead only for the rules that read them.
+            reads = params.single_waits if single else params.double_max_lead is not None
+            swing = start if single else None
+            skipped.decide(t, single, load if reads else 0.0, lead if reads else 0.0, swing)
+            computed.decide(t, single, load, lead, swing)
+            assert {k: v for k, v in vars(skipped).items() if k != "skip_quiet"} == {
+                k: v for k, v in vars(computed).items() if k != "skip_quiet"
+            }
+        single, start = not single, t
+    waits = len(skipped.waits["x"]) + len(skipped.waits["y"])
+    assert n_skipped > 1000 and (waits > 3 or not rules)  # both paths taken
+
+
+def test_slip_following_on_floats_is_its_array_form() -> None:
+    """The offset and slip of follow_slip against the (2,) array steps they replaced."""
+    rng = np.random.default_rng(RNG_SEED)
+    adjuster = StepAdjuster(StepAdjustmentParams(enabled=True, slip_x=1.0, slip_y=0.37), 9.81)
+    slip, offset, planted, moved = np.zeros(2), np.zeros(2), [None, None], 0
+    share = np.array([1.0, 0.37])
+    for _ in range(2000):
+        soles = rng.normal(scale=0.1, size=(2, 3))
+        forces = np.where(rng.random(8) < 0.85, 50.0, 0.0)
+        stance = (bool(rng.random() < 0.8), bool(rng.random() < 0.8))
+        adjuster.follow_slip(soles, forces, stance)
+        loaded = forces > adjuster.params.slip_min_force
+        d, count = np.zeros(2), 0
+        for k in (0, 1):
+            if stance[k] and loaded[4 * k : 4 * k + 4].sum() >= adjuster.params.slip_corners:
+                if planted[k] is not None:
+                    d, count = d + soles[k, 0:2] - planted[k], count + 1
+                planted[k] = soles[k, 0:2].copy()
+            else:
+                planted[k] = None
+        if count:
+            slip = slip + d / count
+            offset = offset + share * (d / count)
+            moved += 1
+        np.testing.assert_array_equal(adjuster.slip, slip)
+        np.testing.assert_array_equal(adjuster.offset, offset)
+    assert moved > 500
+
+
+def _box_excess_arrays(xi, corners, inset):
+    """box_excess before its float rewrite."""
+    excess = []
+    for axis in (0, 1):
+        values = corners[:, axis]
+        if inset[axis] > 0.0:
+            lo, hi = float(values.min()), float(values.max())
+            cut = min(inset[axis], 0.5 * (hi - lo))
+            values = np.array([lo + cut, hi - cut])
+        excess.append(signed_excess(float(xi[axis]), values))
+    return excess[0], excess[1]
+
+
+def _along_stance_arrays(xi_x, corners):
+    """along_stance before its float rewrite."""
+    right = float(corners[0:4, 0].min()) <= xi_x <= float(corners[0:4, 0].max())
+    left = float(corners[4:8, 0].min()) <= xi_x <= float(corners[4:8, 0].max())
+    return None if right == left else ("r" if right else "l")
+
+
+def test_recovery_boxes_on_floats_are_their_array_forms() -> None:
+    """The capture point's box excess, the foot whose x range holds it and the feet's mean x
+    on floats against the array forms (numpy's min, max and mean of the corners)."""
+    rng = np.random.default_rng(RNG_SEED)
+    for k in range(20000):
+        corners = rng.normal(scale=0.1, size=(8, 3)) + rng.normal(scale=1.0, size=3)
+        if k % 7 == 0:
+            corners[4:8] = corners[0:4]  # the same x ranges: neither foot alone
+        xi = corners[int(rng.integers(8)), 0:2] + rng.normal(scale=0.05, size=2)
+        inset = ((0.0, 0.0), (0.03, 0.0), (0.03, 0.02), (0.5, 0.5))[k % 4]
+        assert box_excess(xi, corners, inset) == _box_excess_arrays(xi, corners, inset)
+        assert along_stance(float(xi[0]), corners) == _along_stance_arrays(float(xi[0]), corners)
+        right, left = feet_x(corners)
+        assert right == float(corners[0:4, 0].mean()) and left == float(corners[4:8, 0].mean())
+
+
+def _height_form(ground, x, y):
+    """GroundEstimate.height before its inlined form: through support_height."""
+    h = ground.support_height(x, y)
+    h = 0.0 if h is None else h
+    if ground.edges is not None and (floor := ground.edges.floor(x)) is not None:
+        h = max(h, floor)
+    if ground.edges is not None and (drop := ground.edges.drop_floor(x)) is not None:
+        h = drop
+    return h
+
+
+def test_ground_heights_inlined_are_the_support_heights() -> None:
+    """height and heights_above (inlined without edges) against support_height's path."""
+    rng = np.random.default_rng(RNG_SEED)
+    for edges in (False, True):
+        params = GroundParams(enabled=True, max_slope=10.0 if edges else None)
+        if edges:
+            params = dataclasses.replace(
+                params, edges=dataclasses.replace(params.edges, enabled=True)
+            )
+        ground = GroundEstimate(params)
+        points = rng.normal(scale=0.2, size=(4, 3))
+        assert ground.heights_above(points) == points[:, 2].tolist()  # no plane yet: z = 0
+        for _ in range(500):
+            corners = rng.normal(scale=0.1, size=(8, 3))
+            forces = np.where(rng.random(8) < 0.8, 50.0, 0.0)
+            support = (("r", "l"), ("r",), ("l",))[int(rng.integers(3))]
+            ground.update(0.0, support, corners, forces, np.zeros(3))
+            points = rng.normal(scale=0.2, size=(4, 3))
+            assert ground.heights_above(points) == [
+                z - _height_form(ground, x, y) for x, y, z in points.tolist()
+            ]
+            for x, y in points[:, 0:2].tolist():
+                assert ground.height(x, y) == _height_form(ground, x, y)
+
+
+def _check_fall_scalars(t, q, params):
+    """check_fall before its float form: NumPy scalars' arithmetic."""
+    if q[2] < params.min_trunk_height:
+        raise RobotFell(t, f"trunk height {q[2]:.3f} m < {params.min_trunk_height} m")
+    x, y, z, w = q[3:7]
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    if max(abs(roll), abs(pitch)) > params.max_tilt:
+        raise RobotFell(t, f"trunk tilt roll {roll:.2f}, pitch {pitch:.2f} rad")
+
+
+def _fall_message(check, q, params):
+    try:
+        check(1.0, q, params)
+    except RobotFell as exc:
+        return str(exc)
+    return None
+
+
+def test_fall_check_on_floats_is_its_scalar_form() -> None:
+    """The same verdict and message, on trunks low, high and tilted near the bound."""
+    rng = np.random.default_rng(RNG_SEED)
+    params, fell = RunParams(), 0
+    for k in range(5000):
+        q = np.zeros(19)
+        q[2] = rng.uniform(0.5 * params.min_trunk_height, 2.0 * params.min_trunk_height)
+        axis = rng.normal(size=3)
+        angle = rng.uniform(0.0, 2.0 * params.max_tilt) if k % 2 else rng.uniform(0.0, np.pi)
+        q[3:6] = np.sin(angle / 2) * axis / np.linalg.norm(axis)
+        q[6] = np.cos(angle / 2)
+        message = _fall_message(check_fall, q, params)
+        assert message == _fall_message(_check_fall_scalars, q, params)
+        fell += message is not None
+    assert 1000 < fell < 4000  # both verdicts reached
