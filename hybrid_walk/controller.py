@@ -491,6 +491,10 @@ class WalkingController:
                 if uncrossed and self.params.cross.recentre:
                     # the sway's centre (y = 0 with the offset) on the feet's midpoint
                     adjuster.offset[1] = float(m.sole_in_world[0:2, 1].mean())
+                if uncrossed and self.params.cross.resume_x:  # the gait's x from the held x
+                    back = self.params.cross.onto_x
+                    held = float(m.sole_in_world[self._crossed_index(), 0])
+                    adjuster.offset[0] += held - self.direction * back - float(target.position[0])
                 if uncrossed and self.params.cross.catch_up:
                     self.cross.follow = side  # the rear foot steps again, to the front
                 if uncrossed and self.params.cross.resettle > 0.0:

@@ -188,6 +188,20 @@ class CrossStepParams:
     #: The double support after the uncrossing's touchdown lasts at least this [s] (the
     #: trunk re-centred over both feet before the gait's next swing; 0: none kept).
     resettle: float = 0.0
+    #: Which foot uncrosses: "other" (the stance foot's step across behind the crossed
+    #: one) or "crossed" (the crossed foot steps back to its own side, in front of the
+    #: other, once the capture point is back over that foot: the trunk's y held on it,
+    #: ``onto``). Crossed in front along the walk, the crossed foot's hip is ahead of the
+    #: CoM and its foot only ``gap_x`` ahead of the other: with the CoM over the rear
+    #: foot it is within reach, while the rear foot, with the CoM over the crossed one,
+    #: is ``gap_x`` plus the hip's lead behind its hip (measured 0.24-0.30 m).
+    uncross_foot: str = "other"
+    #: At the uncrossing's touchdown, the gait reference's x re-anchored (the step
+    #: adjustment's offset) so that it goes on from the x held while crossed
+    #: (``onto_x``, needed) rather than jumping to the gait clock's, which ran on while
+    #: the trunk was held (the trunk's x from the footholds; Englsberger et al. 2015
+    #: plan the CoM over the footholds, not a clock).
+    resume_x: bool = False
 
     def __post_init__(self) -> None:
         require_nonnegative(
@@ -220,6 +234,10 @@ class CrossStepParams:
             raise ValueError(
                 f"cross.leg_reach_from must be 'call' or 'touchdown', got {self.leg_reach_from!r}"
             )
+        if self.uncross_foot not in ("other", "crossed"):
+            raise ValueError(
+                f"cross.uncross_foot must be 'other' or 'crossed', got {self.uncross_foot!r}"
+            )
         if self.uncross_x not in ("behind", "beside"):
             raise ValueError(
                 f"cross.uncross_x must be 'behind' or 'beside', got {self.uncross_x!r}"
@@ -238,6 +256,8 @@ class CrossStepParams:
             )
         if not math.isfinite(self.uncross_ahead):
             raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
+        if self.resume_x and self.onto_x is None:
+            raise ValueError("cross.resume_x needs cross.onto_x")
         if self.onto_x is not None and not math.isfinite(self.onto_x):
             raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
         for name in (
@@ -577,7 +597,8 @@ class CrossStep:
         """A touchdown of ``side``: a crossed one leaves the other foot to uncross."""
         if self.crossing == side:
             self.crossing = None
-            self.uncrossing = "l" if side == "r" else "r"
+            other = "l" if side == "r" else "r"
+            self.uncrossing = side if self.params.uncross_foot == "crossed" else other
             self.clear = False
         elif self.uncrossing == side:
             self.uncrossing = None
