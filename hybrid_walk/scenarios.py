@@ -785,6 +785,29 @@ ROBUST_CROSS_RESUME = {
     "controller.cross.settle_max": "0.6",
     "controller.cross.leg_reach": "0.95",
 }
+#: Issue 12's crossed steps that stop, then uncross with the crossed foot (experimental, in
+#: no preset; :mod:`hybrid_walk.cross_step`), on top of ``ROBUST_CROSS_RESUME``: after the
+#: crossed step the trunk is held over the rear (former stance) foot, 8 cm ahead of it
+#: (``onto_x`` -0.08), until the capture point is 3 cm inside that foot (at most 0.6 s), then
+#: the crossed foot itself steps back to its own side in front of the other
+#: (``uncross_foot`` "crossed", the change-in-support of Maki and McIlroy 1997 undone by a
+#: second step, Zaytsev et al. 2015) at a third of the crossing's gain (``uncross_gain`` 2),
+#: and the gait's x goes on from the held x (``resume_x``: the trunk's x from the
+#: footholds, not the clock). Crossed in front, that foot's hip leads the CoM and the foot
+#: is 0.22 m ahead of the rear foot: within reach with the CoM over the rear foot, while
+#: the rear foot was 0.24-0.30 m from its hip with the CoM over the crossed one. Forward
+#: single 90 deg, 10 s after the push: 17.5 N s walks on both plants (``HOLD`` 15; 20 falls:
+#: the crossed foot lands 0.12 m across, the capture point stays 9 cm outward of the rear
+#: foot with each foot on one corner, the CoM cannot be brought back); backward 12.5 (15
+#: falls: the push comes 0.22 s before the swing's touchdown, no crossing is called).
+ROBUST_CROSS2 = {
+    **ROBUST_CROSS_RESUME,
+    "controller.cross.catch_up": "false",
+    "controller.cross.uncross_foot": "crossed",
+    "controller.cross.uncross_gain": "2",
+    "controller.cross.onto_x": "-0.08",
+    "controller.cross.resume_x": "true",
+}
 #: Stairs up, on top of ``STAIRS_RISER`` (experimental, in no preset; benchmarks/stairs.py,
 #: variant ``riser-passed``): a crossing swing whose sole has passed the edge stays passed
 #: (``edges.keep_passed``): before, a foot drifting 2 cm back in its descent onto the tread
