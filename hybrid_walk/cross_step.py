@@ -43,7 +43,9 @@ while crossed), ``uncross_x`` "beside" with ``land_x_tolerance``, ``uncross_free
 across), ``descent_clear``, ``onto_x``, ``settle_margin`` < 0, ``leg_reach`` /
 ``max_drop`` (the trunk lowered to the legs' reach: the feet 0.22 m apart along x and
 0.1-0.13 m across are beyond the 0.216 m a leg reaches at the walk's height),
-``catch_up`` (the uncrossed foot steps again) and ``resettle``.
+``catch_up`` (the uncrossed foot steps again), ``resettle``, ``uncross_foot`` "crossed"
+(the crossed foot itself steps back to its own side, the trunk held over the other) and
+``resume_x`` (the gait's x going on from the held x at the uncrossing's touchdown).
 
 Off by default (``CrossStepParams.enabled = False``): no step crosses.
 """

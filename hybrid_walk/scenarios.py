@@ -799,7 +799,10 @@ ROBUST_CROSS_RESUME = {
 #: single 90 deg, 10 s after the push: 17.5 N s walks on both plants (``HOLD`` 15; 20 falls:
 #: the crossed foot lands 0.12 m across, the capture point stays 9 cm outward of the rear
 #: foot with each foot on one corner, the CoM cannot be brought back); backward 12.5 (15
-#: falls: the push comes 0.22 s before the swing's touchdown, no crossing is called).
+#: falls: the push comes 0.22 s before the swing's touchdown, no crossing is called). With
+#: ``ROBUST_SOFT4`` on top: forward 20 on ``sim`` (22.5 falls), 17.5 on MuJoCo (20 falls),
+#: backward 15 (SOFT4's own). Without ``resume_x`` the x reference jumps 0.23 m forward at
+#: the uncrossing's touchdown and 17.5 falls at 6.68 s.
 ROBUST_CROSS2 = {
     **ROBUST_CROSS_RESUME,
     "controller.cross.catch_up": "false",
