@@ -164,6 +164,9 @@ class ControllerParams:
             raise ValueError("controller.cross needs controller.step_adjustment.enabled")
         if self.cross.enabled and not self.recovery.enabled:  # (its requested steps)
             raise ValueError("controller.cross needs controller.recovery.enabled")
+        if self.cross.enabled and self.cross.resume_x and self.dcm_plan.enabled:
+            # (the plan would take the re-anchoring for the step's own deviation)
+            raise ValueError("controller.cross.resume_x with controller.dcm_plan is not supported")
         if self.recovery.enabled and not self.step_adjustment.enabled:
             raise ValueError("controller.recovery needs controller.step_adjustment.enabled")
         if self.hip.enabled and not self.step_adjustment.enabled:
@@ -472,8 +475,8 @@ class WalkingController:
                 landed = m.sole_in_world[0 if side == "r" else 1, 0:2]
                 if any(adjuster.shift.tolist()):
                     adjuster.shift = landed - self._nominal_foothold
-            moved = self._swing_memory.pop(f"edge_moved_{side}", None)  # this swing's own
-            if moved is not None and moved == logic.swing_start:
+            edge_moved = self._swing_memory.pop(f"edge_moved_{side}", None)  # this swing's
+            if edge_moved is not None and edge_moved == logic.swing_start:
                 self._reanchor_to_edge_step(target, side)
             cross = self.cross
             if (
@@ -493,8 +496,12 @@ class WalkingController:
                     adjuster.offset[1] = float(m.sole_in_world[0:2, 1].mean())
                 if uncrossed and self.params.cross.resume_x:  # the gait's x from the held x
                     back = self.params.cross.onto_x
-                    held = float(m.sole_in_world[self._crossed_index(), 0])
-                    adjuster.offset[0] += held - self.direction * back - float(target.position[0])
+                    held = float(m.sole_in_world[self._holding_index(), 0])
+                    delta = held - self.direction * back - float(target.position[0])
+                    adjuster.offset[0] += delta
+                    position = target.position.copy()  # this tick's target moves with it
+                    position[0] += delta
+                    target = moved(target, position)
                 if uncrossed and self.params.cross.catch_up:
                     self.cross.follow = side  # the rear foot steps again, to the front
                 if uncrossed and self.params.cross.resettle > 0.0:
@@ -1116,20 +1123,24 @@ class WalkingController:
         m = self.model
         return m.q[0:3] + m.data.oMi[1].rotation @ np.asarray(m.robot.hip_offset[side])
 
-    def _crossed_index(self) -> int:
-        """The crossed foot's index (0: right, 1: left) until the uncrossing lands."""
+    def _holding_index(self) -> int:
+        """The index (0: right, 1: left) of the foot under the trunk while a foot uncrosses.
+
+        The crossed foot; with ``cross.uncross_foot`` "crossed" the rear one.
+        """
         assert self.cross is not None and self.cross.held is not None
         return 1 if self.cross.held == "r" else 0
 
     def _onto_crossed(self, target: TrunkTarget) -> TrunkTarget:
-        """The trunk reference's y on the crossed foot until the uncrossing lands (``cross.onto``).
+        """The trunk reference's y on the holding foot until the uncrossing lands (``cross.onto``).
 
         The sway of the thesis's reference swings the trunk toward each stance foot's own
-        side; a crossed foot stands on the other, so the reference's y is the crossed
-        sole's, at rest (the DCM reference on the planned foothold, Englsberger et al.,
+        side; a crossed foot stands on the other, so the reference's y is the holding
+        sole's (:meth:`_holding_index`: the crossed one, or the rear one when the crossed
+        foot uncrosses), at rest (the DCM reference on the planned foothold, Englsberger et al.,
         IEEE T-RO 2015).
         """
-        k = self._crossed_index()
+        k = self._holding_index()
         position, velocity = target.position.copy(), target.velocity.copy()
         acceleration = target.acceleration.copy()
         position[1] = float(self.model.sole_in_world[k, 1])
@@ -1161,7 +1172,7 @@ class WalkingController:
             return False
         if elapsed >= params.settle_max or self.cross.uncrossing is None:
             return True
-        k = self._crossed_index()
+        k = self._holding_index()
         corners = self.model.corner_in_world[4 * k : 4 * k + 4, 0:2]
         lo, hi = (
             corners.min(axis=0) - params.settle_margin,

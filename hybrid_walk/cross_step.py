@@ -258,8 +258,8 @@ class CrossStepParams:
             )
         if not math.isfinite(self.uncross_ahead):
             raise ValueError(f"cross.uncross_ahead must be finite, got {self.uncross_ahead}")
-        if self.resume_x and self.onto_x is None:
-            raise ValueError("cross.resume_x needs cross.onto_x")
+        if self.resume_x and (self.onto_x is None or not self.onto):
+            raise ValueError("cross.resume_x needs cross.onto and cross.onto_x")
         if self.onto_x is not None and not math.isfinite(self.onto_x):
             raise ValueError(f"cross.onto_x must be finite or None, got {self.onto_x}")
         for name in (

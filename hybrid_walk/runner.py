@@ -111,8 +111,16 @@ class RunResult:
 
 
 def check_fall(t: float, q: np.ndarray, params: RunParams) -> None:
-    """Raise :class:`RobotFell` if the trunk is too low or tilted."""
+    """Raise :class:`RobotFell` if the trunk is too low or tilted.
+
+    Raises :class:`sim.plant.PlantFailure` naming the values if the trunk's height or
+    orientation is not finite (a NaN compares False with every bound).
+    """
     height, x, y, z, w = q[2:7].tolist()  # (Python floats: NumPy scalars' arithmetic is slower)
+    if not math.isfinite(height + x + y + z + w):
+        raise PlantFailure(
+            f"trunk state not finite at t = {t:.4f} s: z {height}, quaternion {q[3:7]}"
+        )
     if height < params.min_trunk_height:
         raise RobotFell(t, f"trunk height {height:.3f} m < {params.min_trunk_height} m")
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))

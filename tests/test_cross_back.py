@@ -17,13 +17,20 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from hybrid_walk.capture import StepAdjustmentParams
+from hybrid_walk.controller import ControllerParams
 from hybrid_walk.cross_step import CrossStep, CrossStepParams, shank_clearance
+from hybrid_walk.dcm_plan import DcmPlanParams
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_configuration
+from hybrid_walk.recovery import RecoveryParams
 from hybrid_walk.scenarios import (
     ROBUST_CROSS2,
     ROBUST_CROSS_RESUME,
+    ROBUST_SOFT4,
+    hold_without,
     scenario,
     with_overrides,
 )
@@ -65,8 +72,17 @@ def test_the_crossed_foot_uncrosses_itself() -> None:
 def test_parameters_are_checked() -> None:
     with pytest.raises(ValueError, match="cross.uncross_foot"):
         CrossStepParams(uncross_foot="left")
-    with pytest.raises(ValueError, match="resume_x needs cross.onto_x"):
+    with pytest.raises(ValueError, match="resume_x needs cross.onto and cross.onto_x"):
         CrossStepParams(resume_x=True)
+    with pytest.raises(ValueError, match="resume_x needs cross.onto and cross.onto_x"):
+        CrossStepParams(resume_x=True, onto_x=-0.08, onto=False)
+    with pytest.raises(ValueError, match="cross.resume_x with controller.dcm_plan"):
+        ControllerParams(
+            step_adjustment=StepAdjustmentParams(enabled=True),
+            recovery=RecoveryParams(enabled=True),
+            cross=CrossStepParams(enabled=True, resume_x=True, onto_x=-0.08),
+            dcm_plan=DcmPlanParams(enabled=True),
+        )
     assert CrossStepParams(resume_x=True, onto_x=-0.08).resume_x
 
 
@@ -74,23 +90,21 @@ def _crossed_state(base, right, left, lifted):
     """The robot with its base at ``base``, its soles at ``right``, ``left`` (x, y).
 
     The ``lifted`` foot ('r', 'l') 2 cm above the ground; each leg by inverse kinematics.
-    Returns (model, q, each leg's residual [m], the lifted leg's hip-to-sole distance [m]).
+    Returns (model, q, each leg's residual [m], the hip's distance to the lifted sole's goal
+    [m], which a straight leg spans at most: ``leg_length``).
     """
     model = RobotModel()
     m, d = model.model, model.data
     q = stand_configuration(model)
     q[0:3] = base
     ids = dict(zip(("r", "l"), model.sole_ids, strict=True))
-    residual = {}
+    residual, goal = {}, {}
     for side, xy in (("r", right), ("l", left)):
-        z = 0.02 if side == lifted else 0.0
-        q, residual[side] = _solve_sole(
-            m, d, q, ids[side], model.leg_v_indices(side), np.array([*xy, z])
-        )
+        goal[side] = np.array([*xy, 0.02 if side == lifted else 0.0])
+        q, residual[side] = _solve_sole(m, d, q, ids[side], model.leg_v_indices(side), goal[side])
     pin.forwardKinematics(m, d, q)
-    pin.updateFramePlacements(m, d)
     hip = d.oMi[m.getJointId(f"{lifted}_hip_yaw")].translation
-    span = float(np.linalg.norm(d.oMf[ids[lifted]].translation - hip))
+    span = float(np.linalg.norm(goal[lifted] - hip))  # (the hip fixed by the base alone)
     return model, q, residual, span
 
 
@@ -122,6 +136,7 @@ def test_the_crossed_foot_is_in_reach_where_the_rear_foot_is_not() -> None:
         joints = q[7:13] if side == "r" else q[13:19]
         assert np.all(joints >= lo - 1e-9) and np.all(joints <= hi + 1e-9), side
     assert horizontal(q, "r", model, (0.297, 0.194)) == pytest.approx(0.20, abs=0.01)
+    assert span < MARI2.leg_length  # within a leg's span: the closed form
     pin.forwardKinematics(model.model, model.data, q)
     assert shank_clearance(model.model, model.data) > 0.05  # the 5 cm links apart
     model, q, residual, span = _crossed_state(
@@ -129,6 +144,7 @@ def test_the_crossed_foot_is_in_reach_where_the_rear_foot_is_not() -> None:
     )
     assert residual["r"] < 1e-5  # the stance leg stands
     assert residual["l"] > 0.01  # the lifted sole out of reach
+    assert span > MARI2.leg_length  # beyond a straight leg: the closed form
     assert horizontal(q, "l", model, (0.078, 0.099)) > 0.26
 
 
@@ -141,16 +157,20 @@ def test_robust_cross2_sits_on_robust_cross_resume() -> None:
 
 
 def _cell(preset: str, impulse: float, overrides: dict, horizon: float = 10.0):
+    """``preset`` (a hold preset) without ``ROBUST_SOFT4`` (the base the rule was measured
+    on) pushed at 90 deg in the first left single support, the log at every tick (1 kHz)."""
     o = {
+        **hold_without(ROBUST_SOFT4),
         "push.impulse": str(impulse),
         "push.direction": "90",
         "push.phase": "single",
         "push.step": "1",
         "push.stance": "left",
         "run.duration": "40",
+        "run.log_every": "2",
         **overrides,
     }
-    s = with_overrides(scenario(preset), o).resolved()
+    s = with_overrides(scenario(preset.removesuffix("-hold")), o).resolved()
     s = with_overrides(s, {"run.duration": str(s.push.time + horizon)})
     return s, s.execute()
 
@@ -192,6 +212,9 @@ def _reference_step(log, push_time: float) -> float:
     (The first ends the crossed swing; under ``ROBUST_CROSS2`` the right foot swings again.)
     """
     t, phase, ref = log["t"], log["phase"], log["trunk_ref"]
-    ends = [i for i in range(1, len(t)) if t[i] > push_time and phase[i - 1] == 2 and phase[i] == 0]
-    i = ends[1]
-    return abs(float(ref[i + 1, 0] - ref[i - 1, 0]))
+    left, double = int(Phase.LEFT), int(Phase.DOUBLE)
+    after = t > push_time
+    ends = [i for i in range(1, len(t)) if after[i] and phase[i - 1] == left and phase[i] == double]
+    assert len(ends) >= 2, f"no uncrossing touchdown after the push: {t[ends]}"
+    i = ends[1]  # the largest change from tick to tick around it (the log at every tick)
+    return float(np.abs(np.diff(ref[i - 3 : i + 4, 0])).max())

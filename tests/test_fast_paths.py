@@ -48,6 +48,7 @@ from hybrid_walk.trunk_control import (
     pose_error,
     reference_acceleration,
 )
+from sim.plant import PlantFailure
 
 RNG_SEED = 12
 
@@ -375,10 +376,6 @@ def test_distributor_rows_with_its_kept_transform_are_weighted_rows() -> None:
             np.testing.assert_array_equal(a, b)
 
 
-if __name__ == "__main__":
-    pytest.main([__file__])
-
-
 def _sway_apply_two_copies(sway, target, centre, offset_y):
     """SwayWidth.apply before its one-copy form: scaled_lateral's copy, then the centre's."""
     out = target if sway.scale == 1.0 else scaled_lateral(target, centre, sway.scale)
@@ -418,6 +415,7 @@ def test_sway_apply_with_one_copy_is_the_scaled_then_centred_target(centred) -> 
         dict(double_ramp_after=0.4, double_late_after=0.5),
         dict(double_ramp_after=0.4, double_max_lead=0.01),
         dict(single_waits=True),
+        dict(double_wait_x=True),  # (STAIRS_UP's: while the phase logic holds for x)
         dict(),
     ],
 )
@@ -433,18 +431,20 @@ def test_gait_clock_skipped_on_quiet_ticks_is_the_computed_clock(rules) -> None:
     computed.skip_quiet = False
     t, single, start, n_skipped = 0.0, False, 0.0, 0
     for _ in range(40):  # alternating supports of random lengths, 1 ms ticks
+        hold_from = float(rng.uniform(0.0, 0.9)) if not single and rng.random() < 0.5 else None
         for _ in range(int(rng.integers(50, 900))):
             t += 0.001
             assert skipped.advance(t) == computed.advance(t)
             load, lead = float(rng.uniform(0.0, 5.0)), float(rng.normal(0.0, 0.05))
+            x_held = hold_from is not None and t - start > hold_from  # held for x, from then
             n_skipped += skipped.rate_x == skipped.rate_y == 1.0 and skipped._quiet(
-                t, single, False
+                t, single, x_held
             )
             # The controller computes the load and the lead only for the rules that read them.
             reads = params.single_waits if single else params.double_max_lead is not None
             swing = start if single else None
-            skipped.decide(t, single, load if reads else 0.0, lead if reads else 0.0, swing)
-            computed.decide(t, single, load, lead, swing)
+            skipped.decide(t, single, load if reads else 0.0, lead if reads else 0.0, swing, x_held)
+            computed.decide(t, single, load, lead, swing, x_held)
             assert {k: v for k, v in vars(skipped).items() if k != "skip_quiet"} == {
                 k: v for k, v in vars(computed).items() if k != "skip_quiet"
             }
@@ -588,3 +588,19 @@ def test_fall_check_on_floats_is_its_scalar_form() -> None:
         assert message == _fall_message(_check_fall_scalars, q, params)
         fell += message is not None
     assert 1000 < fell < 4000  # both verdicts reached
+
+
+@pytest.mark.parametrize("index", [2, 3, 6])
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_fall_check_names_a_trunk_state_that_is_not_finite(index: int, bad: float) -> None:
+    """A NaN passes every comparison: the check raises on it, naming the state."""
+    q = np.zeros(19)
+    q[2], q[6] = 0.5, 1.0
+    check_fall(0.0, q, RunParams())  # upright: no fall
+    q[index] = bad
+    with pytest.raises(PlantFailure, match="trunk state not finite at t = 1.0000 s"):
+        check_fall(1.0, q, RunParams())
+
+
+if __name__ == "__main__":
+    pytest.main([__file__])
