@@ -51,6 +51,7 @@ from hybrid_walk.push_steps import (
     DescentGate,
     PushStepParams,
     follow_up_swing,
+    inside_width,
 )
 from hybrid_walk.recovery import RecoveryParams, outward_excess, reach_height, recovery_swing
 from hybrid_walk.references import TrunkTarget, scaled_lateral
@@ -1027,7 +1028,12 @@ class WalkingController:
         )
         push = self.params.push_steps
         if push.capture_width is not None and adjuster.early and self._pushed_along():
-            y = float(m.sole_in_world[k, 1]) + side * push.capture_width  # a push along
+            width = push.capture_width
+            if push.capture_inside is not None:  # the landed sole holds xi_y (push_steps)
+                half = max(abs(c[1]) for c in m.robot.corners)
+                stance_y = float(m.sole_in_world[k, 1])
+                width = inside_width(float(adjuster.xi[1]), stance_y, side, half, push)
+            y = float(m.sole_in_world[k, 1]) + side * width  # a push along
             shift = np.array([shift[0], y - float(nominal[1])])  # the walk: a narrow step
             adjuster.shift = shift
         descent = adjuster.early_since if adjuster.early else None

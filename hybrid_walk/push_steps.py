@@ -114,6 +114,15 @@ class PushStepParams:
     #: gain scheduled on the time left to touchdown. None: every capture swing of a push
     #: along the walk (as before). Needs ``reach_gain``.
     reach_below: float | None = None
+    #: The capture step's foothold (``capture_width`` on) narrowed so that its sole holds
+    #: the lateral capture point this far inside its inner edge [m] (:func:`inside_width`:
+    #: the widest step, at most ``capture_width``, whose landed foot alone can hold the DCM
+    #: laterally); None: ``capture_width`` as it is (off).
+    capture_inside: float | None = None
+    #: ... but no narrower than this between the soles' centres [m]: the feet's lateral
+    #: clearance (the soles, 2 x 3.8 cm wide on Mari-2, must not overlap while the swing
+    #: foot passes the stance foot; the plants do not collide the feet).
+    capture_min_width: float = 0.08
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
@@ -152,6 +161,15 @@ class PushStepParams:
             )
         if self.reach_axes != "xy" and self.reach_gain is None:
             raise ValueError("push_steps.reach_axes needs push_steps.reach_gain")
+        if self.capture_inside is not None:
+            require_nonnegative(self, "push_steps", ("capture_inside",))
+            if self.capture_width is None:
+                raise ValueError("push_steps.capture_inside needs push_steps.capture_width")
+            if not (0.0 < self.capture_min_width <= self.capture_width):
+                raise ValueError(
+                    "push_steps.capture_min_width must be in (0, capture_width], got "
+                    f"{self.capture_min_width}"
+                )
         if self.reach_below is not None:
             require_nonnegative(self, "push_steps", ("reach_below",))
             if self.reach_gain is None:
@@ -189,6 +207,36 @@ def follow_up_swing(
     if abs(float(error[0])) <= params.follow_error:
         return None
     return "l" if landed == "r" else "r"
+
+
+def inside_width(
+    xi_y: float, stance_y: float, side: float, half_width: float, params: PushStepParams
+) -> float:
+    """The capture step's foothold's lateral distance from the stance sole's centre [m].
+
+    Args:
+        xi_y: the capture point's y, world [m] (c_y + c-dot_y / omega).
+        stance_y: the stance sole's centre's y, world [m].
+        side: +1 if the swing foot is the left one (it lands at +y of the stance), else -1.
+        half_width: the landed sole's half width [m].
+        params: ``capture_width``, ``capture_inside`` (the margin m), ``capture_min_width``.
+
+    A push along the walk leaves the lateral capture point over the stance foot, and after
+    the capture step's touchdown the other foot unloads (its leg stretched behind or ahead):
+    the landed foot alone must then hold the DCM, which a CoP on it does only if the capture
+    point lies in it (0-step capturability, Koolen et al., "Capturability-based analysis and
+    control of legged locomotion, Part 1", IJRR 31(9), 2012, Sec. 6; the foot placed at
+    the capture point, Pratt et al., Humanoids 2006). With u = side (y - stance_y) the
+    lateral coordinate toward the swing side, the landed sole covers [u_f - h, u_f + h],
+    and its inner edge is ``m`` inside the capture point u_xi when u_f = u_xi + h - m.
+    The step is that, within [``capture_min_width``, ``capture_width``]:
+    u_f = clip(u_xi + h - m, w_min, w).
+    """
+    if params.capture_width is None or params.capture_inside is None:
+        raise ValueError("inside_width needs push_steps.capture_width and capture_inside")
+    u_xi = side * (xi_y - stance_y)
+    u = u_xi + half_width - params.capture_inside
+    return min(params.capture_width, max(params.capture_min_width, u))
 
 
 def descent_ready(

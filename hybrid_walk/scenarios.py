@@ -1253,6 +1253,23 @@ ROBUST_DCM = {
     "controller.phase.support_x_margin": "0.02",
     **HOLD_LATER_OFF,
 }
+#: Issue 12's capture step of a push along the walk narrowed until its sole holds the
+#: lateral capture point (experimental, in no preset; on top of ``HOLD``):
+#: ``push_steps.capture_inside`` 1 cm (:func:`hybrid_walk.push_steps.inside_width`, Koolen
+#: et al., IJRR 31(9), 2012, 0-step capturability on the landed foot; Pratt et al. 2006's
+#: step onto the capture point), no narrower than ``capture_min_width`` 8 cm between the
+#: soles' centres (the feet's lateral clearance, 4 mm). Traced (``sim``, ``backward-hold``,
+#: 35 N s at 180 deg in the first left support, pushed at 3.02 s): the step timing calls
+#: at 3.06 s with the lateral capture point 7.4 cm (0.5 cm inside the stance sole's
+#: centre), and ``ROBUST_RUN``'s 12 cm capture step lands at 3.32 s at x -0.384 (on the
+#: capture point, -0.386; 6.4 cm short of its foothold) but with its inner edge 2.6 cm
+#: inside the capture point (y 0.003 against 0.029). The front foot then unloads for
+#: 0.2 s (its leg stretched 17 cm ahead of the hips; it slides 4 cm back), the landed foot
+#: alone carries the DCM, whose y runs to 0.07 m (omega (xi - p) with the CoP at most on the
+#: sole's inner edge), onto the support polygon's edge between the two feet's heel
+#: corners; both feet end on one corner each and the robot tips over that edge 2.2 s
+#: later (5.54 s). Every call in the measured cells puts the step at the 8 cm bound.
+ROBUST_ALONG = {"controller.push_steps.capture_inside": "0.01"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
