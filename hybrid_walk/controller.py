@@ -1029,9 +1029,10 @@ class WalkingController:
         push = self.params.push_steps
         if push.capture_width is not None and adjuster.early and self._pushed_along():
             width = push.capture_width
-            if push.capture_inside is not None:  # the landed sole holds xi_y (push_steps)
-                half = max(abs(c[1]) for c in m.robot.corners)
-                stance_y = float(m.sole_in_world[k, 1])
+            apart = abs(float(nominal[0] + shift[0] - m.sole_in_world[k, 0]))
+            if push.capture_inside is not None and apart >= push.capture_apart:
+                half = max(abs(c[1]) for c in m.robot.corners)  # the landed sole holds xi_y
+                stance_y = float(m.sole_in_world[k, 1])  # (push_steps.inside_width)
                 width = inside_width(float(adjuster.xi[1]), stance_y, side, half, push)
             y = float(m.sole_in_world[k, 1]) + side * width  # a push along
             shift = np.array([shift[0], y - float(nominal[1])])  # the walk: a narrow step

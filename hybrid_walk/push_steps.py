@@ -123,6 +123,12 @@ class PushStepParams:
     #: clearance (the soles, 2 x 3.8 cm wide on Mari-2, must not overlap while the swing
     #: foot passes the stance foot; the plants do not collide the feet).
     capture_min_width: float = 0.08
+    #: ``capture_inside`` acts only on a foothold at least this far from the stance sole's
+    #: centre along x [m] (Mari-2's sole is 0.2 m heel to toe): the soles then cannot
+    #: overlap along x, and the capture point, at the foothold's x, lies beyond the stance
+    #: sole, so that any load on it drives the DCM on along x and the landed foot alone
+    #: must hold it. A shorter step keeps ``capture_width`` (the two soles hold the DCM).
+    capture_apart: float = 0.2
 
     def __post_init__(self) -> None:
         require_nonnegative(self, "push_steps", ("descent_wait",))
@@ -165,6 +171,7 @@ class PushStepParams:
             require_nonnegative(self, "push_steps", ("capture_inside",))
             if self.capture_width is None:
                 raise ValueError("push_steps.capture_inside needs push_steps.capture_width")
+            require_nonnegative(self, "push_steps", ("capture_apart",))
             if not (0.0 < self.capture_min_width <= self.capture_width):
                 raise ValueError(
                     "push_steps.capture_min_width must be in (0, capture_width], got "

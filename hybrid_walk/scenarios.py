@@ -1268,7 +1268,11 @@ ROBUST_DCM = {
 #: alone carries the DCM, whose y runs to 0.07 m (omega (xi - p) with the CoP at most on the
 #: sole's inner edge), onto the support polygon's edge between the two feet's heel
 #: corners; both feet end on one corner each and the robot tips over that edge 2.2 s
-#: later (5.54 s). Every call in the measured cells puts the step at the 8 cm bound.
+#: later (5.54 s). Every call in the measured cells puts the step at the 8 cm bound. Only
+#: a foothold at least ``capture_apart`` 0.2 m (a sole's length) from the stance sole
+#: along x is narrowed: on every foothold, MuJoCo ``forward-hold`` pushed 42.5 N s at
+#: 180 deg in double support (its capture step 14.5 cm behind, the capture point between
+#: the two soles) fell at 4.23 s (``HOLD`` walks).
 ROBUST_ALONG = {"controller.push_steps.capture_inside": "0.01"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
