@@ -1272,7 +1272,16 @@ ROBUST_DCM = {
 #: a foothold at least ``capture_apart`` 0.2 m (a sole's length) from the stance sole
 #: along x is narrowed: on every foothold, MuJoCo ``forward-hold`` pushed 42.5 N s at
 #: 180 deg in double support (its capture step 14.5 cm behind, the capture point between
-#: the two soles) fell at 4.23 s (``HOLD`` walks).
+#: the two soles) fell at 4.23 s (``HOLD`` walks). Measured (bisection, 2.5 N s, first
+#: left support, 4 s after the push, ``HOLD`` -> this, ``sim`` / MuJoCo): backward single
+#: 180 deg 32.5 -> 37.5 / 32.5 -> 40; forward single 0 deg 37.5 -> 40 / 40 -> 42.5;
+#: backward double 180 deg 35 / 35 unchanged (a step from double support along the walk is
+#: not taken, ``along_from_double``); the 14 other cells of both walks hold at the maps'
+#: values on both plants; the 12 s nominal walks are bit-identical (nothing fires). With
+#: ``ROBUST_SOFT4`` on top (its maps -> with this): backward single 180 deg 35 -> 40 on
+#: both plants; forward single 0 deg 37.5 -> 35 on ``sim`` (37.5 falls at 6.93 s: after
+#: the narrow capture step the N-step recovery's next step lands 25 cm wide and the gait
+#: falls sideways two steps later), 40 -> 42.5 on MuJoCo.
 ROBUST_ALONG = {"controller.push_steps.capture_inside": "0.01"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground

@@ -123,7 +123,7 @@ def test_the_pushed_swings_foothold_holds_the_capture_point(vy: float, width) ->
         assert left[1] - foothold[1] == pytest.approx(0.12, abs=1e-12)
 
 
-def _cell(extra: dict[str, str], duration: float) -> object:
+def _cell(extra: dict[str, str], duration: float, plant: str = "sim") -> object:
     push = {
         "push.impulse": "35",
         "push.direction": "180",
@@ -131,6 +131,7 @@ def _cell(extra: dict[str, str], duration: float) -> object:
         "push.stance": "left",
         "push.step": "1",
         "run.duration": str(duration),
+        "plant": plant,
     }
     return with_overrides(scenario("backward-hold"), {**push, **extra}).execute()
 
@@ -146,3 +147,13 @@ def test_a_push_against_the_backward_walk_is_caught_with_robust_along() -> None:
     assert hold.outcome == "fell" and 5.0 < hold.log["t"][-1] < 6.0
     along = _cell(ROBUST_ALONG, 6.0)
     assert along.outcome == "ok"
+
+
+@pytest.mark.slow
+def test_mujoco_a_push_against_the_backward_walk_is_caught_with_robust_along() -> None:
+    """The same cell on MuJoCo (measured: ``HOLD`` falls at 5.89 s; with ``ROBUST_ALONG``
+    it walks, to 40 N s, 4 s after the push)."""
+    pytest.importorskip("mujoco")
+    hold = _cell({}, 7.0, "mujoco")
+    assert hold.outcome == "fell" and 5.0 < hold.log["t"][-1] < 7.0
+    assert _cell(ROBUST_ALONG, 7.0, "mujoco").outcome == "ok"
