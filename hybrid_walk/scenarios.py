@@ -1276,7 +1276,8 @@ ROBUST_DCM = {
 #: left support, 4 s after the push, ``HOLD`` -> this, ``sim`` / MuJoCo): backward single
 #: 180 deg 32.5 -> 37.5 / 32.5 -> 40; forward single 0 deg 37.5 -> 40 / 40 -> 42.5;
 #: backward double 180 deg 35 / 35 unchanged (a step from double support along the walk is
-#: not taken, ``along_from_double``); the 14 other cells of both walks hold at the maps'
+#: not taken, ``along_from_double``); the four gained cells also walk 10 s after the push;
+#: the 14 other cells of both walks hold at the maps'
 #: values on both plants; the 12 s nominal walks are bit-identical (nothing fires). With
 #: ``ROBUST_SOFT4`` on top (its maps -> with this): backward single 180 deg 35 -> 40 on
 #: both plants; forward single 0 deg 37.5 -> 35 on ``sim`` (37.5 falls at 6.93 s: after
