@@ -1297,6 +1297,37 @@ ROBUST_DCM = {
     "controller.phase.support_x_margin": "0.02",
     **HOLD_LATER_OFF,
 }
+#: Issue 12's capture step of a push along the walk narrowed until its sole holds the
+#: lateral capture point (experimental, in no preset; on top of ``HOLD``):
+#: ``push_steps.capture_inside`` 1 cm (:func:`hybrid_walk.push_steps.inside_width`, Koolen
+#: et al., IJRR 31(9), 2012, 0-step capturability on the landed foot; Pratt et al. 2006's
+#: step onto the capture point), no narrower than ``capture_min_width`` 8 cm between the
+#: soles' centres (the feet's lateral clearance, 4 mm). Traced (``sim``, ``backward-hold``,
+#: 35 N s at 180 deg in the first left support, pushed at 3.02 s): the step timing calls
+#: at 3.06 s with the lateral capture point 7.4 cm (0.5 cm inside the stance sole's
+#: centre), and ``ROBUST_RUN``'s 12 cm capture step lands at 3.32 s at x -0.384 (on the
+#: capture point, -0.386; 6.4 cm short of its foothold) but with its inner edge 2.6 cm
+#: inside the capture point (y 0.003 against 0.029). The front foot then unloads for
+#: 0.2 s (its leg stretched 17 cm ahead of the hips; it slides 4 cm back), the landed foot
+#: alone carries the DCM, whose y runs to 0.07 m (omega (xi - p) with the CoP at most on the
+#: sole's inner edge), onto the support polygon's edge between the two feet's heel
+#: corners; both feet end on one corner each and the robot tips over that edge 2.2 s
+#: later (5.54 s). Every call in the measured cells puts the step at the 8 cm bound. Only
+#: a foothold at least ``capture_apart`` 0.2 m (a sole's length) from the stance sole
+#: along x is narrowed: on every foothold, MuJoCo ``forward-hold`` pushed 42.5 N s at
+#: 180 deg in double support (its capture step 14.5 cm behind, the capture point between
+#: the two soles) fell at 4.23 s (``HOLD`` walks). Measured (bisection, 2.5 N s, first
+#: left support, 4 s after the push, ``HOLD`` -> this, ``sim`` / MuJoCo): backward single
+#: 180 deg 32.5 -> 37.5 / 32.5 -> 40; forward single 0 deg 37.5 -> 40 / 40 -> 42.5;
+#: backward double 180 deg 35 / 35 unchanged (a step from double support along the walk is
+#: not taken, ``along_from_double``); the four gained cells also walk 10 s after the push;
+#: the 14 other cells of both walks hold at the maps'
+#: values on both plants; the 12 s nominal walks are bit-identical (nothing fires). With
+#: ``ROBUST_SOFT4`` on top (its maps -> with this): backward single 180 deg 35 -> 40 on
+#: both plants; forward single 0 deg 37.5 -> 35 on ``sim`` (37.5 falls at 6.93 s: after
+#: the narrow capture step the N-step recovery's next step lands 25 cm wide and the gait
+#: falls sideways two steps later), 40 -> 42.5 on MuJoCo.
+ROBUST_ALONG = {"controller.push_steps.capture_inside": "0.01"}
 #: The walks that hold (``forward-hold``, ``backward-hold``): the robust presets with the
 #: step adjustment, the stance strategy, the terrain-relative references, the ground
 #: ahead, the slip following, the step timing on the push, the N-step recovery, the hip
