@@ -21,7 +21,13 @@ from hybrid_walk.phase import Phase
 from hybrid_walk.posture import stand_configuration
 from hybrid_walk.push_steps import PushStepParams, inside_width
 from hybrid_walk.references import WalkReference
-from hybrid_walk.scenarios import ROBUST_ALONG, scenario, with_overrides
+from hybrid_walk.scenarios import (
+    ROBUST_ALONG,
+    ROBUST_SOFT4,
+    hold_without,
+    scenario,
+    with_overrides,
+)
 
 ALONG = PushStepParams(
     follow_error=0.03,
@@ -124,6 +130,9 @@ def test_the_pushed_swings_foothold_holds_the_capture_point(vy: float, width) ->
 
 
 def _cell(extra: dict[str, str], duration: float, plant: str = "sim") -> object:
+    """``backward-hold`` without ``ROBUST_SOFT4`` (the ``HOLD`` the rule was measured on;
+    with it the walk catches 35 N s without the rule, 37.5 falls, and with the rule 40
+    walks) pushed 35 N s at 180 deg in the first left single support."""
     push = {
         "push.impulse": "35",
         "push.direction": "180",
@@ -133,7 +142,8 @@ def _cell(extra: dict[str, str], duration: float, plant: str = "sim") -> object:
         "run.duration": str(duration),
         "plant": plant,
     }
-    return with_overrides(scenario("backward-hold"), {**push, **extra}).execute()
+    base = with_overrides(scenario("backward"), hold_without(ROBUST_SOFT4))
+    return with_overrides(base, {**push, **extra}).execute()
 
 
 def test_a_push_against_the_backward_walk_is_caught_with_robust_along() -> None:
