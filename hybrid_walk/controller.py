@@ -710,11 +710,12 @@ class WalkingController:
         load = ahead = 0.0
         # The load and the lead are read only by the waits in single support (with
         # ``single_waits``) and by ``double_max_lead`` in double: computed only for them.
-        waits = clock.params.single_waits if single else clock.params.double_max_lead is not None
-        if single and waits:
+        rules = clock.params
+        reads_load_lead = rules.single_waits if single else rules.double_max_lead is not None
+        if single and reads_load_lead:
             f = normal_forces[FOOT_CORNERS[SWING_SIDE[phase]]]
             load = math.sqrt(f @ f)
-        if waits:
+        if reads_load_lead:
             back, front = self._sole_span
             reach = front if self.direction > 0 else back
             x = float(at_x.position[0])

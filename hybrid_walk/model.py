@@ -239,7 +239,8 @@ class RobotModel:
         self.q = pin.neutral(model)
         self.v = np.zeros(nv)
         self._world_term: np.ndarray | None = None  # H[:, :3] (v_b x w_b), see world_bias
-        #: Centre of mass, world [m]: ``data.com[0]`` of the last update (a view: read only).
+        #: Centre of mass, world [m]: ``data.com[0]`` of the last update (a view into ``data``:
+        #: never write to it).
         self.com_view = self.data.com[0]
         self._has_dynamics = False  # H and b computed at least once
 
