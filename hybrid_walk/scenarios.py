@@ -1121,6 +1121,17 @@ ROBUST_SOFT3 = {**ROBUST_SOFT2, "swing.landing_touch_nominal_only": "true"}
 #: cost: the touchdowns come later (6 s flat ``sim``: the second and third 143 / 100 ms
 #: after HOLD's, the first contacts 97 / 75 ms), as ``ROBUST_SOFT``'s did.
 ROBUST_SOFT4 = {**ROBUST_SOFT3, "swing.landing_time": "0.15"}
+#: ``ROBUST_SOFT4`` with the touch held, experimental, on top of ``HOLD``: on the latched
+#: ground the landing damper only resists a rise (``swing.landing_touch_one_sided``) and
+#: the integral is held at its contact value, not restarted
+#: (``swing.landing_touch_hold``): no pull off the ground at the contact. Measured in the
+#: README's landing section (the delayed walks' lifted feet, the impulse).
+ROBUST_SOFT5 = {
+    **ROBUST_SOFT4,
+    "swing.landing_touch_reset_integral": "false",
+    "swing.landing_touch_hold": "true",
+    "swing.landing_touch_one_sided": "true",
+}
 #: Issue 12's sway scaled to the measured stance width (:mod:`hybrid_walk.sway_width`), in
 #: ``HOLD``: the sway about its centre scaled by
 #: 1 + 1.34 (w / w0 - 1), w the soles' lateral distance in double support, w0 at the start

@@ -322,6 +322,27 @@ class HybridSwing:
     #: pressed back: no touchdown, the walk fell at 6.85 s. False: the soft parts at
     #: every landing.
     landing_touch_nominal_only: bool = False
+    #: Change (issue 12, ``ROBUST_SOFT5``, with ``landing_sensed_ground``): on the latched
+    #: ground (reference 0) the landing damper only resists a rise, b min(0, -z_dot): it
+    #: never pulls the foot off the ground. At the contact the descent still runs at
+    #: ~1-1.5 cm/s, and b (0 - z_dot) braked it with an upward ~1 m/s^2 that the ground,
+    #: which stops the descent itself, made a pull off it: with the torques 20 ms late it
+    #: came once the foot had stopped, and lifted it (MuJoCo). The ground is a constraint
+    #: on the foot's descent; along it the law is a force law, the press (hybrid control:
+    #: Raibert and Craig, "Hybrid position/force control of manipulators", ASME J. Dyn.
+    #: Syst. Meas. Control 103, 1981). False: the two-sided damper.
+    landing_touch_one_sided: bool = False
+    #: Change (issue 12, with ``landing_sensed_ground``; excludes
+    #: ``landing_touch_reset_integral``): on the latched ground the speed error's integral
+    #: I is held at its value at the contact (not restarted, not integrated on). In the
+    #: deceleration I settles to what holds the foot on its profile against the other
+    #: rows' steady pull on the leg (MuJoCo: -1.56 m/s^2 walking backward, -0.16..-0.23
+    #: forward), so restarting it at 0 steps g_z up by that much at the contact and lifts
+    #: the foot until the press, rising from zero, outgrows it (~60 ms): the
+    #: integrator's state carried over the switch instead (bumpless transfer: Astrom and
+    #: Hagglund, "PID Controllers: Theory, Design and Tuning", 1995, sec. 3.5). False: as
+    #: ``landing_touch_reset_integral`` says.
+    landing_touch_hold: bool = False
 
     def __post_init__(self) -> None:
         if self.gz_clock not in GZ_CLOCKS:
@@ -375,6 +396,15 @@ class HybridSwing:
             raise ValueError("HybridSwing.landing_touch_reset_integral needs landing_sensed_ground")
         if self.landing_touch_nominal_only and not self.landing_sensed_ground:
             raise ValueError("HybridSwing.landing_touch_nominal_only needs landing_sensed_ground")
+        if self.landing_touch_hold and not self.landing_sensed_ground:
+            raise ValueError("HybridSwing.landing_touch_hold needs landing_sensed_ground")
+        if self.landing_touch_one_sided and not self.landing_sensed_ground:
+            raise ValueError("HybridSwing.landing_touch_one_sided needs landing_sensed_ground")
+        if self.landing_touch_hold and self.landing_touch_reset_integral:
+            raise ValueError(
+                "HybridSwing.landing_touch_hold holds the integral at the contact: "
+                "it excludes landing_touch_reset_integral"
+            )
         if self.landing_max_speed < self.landing_speed:
             raise ValueError(
                 f"landing_max_speed ({self.landing_max_speed}) must be >= "
@@ -755,7 +785,11 @@ class HybridSwing:
             reference = 0.0
         else:
             reference = descent_speed(height, elapsed, speed, tau, top, self.landing_acceleration)
-        if -reference < min(top, self.landing_acceleration * elapsed):
+        if touched and self.landing_touch_one_sided:  # (touched: soft and sensed)
+            rate = max(rate, 0.0)  # the damper against a rise only: no pull off the ground
+        if touched and self.landing_touch_hold:
+            pass  # the integral held at its contact value
+        elif -reference < min(top, self.landing_acceleration * elapsed):
             # In the profile's deceleration only (below v_max tau): not the speed-up's lag.
             memory[2] = clamped_integral(
                 memory[2], self.landing_integral * (reference - rate), state.dt, self.landing_press
