@@ -1124,8 +1124,23 @@ ROBUST_SOFT4 = {**ROBUST_SOFT3, "swing.landing_time": "0.15"}
 #: ``ROBUST_SOFT4`` with the touch held, experimental, on top of ``HOLD``: on the latched
 #: ground the landing damper only resists a rise (``swing.landing_touch_one_sided``) and
 #: the integral is held at its contact value, not restarted
-#: (``swing.landing_touch_hold``): no pull off the ground at the contact. Measured in the
-#: README's landing section (the delayed walks' lifted feet, the impulse).
+#: (``swing.landing_touch_hold``): no pull off the ground at the contact. Traced (MuJoCo,
+#: torques 20 ms late, ``ROBUST_LATENCY``): SOFT4's latch stepped g_z up at the contact by
+#: 1.0-1.2 m/s^2 forward (the damper braking a 1-1.5 cm/s descent the ground had stopped)
+#: and 1.7-2.3 backward (the restart of an integral at -1.56 m/s^2, the other rows' pull
+#: it held); the foot left the ground again after its first 7-11 ms and re-touched in
+#: 2-3 ms contacts until the press outgrew the step: unloaded 70 / 139 ms of the 99 / 170
+#: ms from the contact to the touchdown (forward / backward). The 200 Hz log of the sweeps
+#: misses those short contacts and splits the landing: its "scuffs" (4 / 10 of 20) are
+#: that first touch (0 / 0 at 1 kHz). With both parts, 40 s: unloaded 47 / 49 ms, to the
+#: touchdown 96 / 73 ms, 200 Hz scuffs 1 / 0 (the first landing, as ``HOLD``'s), the walk
+#: figures the same (0.17 cm, 0.19 deg; 0.08 cm, 0.15 deg). Cost, flat without delay,
+#: log at 1 kHz, 30 ms impulse mean / max [N s] (SOFT4 -> this): forward 0.072 / 0.138 ->
+#: 0.096 / 0.168 (``sim``), 0.098 / 0.139 -> 0.138 / 0.185 (MuJoCo; the stiff
+#: baseline's 0.157; 0.141), backward 0.061 / 0.104 -> 0.095 / 0.123, 0.037 / 0.071 ->
+#: 0.098 / 0.146 (``HOLD``'s 0.12; 0.13). The one-sided damper alone (the integral still
+#: restarted) mends forward (200 Hz scuffs 0, impulse MuJoCo 0.117 / 0.156) but not
+#: backward (4 of 20; unloaded 96 ms). The README's landing section has the table.
 ROBUST_SOFT5 = {
     **ROBUST_SOFT4,
     "swing.landing_touch_reset_integral": "false",
