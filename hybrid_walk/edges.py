@@ -156,6 +156,17 @@ class EdgeParams:
     #: step within ``l_max`` of the stance leg). None (default): every riser felt is
     #: stepped over.
     over_reach: float | None = None
+    #: With ``tread_band``: a riser felt is taken to rise as high as the last one did
+    #: (its known top, the height touched or the tread's once a foot landed on it, less
+    #: the support's plane where it was felt): the ground beyond it at least that far
+    #: above the support, not only at the height touched. The toe meets a riser below its
+    #: top (forward up 5 x 5 cm stairs, ``sim``: 1.9-3.8 cm below it), and the landing
+    #: profile, aimed at the height touched, met the tread that much early, at 11-12 cm/s
+    #: (v_td 0.2 cm/s, ~1000 N in the first 30 ms). Stairs of one rise (a building
+    #: code's; the first riser's found by touch as before); a lower tread than that is
+    #: met by the landing's search below the ground (``ground.search_speed``). False
+    #: (default): the height touched.
+    rise_from_tread: bool = False
 
     def __post_init__(self) -> None:
         if self.over_reach is not None and not (
@@ -164,6 +175,8 @@ class EdgeParams:
             raise ValueError(
                 f"ground.edges.over_reach must be finite and > 0 or None, got {self.over_reach}"
             )
+        if self.rise_from_tread and self.tread_band <= 0.0:
+            raise ValueError("ground.edges.rise_from_tread needs ground.edges.tread_band > 0")
         if self.over_reach is not None and not self.step_over:
             raise ValueError("ground.edges.over_reach needs ground.edges.step_over")
         if self.crossing_x_gain is not None and not (
@@ -247,6 +260,10 @@ class EdgeMemory:
         #: its lower level ahead (a sole across an edge whose lower level lies behind
         #: stands across a riser met going up).
         self.direction = 1.0
+        #: ``rise_from_tread``: the support's plane where the last edge was felt [m], and
+        #: the edge's before it rise, its known top above that plane (0: none yet) [m].
+        self._base = 0.0
+        self.last_rise = 0.0
 
     def observe_drop(
         self, corners: np.ndarray, slope_x: float, other: np.ndarray | None = None
@@ -329,11 +346,16 @@ class EdgeMemory:
             if self.floor(x) is not None and top < self.top + p.tread_band and below:
                 self.top = max(self.top, top)  # the tread's height, better known
                 return False  # a landing on the tread beyond the known edge, not a riser
+        if p.rise_from_tread and self.edge is not None:
+            self.last_rise = self.top - self._base  # the last riser's, as well as known
         self.swing = swing
         self.over = None
         self.edge = float(corners[touching, 0].mean())
         self.rise = float((corners[touching, 2] - ground[touching]).max())
         self.top = float(corners[touching, 2].max())
+        self._base = float(ground[touching].max())
+        if p.rise_from_tread and self.last_rise > 0.0:  # as high as the last riser rose
+            self.top = max(self.top, self._base + self.last_rise)
         self.side = 1.0 if self.edge >= float(corners[:, 0].mean()) else -1.0
         self.felt.append((t, self.edge, self.rise))
         return True
