@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import solve_sole
 
 from hybrid_walk.capture import StepAdjustmentParams
 from hybrid_walk.controller import ControllerParams
@@ -34,24 +35,6 @@ from hybrid_walk.scenarios import (
     scenario,
     with_overrides,
 )
-
-
-def _solve_sole(model, data, q, fid, legs, target, iterations=400):
-    """Damped least squares on the sole's position (world), the leg's joints only."""
-    for _ in range(iterations):
-        pin.forwardKinematics(model, data, q)
-        pin.updateFramePlacements(model, data)
-        error = target - data.oMf[fid].translation
-        if np.linalg.norm(error) < 1e-6:
-            break
-        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[0:3, legs]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), error)
-        v = np.zeros(model.nv)
-        v[legs] = dq
-        q = pin.integrate(model, q, v)
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    return q, float(np.linalg.norm(target - data.oMf[fid].translation))
 
 
 def test_the_crossed_foot_uncrosses_itself() -> None:
@@ -101,7 +84,7 @@ def _crossed_state(base, right, left, lifted):
     residual, goal = {}, {}
     for side, xy in (("r", right), ("l", left)):
         goal[side] = np.array([*xy, 0.02 if side == lifted else 0.0])
-        q, residual[side] = _solve_sole(m, d, q, ids[side], model.leg_v_indices(side), goal[side])
+        q, residual[side] = solve_sole(m, d, q, ids[side], model.leg_v_indices(side), goal[side])
     pin.forwardKinematics(m, d, q)
     hip = d.oMi[m.getJointId(f"{lifted}_hip_yaw")].translation
     span = float(np.linalg.norm(goal[lifted] - hip))  # (the hip fixed by the base alone)

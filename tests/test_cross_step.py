@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import solve_sole
 
 from hybrid_walk.controller import ControllerParams
 from hybrid_walk.cross_step import (
@@ -162,22 +163,6 @@ def test_path_keeps_out_of_the_stance_box_and_reaches_the_foothold(
     assert any(_box_violation(p, stance, PARAMS) for p in line) == cuts
 
 
-def _solve_sole(model, data, q, fid, legs, target, iterations=300):
-    """Damped least squares on the sole's position (world), the leg's joints only."""
-    for _ in range(iterations):
-        pin.forwardKinematics(model, data, q)
-        pin.updateFramePlacements(model, data)
-        error = target - data.oMf[fid].translation
-        if np.linalg.norm(error) < 1e-5:
-            break
-        J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[0:3, legs]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), error)
-        v = np.zeros(model.nv)
-        v[legs] = dq
-        q = pin.integrate(model, q, v)
-    return q, float(np.linalg.norm(target - data.oMf[fid].translation))
-
-
 def test_crossed_swing_keeps_the_shanks_apart() -> None:
     """Over the right foot's crossed swing in front of the left, the shanks stay >= 5 cm apart.
 
@@ -199,9 +184,11 @@ def test_crossed_swing_keeps_the_shanks_apart() -> None:
     # The trunk as a push leaves it: 10 cm ahead, 8 cm toward the stance side, 4 cm lower;
     # the left sole where it stood.
     q0[0:3] += np.array([0.1, 0.08, -0.04])
-    q0, err = _solve_sole(m, d, q0, left, model.leg_v_indices("l"), left_sole)
+    q0, err = solve_sole(
+        m, d, q0, left, model.leg_v_indices("l"), left_sole, iterations=300, tol=1e-5
+    )
     assert err < 1e-4
-    q0, err = _solve_sole(m, d, q0, right, legs, np.array([*start, 0.0]))
+    q0, err = solve_sole(m, d, q0, right, legs, np.array([*start, 0.0]), iterations=300, tol=1e-5)
     assert err < 1e-4
     target = stance + np.array([PARAMS.gap_x, 0.08])  # 8 cm beyond the left foot's centre
     lift = 0.03
@@ -209,7 +196,9 @@ def test_crossed_swing_keeps_the_shanks_apart() -> None:
     def clearance(path):
         q, least, worst = q0.copy(), math.inf, 0.0
         for p in path[::8]:
-            q, err = _solve_sole(m, d, q, right, legs, np.array([p[0], p[1], lift]))
+            q, err = solve_sole(
+                m, d, q, right, legs, np.array([p[0], p[1], lift]), iterations=300, tol=1e-5
+            )
             worst = max(worst, err)
             pin.forwardKinematics(m, d, q)
             least = min(least, shank_clearance(m, d))

@@ -17,13 +17,13 @@ import dataclasses
 
 import numpy as np
 import pytest
+from helpers import touch_state
 
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.mari2 import MARI2
 from hybrid_walk.metrics import walk_figures
 from hybrid_walk.model import RobotModel
 from hybrid_walk.posture import stand_configuration
-from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_SOFT,
@@ -35,7 +35,7 @@ from hybrid_walk.scenarios import (
     scenario,
     with_overrides,
 )
-from hybrid_walk.swing import HybridSwing, SwingState, descent_speed, landing_gravity
+from hybrid_walk.swing import HybridSwing, descent_speed, landing_gravity
 
 SINK = 0.001  # the stance corners' depth below the surface [m]
 DT = 1e-3  # the controller's period [s]
@@ -51,12 +51,8 @@ def _law(touch: bool) -> HybridSwing:
 
 
 def _state(robot, ground, memory, t, left_force):
-    """The left foot at rest on z = 0, the right's corners (the estimate) SINK below it."""
-    corners = robot.corner_in_world.copy()
-    corners[0:4, 2] -= SINK
-    forces = np.r_[[50.0] * 4, [left_force, 0.0, 0.0, 0.0]]
-    ground.update(t, ("r",), corners, forces, np.zeros(2))
-    return SwingState("l", t, 0.5, True, WalkReference()(t), 1.0, 0.5, DT, memory, ground=ground)
+    """The left foot on z = 0 (its heel at ``left_force``), the right's corners SINK below."""
+    return touch_state(robot, ground, memory, t, left_force, SINK)
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import touch_state
 
 from hybrid_walk.ground import GroundEstimate, GroundParams
 from hybrid_walk.log import SAMPLE_KEYS, RunLog
@@ -20,7 +21,6 @@ from hybrid_walk.mari2 import MARI2
 from hybrid_walk.metrics import SCUFF_IMPULSE, foot_normal_force, walk_figures
 from hybrid_walk.model import RobotModel
 from hybrid_walk.posture import stand_configuration
-from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
     HOLD,
     ROBUST_LATENCY,
@@ -29,7 +29,7 @@ from hybrid_walk.scenarios import (
     scenario,
     with_overrides,
 )
-from hybrid_walk.swing import HybridSwing, SwingState, landing_gravity
+from hybrid_walk.swing import HybridSwing, landing_gravity
 
 DT = 1e-3  # the controller's period [s]
 SINK = 0.001  # the stance corners' depth below the surface [m]
@@ -48,11 +48,7 @@ def _robot(z_dot: float) -> RobotModel:
 
 def _state(robot, ground, memory, t, left_force):
     """The left foot on z = 0 (its heel at ``left_force``), the right's corners SINK below."""
-    corners = robot.corner_in_world.copy()
-    corners[0:4, 2] -= SINK
-    forces = np.r_[[50.0] * 4, [left_force, 0.0, 0.0, 0.0]]
-    ground.update(t, ("r",), corners, forces, np.zeros(2))
-    return SwingState("l", t, 0.5, True, WalkReference()(t), 1.0, 0.5, DT, memory, ground=ground)
+    return touch_state(robot, ground, memory, t, left_force, SINK)
 
 
 def _law(hold: bool) -> HybridSwing:
