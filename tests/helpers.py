@@ -5,6 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.model import RobotModel
+from hybrid_walk.phase import Phase
+from hybrid_walk.posture import stand_configuration
 from hybrid_walk.references import WalkReference
 from hybrid_walk.swing import SwingState
 
@@ -40,3 +44,24 @@ def touch_state(robot, ground, memory, t: float, left_force: float, sink: float)
     forces = np.r_[[50.0] * 4, [left_force, 0.0, 0.0, 0.0]]
     ground.update(t, ("r",), corners, forces, np.zeros(2))
     return SwingState("l", t, 0.5, True, WalkReference()(t), 1.0, 0.5, DT, memory, ground=ground)
+
+
+def pushed_left_support(
+    params: ControllerParams, trunk_velocity_xy: tuple[float, float], ticks: int
+):
+    """``ticks`` controller ticks from 1 s of a left single support (the right swing
+    called early at 0.9 s), the robot standing with its trunk at ``trunk_velocity_xy``
+    [m/s], world-aligned. Returns (controller, model, q, the ticks' outputs), each tick
+    checked to stay in left support."""
+    model = RobotModel()
+    q = stand_configuration(model)
+    v = np.zeros(model.model.nv)
+    v[0:2] = trunk_velocity_xy
+    controller = WalkingController(WalkReference(), params=params)
+    logic, adjuster = controller.phase_logic, controller.step_adjuster
+    logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.5  # right foot swinging
+    adjuster.early, adjuster.early_since = True, 0.9
+    forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))  # the right foot in the air
+    outs = [controller.compute(1.0 + 0.0005 * k, q, v, forces) for k in range(ticks)]
+    assert [out.phase for out in outs] == [Phase.LEFT] * ticks
+    return controller, model, q, outs

@@ -12,15 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import pushed_left_support
 
 from hybrid_walk.capture import StepAdjustmentParams
-from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.controller import ControllerParams
 from hybrid_walk.mari2 import Mari2
 from hybrid_walk.model import RobotModel
-from hybrid_walk.phase import Phase
-from hybrid_walk.posture import stand_configuration
 from hybrid_walk.push_steps import PushStepParams, inside_width
-from hybrid_walk.references import WalkReference
 from hybrid_walk.scenarios import (
     ROBUST_ALONG,
     ROBUST_SOFT4,
@@ -83,19 +81,8 @@ def _sole(model: RobotModel, q: np.ndarray, side: str) -> np.ndarray:
 def _pushed_left_support(push: PushStepParams, vy: float = 0.0):
     """Two ticks of a left single support pushed forward (trunk at 0.5 m/s along x, vy
     along y), the right swing called early at 0.9 s."""
-    model = RobotModel()
-    q = stand_configuration(model)
-    v = np.zeros(model.model.nv)
-    v[0], v[1] = 0.5, vy
     params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), push_steps=push)
-    controller = WalkingController(WalkReference(), params=params)
-    logic, adjuster = controller.phase_logic, controller.step_adjuster
-    logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.5  # right foot swinging
-    adjuster.early, adjuster.early_since = True, 0.9
-    forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))  # the right foot in the air
-    for k in range(2):
-        out = controller.compute(1.0 + 0.0005 * k, q, v, forces)
-        assert out.phase == Phase.LEFT
+    controller, model, q, _ = pushed_left_support(params, (0.5, vy), ticks=2)
     return controller, model, q
 
 

@@ -14,9 +14,10 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import pushed_left_support
 
 from hybrid_walk.capture import StepAdjustmentParams
-from hybrid_walk.controller import ControllerParams, WalkingController
+from hybrid_walk.controller import ControllerParams
 from hybrid_walk.hip_strategy import (
     HipStrategy,
     HipStrategyParams,
@@ -24,11 +25,7 @@ from hybrid_walk.hip_strategy import (
     rolled,
 )
 from hybrid_walk.mari2 import MARI2
-from hybrid_walk.model import RobotModel
-from hybrid_walk.phase import Phase
-from hybrid_walk.posture import stand_configuration
 from hybrid_walk.recovery import signed_excess
-from hybrid_walk.references import WalkReference
 from hybrid_walk.runner import run
 from hybrid_walk.scenarios import (
     HOLD,
@@ -126,19 +123,8 @@ def test_hip_parameters_are_checked_by_name() -> None:
 def _pushed_left_support(hip: HipStrategyParams, ticks: int = 3) -> list:
     """Ticks of a left single support pushed outward (+y at 0.8 m/s: the capture point
     7 cm beyond the left foot's outer edge), the swing called early, from 1 s."""
-    model = RobotModel()
-    q = stand_configuration(model)
-    v = np.zeros(model.model.nv)
-    v[0:2] = (0.05, 0.8)
     params = ControllerParams(step_adjustment=StepAdjustmentParams(enabled=True), hip=hip)
-    controller = WalkingController(WalkReference(), params=params)
-    logic, adjuster = controller.phase_logic, controller.step_adjuster
-    logic.phase, logic.trigger_2, logic.ls_time = Phase.LEFT, True, 0.5  # right foot swinging
-    adjuster.early, adjuster.early_since = True, 0.9
-    forces = np.concatenate((np.zeros(4), np.full(4, 100.0)))  # the right foot in the air
-    outs = [controller.compute(1.0 + 0.0005 * k, q, v, forces) for k in range(ticks)]
-    assert [out.phase for out in outs] == [Phase.LEFT] * ticks
-    return outs
+    return pushed_left_support(params, (0.05, 0.8), ticks)[3]
 
 
 def test_controller_is_bit_identical_when_it_does_not_act() -> None:
