@@ -333,6 +333,7 @@ class WalkingController:
             SwayWidth(self.params.sway_width) if self.params.sway_width.enabled else None
         )
         self._sole_span = sole_span(self.model)  # the sole's heel and toe [m]
+        self._sole_half_width = max(abs(c[1]) for c in self.model.robot.corners)  # [m]
         #: The DCM reference after capture steps (``params.dcm_plan``), None when off.
         self.dcm: DcmReference | None = None
         if self.params.dcm_plan.enabled:
@@ -1043,13 +1044,12 @@ class WalkingController:
         )
         push = self.params.push_steps
         if push.capture_width is not None and adjuster.early and self._pushed_along():
-            width = push.capture_width
+            width, stance_y = push.capture_width, float(m.sole_in_world[k, 1])
             apart = abs(float(nominal[0] + shift[0] - m.sole_in_world[k, 0]))
             if push.capture_inside is not None and apart >= push.capture_apart:
-                half = max(abs(c[1]) for c in m.robot.corners)  # the landed sole holds xi_y
-                stance_y = float(m.sole_in_world[k, 1])  # (push_steps.inside_width)
+                half = self._sole_half_width  # the landed sole holds xi_y (inside_width)
                 width = inside_width(float(adjuster.xi[1]), stance_y, side, half, push)
-            y = float(m.sole_in_world[k, 1]) + side * width  # a push along
+            y = stance_y + side * width  # a push along
             shift = np.array([shift[0], y - float(nominal[1])])  # the walk: a narrow step
             adjuster.shift = shift
         descent = adjuster.early_since if adjuster.early else None

@@ -273,16 +273,12 @@ class GaitClock:
             wait_x = lead > p.double_max_lead
         if not single and p.double_ramp_after is not None and self._double_start is not None:
             wait_x = wait_x or t - self._double_start > p.double_ramp_after
-        waits = self.waits["x"]  # (each axis in turn, unrolled)
-        if wait_x and self.rate_x == 1.0:
-            waits.append([t, t])
-        elif self.rate_x != 1.0 and waits:
-            waits[-1][1] = t
-        waits = self.waits["y"]
-        if wait_y and self.rate_y == 1.0:
-            waits.append([t, t])
-        elif self.rate_y != 1.0 and waits:
-            waits[-1][1] = t
+        for axis, wait, rate in (("x", wait_x, self.rate_x), ("y", wait_y, self.rate_y)):
+            waits = self.waits[axis]
+            if wait and rate == 1.0:
+                waits.append([t, t])
+            elif rate != 1.0 and waits:
+                waits[-1][1] = t
         self.rate_x = p.rate if wait_x else 1.0
         self.rate_y = p.rate if wait_y else 1.0
 

@@ -328,14 +328,13 @@ class GroundEstimate:
 
     def heights_above(self, points: np.ndarray) -> list[float]:
         """Each point's height above :meth:`height` under it [m]; points world (n, 3) [m]."""
-        if self.edges is not None:
-            return [z - self.height(x, y) for x, y, z in points.tolist()]
-        # Without edges, :meth:`height`'s own steps inlined (the swing law's 4 corners a tick).
-        planes, above = self._support_planes, []
-        for x, y, z in points.tolist():
-            heights = [zc + s_x * (x - x_c) + s_y * (y - y_c) for x_c, y_c, zc, s_x, s_y in planes]
-            above.append(z - (sum(heights) / len(heights) if heights else 0.0))
-        return above
+        ground = self.height if self.edges is not None else self._plane_height
+        return [z - ground(x, y) for x, y, z in points.tolist()]
+
+    def _plane_height(self, x: float, y: float) -> float:
+        """:meth:`support_height`, 0 before any plane [m]: :meth:`height` without edges."""
+        heights = self._support_heights(x, y)
+        return sum(heights) / len(heights) if heights else 0.0
 
     def height(self, x: float, y: float) -> float:
         """The ground for the swing foot at (x, y) [m]: the support's plane (0 before any).
@@ -343,8 +342,7 @@ class GroundEstimate:
         With ``edges``, beyond the last edge felt at least the height touched there;
         with ``edges.down_edges``, beyond a down edge's bound the lower level's height.
         """
-        heights = self._support_heights(x, y)  # (support_height's steps, 0 for its None)
-        h = sum(heights) / len(heights) if heights else 0.0
+        h = self._plane_height(x, y)
         edges = self.edges
         if edges is None:
             return h

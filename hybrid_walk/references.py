@@ -27,15 +27,20 @@ class TrunkTarget:
     angular_acceleration: np.ndarray  # [rad/s^2]
 
 
-def scaled_lateral(target: TrunkTarget, centre: float, scale: float) -> TrunkTarget:
+def scaled_lateral(
+    target: TrunkTarget, centre: float, scale: float, shift: float | None = None
+) -> TrunkTarget:
     """``target`` with its world y scaled by ``scale`` [-] about ``centre`` [m].
 
     y' = c + s (y - c), its velocity and acceleration along y times s: the derivatives for
-    a constant c and s. x, z and the attitude as they are.
+    a constant c and s; then y' moved by ``shift`` [m] if given (a centre held constant
+    over the tick). x, z and the attitude as they are.
     """
     position, velocity = target.position.copy(), target.velocity.copy()
     acceleration = target.acceleration.copy()
     position[1] = centre + scale * (position[1] - centre)
+    if shift is not None:
+        position[1] += shift
     velocity[1] *= scale
     acceleration[1] *= scale
     return moved(target, position, velocity, acceleration)

@@ -121,17 +121,11 @@ class SwayWidth:
         soles' midpoint: with the offset ``offset_y`` [m] the step adjuster adds after,
         the sway is about m'. (y'-dot leaves out m'-dot, at most ``centre_rate``.)
         """
-        scale = self.scale
-        if self.centre is None:
-            return target if scale == 1.0 else scaled_lateral(target, centre, scale)
-        # Scaled and centred: one copy of the target serves both (the same operations, in
-        # the same order, as scaled_lateral's and then the centre's shift on its copy).
+        shift = None if self.centre is None else self.centre - offset_y - centre
+        if self.scale != 1.0:  # scaled (and centred): one copy of the target serves both
+            return scaled_lateral(target, centre, self.scale, shift)
+        if shift is None:
+            return target
         position = target.position.copy()
-        velocity, acceleration = target.velocity, target.acceleration
-        if scale != 1.0:
-            velocity, acceleration = velocity.copy(), acceleration.copy()
-            position[1] = centre + scale * (position[1] - centre)
-            velocity[1] *= scale
-            acceleration[1] *= scale
-        position[1] += self.centre - offset_y - centre
-        return moved(target, position, velocity, acceleration)
+        position[1] += shift
+        return moved(target, position)

@@ -449,8 +449,21 @@ class HybridSwing:
         if ground is not None and ground.params.step_clearance > 0.0:
             p = self.foot_reference(model, SwingState(**fields, foot_shift=foot_shift))[0]
             return float(p[0]), float(p[1])
-        x = self.clock_foot_x(fields["target"].position.tolist()[0], fields["direction"])
-        y = model.robot.hip_offset[fields["side"]][1]
+        return self._shifted_xy(
+            model, fields["target"], fields["direction"], fields["side"], foot_shift
+        )
+
+    def _shifted_xy(
+        self,
+        model: RobotModel,
+        target: TrunkTarget,
+        direction: float,
+        side: str,
+        foot_shift: np.ndarray | None,
+    ) -> tuple[float, float]:
+        """(6.1)'s foothold (x, y) [m], world: the clock's x, the hip's y, plus the shift."""
+        x = self.clock_foot_x(target.position.tolist()[0], direction)
+        y = model.robot.hip_offset[side][1]
         if foot_shift is not None:
             shift_x, shift_y = foot_shift.tolist()
             x, y = x + shift_x, y + shift_y
@@ -465,11 +478,7 @@ class HybridSwing:
     ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`foot_reference`, computed (on floats: the same steps as on the arrays)."""
         target = state.target
-        x = self.clock_foot_x(target.position.tolist()[0], state.direction)
-        y = model.robot.hip_offset[state.side][1]
-        if state.foot_shift is not None:
-            shift_x, shift_y = state.foot_shift.tolist()
-            x, y = x + shift_x, y + shift_y
+        x, y = self._shifted_xy(model, target, state.direction, state.side, state.foot_shift)
         z, x_dot, z_dot = 0.0, target.velocity.tolist()[0], 0.0
         ground = state.ground
         if ground is not None:  # (6.1)'s z = 0 becomes the ground estimate under the target
@@ -809,9 +818,8 @@ class HybridSwing:
             reference = descent_speed(height, elapsed, speed, tau, top, self.landing_acceleration)
         if touched and self.landing_touch_one_sided:  # (touched: soft and sensed)
             rate = max(rate, 0.0)  # the damper against a rise only: no pull off the ground
-        if touched and self.landing_touch_hold:
-            pass  # the integral held at its contact value
-        elif -reference < min(top, self.landing_acceleration * elapsed):
+        held = touched and self.landing_touch_hold  # the integral held at its contact value
+        if not held and -reference < min(top, self.landing_acceleration * elapsed):
             # In the profile's deceleration only (below v_max tau): not the speed-up's lag.
             memory[2] = clamped_integral(
                 memory[2], self.landing_integral * (reference - rate), state.dt, self.landing_press
